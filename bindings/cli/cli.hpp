@@ -1,0 +1,24 @@
+#pragma once
+// Shared pieces of the geom tool: the context every subcommand gets, exit
+// codes, and output helpers (progress bar, summary, JSON report).
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+namespace cli {
+
+/// Exit statuses of the geom tool.
+enum Exit : int { kOk = 0, kFailure = 1, kUsage = 2, kDefects = 3 };
+
+/// Options common to all subcommands and the action chosen.
+struct Context {
+  bool quiet = false;   ///< no progress bar, no summary line
+  bool json = false;    ///< machine-readable report on stdout
+  /// The selected subcommand's action, returning an exit status.
+  std::function<int()> action;
+};
+
+}  // namespace cli
