@@ -14,7 +14,7 @@ APT_PACKAGES=(
   libstb-dev libpng-dev lib3mf-dev libtinygltf-dev
   libbenchmark-dev libabsl-dev libpcg-cpp-dev
 )
-PY_PACKAGES=(numpy pytest "pybind11>=3" scikit-build-core trimesh scipy)
+PY_PACKAGES=(numpy pytest "pybind11>=3" scikit-build-core trimesh scipy pillow)
 # The libraries the benchmarks compare against (scripts/setup.sh --bench).
 BENCH_PACKAGES=(geomdl PyMCubes scikit-image numpy-stl manifold3d)
 if [ "${1:-}" = "--bench" ]; then PY_PACKAGES+=("${BENCH_PACKAGES[@]}"); fi
