@@ -1,0 +1,44 @@
+#pragma once
+/// @file
+/// Triangulation of planar polygons with holes (CGAL constrained Delaunay)
+/// and of polygon meshes.
+
+#include <vector>
+
+#include <geom/core/types.hpp>
+#include <geom/mesh/mesh.hpp>
+#include <geom/mesh/polygon_mesh.hpp>
+
+namespace geom {
+
+/// Triangulate a planar region bounded by loops in 2D: loops[0] is the outer
+/// boundary, the others are holes, islands inside holes, holes in islands...
+/// (a point is inside when it is inside an odd number of loops). Loops may
+/// have either orientation. The result indexes the loops' vertices
+/// concatenated in order (loops[0] first) and is counter-clockwise in the
+/// plane. No vertex is added.
+/// @throws Error(InvalidArgument) if a loop has fewer than 3 vertices, a
+/// coordinate is not finite, two vertices coincide, or loops (self-)intersect
+/// (the message names the loops and edges).
+[[nodiscard]] std::vector<Mesh::Triangle> triangulate_polygon(
+    const std::vector<std::vector<vec2>>& loops);
+
+/// The same for loops in 3D lying (nearly) in one plane: they are projected
+/// onto the plane through their centroid with normal `normal` (the Newell
+/// normal of loops[0] when normal is zero), triangulated, and returned as a
+/// mesh on the original 3D points whose triangles face along the normal.
+/// @throws Error(InvalidArgument) as above, or if the loops have no plane
+/// (zero Newell normal).
+[[nodiscard]] Mesh triangulate_polygon(const std::vector<std::vector<vec3>>& loops,
+                                       const vec3& normal = vec3(0.0));
+
+/// Triangulate each face of a polygon mesh (triangles kept as is, convex
+/// quads split along the shorter diagonal, other polygons by ear clipping in
+/// their Newell plane). Normals and uvs carry over. O(sum of k²) for faces of
+/// k corners. @throws Error(InvalidArgument) if the mesh fails validate().
+[[nodiscard]] Mesh triangulate(const PolygonMesh& mesh);
+
+/// A triangle mesh seen as a polygon mesh (every face of size 3).
+[[nodiscard]] PolygonMesh to_polygon_mesh(const Mesh& mesh);
+
+}  // namespace geom

@@ -1,0 +1,93 @@
+// The self-intersection test: the one translation unit of check_mesh that
+// includes CGAL (expensive to compile). Candidate pairs come from CGAL's box
+// intersection (as in Polygon_mesh_processing::self_intersections); each pair
+// is decided with exact predicates. CGAL 5.5's PMP only accepts a valid
+// polygon mesh, which a non-manifold or misoriented input (exactly what a
+// check must handle) is not, so the same method is applied to the soup here.
+#include <algorithm>
+#include <array>
+#include <vector>
+
+#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <CGAL/box_intersection_d.h>
+#include <CGAL/intersections.h>
+
+#include "topology_impl.hpp"
+
+namespace geom::detail {
+
+namespace {
+
+using K = CGAL::Exact_predicates_inexact_constructions_kernel;
+using Point = K::Point_3;
+using Segment = K::Segment_3;
+using Triangle = K::Triangle_3;
+using Box = CGAL::Box_intersection_d::Box_with_info_d<double, 3, std::size_t>;
+
+bool intersect(const Mesh& mesh, const std::vector<Point>& pts, index_t ta, index_t tb) {
+  const auto& A = mesh.triangles[ta];
+  const auto& B = mesh.triangles[tb];
+  int shared = 0;
+  std::array<int, 3> in_b{-1, -1, -1};  // position in B of A's corner, or -1
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j)
+      if (A[static_cast<std::size_t>(i)] == B[static_cast<std::size_t>(j)]) {
+        in_b[static_cast<std::size_t>(i)] = j;
+        ++shared;
+      }
+  const auto P = [&](index_t v) -> const Point& { return pts[v]; };
+  const Triangle tA(P(A[0]), P(A[1]), P(A[2]));
+  const Triangle tB(P(B[0]), P(B[1]), P(B[2]));
+  if (shared == 0) return CGAL::do_intersect(tA, tB);
+  if (shared >= 3) return true;  // the same triangle twice
+  if (shared == 1) {
+    int ia = 0;
+    while (in_b[static_cast<std::size_t>(ia)] < 0) ++ia;
+    const int ib = in_b[static_cast<std::size_t>(ia)];
+    const Segment oa(P(A[static_cast<std::size_t>((ia + 1) % 3)]), P(A[static_cast<std::size_t>((ia + 2) % 3)]));
+    const Segment ob(P(B[static_cast<std::size_t>((ib + 1) % 3)]), P(B[static_cast<std::size_t>((ib + 2) % 3)]));
+    return CGAL::do_intersect(oa, tB) || CGAL::do_intersect(ob, tA);
+  }
+  // Two shared corners (an edge p-q): they intersect only when folded onto
+  // each other, i.e. coplanar with the opposite corners on the same side.
+  int ra = 0;
+  while (in_b[static_cast<std::size_t>(ra)] >= 0) ++ra;
+  const index_t r = A[static_cast<std::size_t>(ra)];
+  const index_t p = A[static_cast<std::size_t>((ra + 1) % 3)], q = A[static_cast<std::size_t>((ra + 2) % 3)];
+  index_t s = B[0];
+  for (const index_t v : B)
+    if (v != p && v != q) s = v;
+  if (!CGAL::coplanar(P(p), P(q), P(r), P(s))) return false;
+  return CGAL::coplanar_orientation(P(p), P(q), P(r), P(s)) == CGAL::POSITIVE;
+}
+
+}  // namespace
+
+std::size_t self_intersections(const Mesh& mesh, const std::vector<char>& skip,
+                               std::size_t max_reported,
+                               std::vector<std::array<index_t, 2>>& pairs) {
+  std::vector<Point> pts;
+  pts.reserve(mesh.positions.size());
+  for (const auto& p : mesh.positions) pts.emplace_back(p.x, p.y, p.z);
+  std::vector<Box> boxes;
+  boxes.reserve(mesh.triangles.size());
+  for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
+    if (skip[t]) continue;
+    const auto& f = mesh.triangles[t];
+    boxes.emplace_back(pts[f[0]].bbox() + pts[f[1]].bbox() + pts[f[2]].bbox(), t);
+  }
+  std::vector<std::array<index_t, 2>> found;
+  CGAL::box_self_intersection_d<CGAL::Sequential_tag>(
+      boxes.begin(), boxes.end(), [&](const Box& a, const Box& b) {
+        const auto ta = static_cast<index_t>(a.info()), tb = static_cast<index_t>(b.info());
+        if (intersect(mesh, pts, ta, tb)) found.push_back({std::min(ta, tb), std::max(ta, tb)});
+      });
+  std::sort(found.begin(), found.end());
+  found.erase(std::unique(found.begin(), found.end()), found.end());
+  const std::size_t count = found.size();
+  if (found.size() > max_reported) found.resize(max_reported);
+  pairs = std::move(found);
+  return count;
+}
+
+}  // namespace geom::detail
