@@ -18,3 +18,16 @@ if(NOT TARGET OpenSubdiv::osdCPU)
     IMPORTED_LOCATION "${OPENSUBDIV_CPU_LIBRARY}"
     INTERFACE_INCLUDE_DIRECTORIES "${OPENSUBDIV_INCLUDE_DIR}")
 endif()
+
+# mesh I/O: lib3mf 1.x ships no CMake package (pkg-config lib3MF only), so
+# the imported target is defined from its header and library; tinygltf is
+# used header-only (its implementation is compiled in src/mesh/io_gltf.cpp).
+find_path(LIB3MF_INCLUDE_DIR Model/COM/NMR_DLLInterfaces.h PATH_SUFFIXES lib3mf REQUIRED)
+find_library(LIB3MF_LIBRARY NAMES 3MF REQUIRED)
+if(NOT TARGET lib3mf::lib3mf)
+  add_library(lib3mf::lib3mf SHARED IMPORTED)
+  set_target_properties(lib3mf::lib3mf PROPERTIES
+    IMPORTED_LOCATION "${LIB3MF_LIBRARY}"
+    INTERFACE_INCLUDE_DIRECTORIES "${LIB3MF_INCLUDE_DIR}")
+endif()
+find_path(TINYGLTF_INCLUDE_DIR tiny_gltf.h REQUIRED)

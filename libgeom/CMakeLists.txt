@@ -28,7 +28,9 @@ target_compile_definitions(geom PRIVATE
 target_link_libraries(geom
   PUBLIC glm::glm
   PRIVATE TBB::tbb fmt::fmt nlohmann_json::nlohmann_json
-          OpenMeshCore OpenMeshTools CGAL::CGAL OpenSubdiv::osdCPU)
+          OpenMeshCore OpenMeshTools CGAL::CGAL OpenSubdiv::osdCPU
+          lib3mf::lib3mf)
+target_include_directories(geom SYSTEM PRIVATE ${TINYGLTF_INCLUDE_DIR})
 libgeom_use_flags(geom)
 foreach(module IN LISTS LIBGEOM_MODULES)
   target_compile_definitions(geom PUBLIC LIBGEOM_HAS_${module})

@@ -18,6 +18,10 @@ foreach(module IN LISTS LIBGEOM_MODULES)
   target_link_libraries(test_${module} PRIVATE libgeom::geom geom_test_support
                         Catch2::Catch2WithMain)
   libgeom_use_flags(test_${module})
+  if(module STREQUAL "mesh")
+    # geom/mesh/openmesh.hpp exposes OpenMesh types: its users link OpenMesh.
+    target_link_libraries(test_${module} PRIVATE OpenMeshCore)
+  endif()
   catch_discover_tests(test_${module} TEST_PREFIX "${module}: "
                        PROPERTIES LABELS ${module})
 endforeach()

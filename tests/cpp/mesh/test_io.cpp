@@ -336,3 +336,53 @@ TEST_CASE("io: writers validate and never leave partial files", "[mesh]") {
   }
   CHECK(files == 1);
 }
+
+TEST_CASE("io: 3MF and glTF/GLB round trips (single precision)", "[mesh]") {
+  const auto dir = fixture::temp_dir("3mfgltf");
+  const Mesh m = irregular();
+  for (const char* name : {"m.3mf", "m.gltf", "m.glb"}) {
+    INFO(name);
+    const std::string p = (dir / name).string();
+    save_mesh(m, p);
+    const Mesh r = load_mesh(p);
+    CHECK(r.num_vertices() == m.num_vertices());
+    // lib3mf writes about 7 significant digits; glTF stores float32.
+    require_same_geometry(m, r, name[2] == '3' ? 1e-5 : 1e-6);
+    CHECK(r.triangles == m.triangles);
+    if (name[2] == 'g') {
+      REQUIRE(r.normals.size() == m.normals.size());
+      test::require_near(r.normals[3], m.normals[3], 1e-6);
+      REQUIRE(r.uvs.size() == m.uvs.size());
+      CHECK(r.uvs[5].x == Approx(m.uvs[5].x));
+    }
+  }
+  CHECK(slurp((dir / "m.glb").string()).compare(0, 4, "glTF") == 0);
+  CHECK(slurp((dir / "m.gltf").string()).find("data:application/octet-stream;base64") != std::string::npos);
+  // Closed meshes stay closed through 3MF.
+  const std::string c = (dir / "c.3mf").string();
+  save_mesh(fixture::torus(2, 0.5, 12, 6), c);
+  CHECK(check_mesh(load_mesh(c)).is_valid_solid());
+}
+
+TEST_CASE("io: malformed 3MF and glTF files", "[mesh]") {
+  const auto dir = fixture::temp_dir("bad3mf");
+  const auto f = [&](const char* name, const std::string& bytes) {
+    return fixture::write_file(dir / name, bytes);
+  };
+  CHECK_GEOM_ERROR((void)load_mesh(f("x.3mf", "PK\x03\x04 not really a zip")), Io, "x.3mf: malformed 3MF");
+  CHECK_GEOM_ERROR((void)load_mesh(f("x.gltf", "{\"asset\": ")), Io, "x.gltf: malformed glTF");
+  CHECK_GEOM_ERROR((void)load_mesh(f("x.glb", "glTF\x02\0\0\0")), Io, "x.glb: malformed GLB");
+  // Truncate a valid GLB.
+  const std::string good = (dir / "good.glb").string();
+  save_mesh(fixture::cube(), good);
+  const std::string bytes = slurp(good);
+  CHECK_GEOM_ERROR((void)load_mesh(f("cut.glb", bytes.substr(0, bytes.size() / 2))), Io, "cut.glb: malformed GLB");
+  // An index out of range in an otherwise valid glTF.
+  const std::string gl = (dir / "good.gltf").string();
+  save_mesh(fixture::cube(), gl);
+  std::string text = slurp(gl);
+  const std::size_t at = text.find("\"count\": 36");
+  REQUIRE(at != std::string::npos);
+  text.replace(at, 11, "\"count\": 99");
+  CHECK_GEOM_ERROR((void)load_mesh(f("count.gltf", text)), Io, "count.gltf: accessor");
+}
