@@ -83,55 +83,43 @@ std::vector<double> make_knots(std::size_t n, int p, KnotStyle style) {
 
 // ---- batch kernels --------------------------------------------------------
 
+// Per-span reciprocals of the knot differences used by the Cox-de Boor
+// triangle (they depend on the span only, not on u): sorted parameters
+// recompute them only when the span changes, so the hot loop has no division.
 template <int P>
-inline void basis_fixed(int span, double u, const double* U, double* N) {
-  double left[P + 1], right[P + 1];
-  N[0] = 1.0;
-  for (int j = 1; j <= P; ++j) {
-    left[j] = u - U[span + 1 - j];
-    right[j] = U[span + j] - u;
-    double saved = 0.0;
-    for (int r = 0; r < j; ++r) {
-      const double temp = N[r] / (right[r + 1] + left[j - r]);
-      N[r] = saved + right[r + 1] * temp;
-      saved = left[j - r] * temp;
-    }
-    N[j] = saved;
+struct SpanCache {
+  int span = -1;
+  double inv[P + 1][P + 1] = {};  // inv[j][r] = 1 / (U[span+r+1] - U[span+1-j+r])
+  double dc[P + 1] = {};      // dc[i] = P / (U[span+i+1] - U[span-P+i+1])
+  void update(int s, const double* U) {
+    if (s == span) return;
+    span = s;
+    for (int j = 1; j <= P; ++j)
+      for (int r = 0; r < j; ++r) inv[j][r] = 1.0 / (U[s + r + 1] - U[s + 1 - j + r]);
+    for (int i = 0; i < P; ++i) dc[i] = P / (U[s + i + 1] - U[s - P + i + 1]);
   }
-}
-
-// Basis N (degree P) and first derivatives D at u in one triangle.
-template <int P>
-inline void basis_d1_fixed(int span, double u, const double* U, double* N, double* D) {
-  double left[P + 1], right[P + 1];
-  N[0] = 1.0;
-  for (int j = 1; j <= P; ++j) {
-    if (j == P) {
-      // N now holds degree P-1 values N_{span-P+1+i, P-1}, i = 0..P-1.
-      for (int i = 0; i <= P; ++i) {
-        double d = 0.0;
-        if (i > 0) {
-          const double den = U[span + i] - U[span - P + i];
-          if (den > 0.0) d += N[i - 1] / den;
-        }
-        if (i < P) {
-          const double den = U[span + i + 1] - U[span - P + i + 1];
-          if (den > 0.0) d -= N[i] / den;
-        }
-        D[i] = P * d;
+  // Basis (degree P) at u; when D is given also first derivatives.
+  void basis(double u, const double* U, double* N, double* D = nullptr) const {
+    double left[P + 1], right[P + 1];
+    N[0] = 1.0;
+    for (int j = 1; j <= P; ++j) {
+      if (D != nullptr && j == P) {
+        D[0] = -dc[0] * N[0];
+        for (int i = 1; i < P; ++i) D[i] = dc[i - 1] * N[i - 1] - dc[i] * N[i];
+        D[P] = dc[P - 1] * N[P - 1];
       }
+      left[j] = u - U[span + 1 - j];
+      right[j] = U[span + j] - u;
+      double saved = 0.0;
+      for (int r = 0; r < j; ++r) {
+        const double temp = N[r] * inv[j][r];
+        N[r] = saved + right[r + 1] * temp;
+        saved = left[j - r] * temp;
+      }
+      N[j] = saved;
     }
-    left[j] = u - U[span + 1 - j];
-    right[j] = U[span + j] - u;
-    double saved = 0.0;
-    for (int r = 0; r < j; ++r) {
-      const double temp = N[r] / (right[r + 1] + left[j - r]);
-      N[r] = saved + right[r + 1] * temp;
-      saved = left[j - r] * temp;
-    }
-    N[j] = saved;
   }
-}
+};
 
 struct Domain {
   double a, b;
@@ -151,12 +139,14 @@ struct Domain {
 template <int P, class V, class Store>
 void eval_fixed(const double* U, int n, const V* cp, Domain dom, const double* ts, std::size_t count,
                 Store&& store) {
+  SpanCache<P> cache;
   int span = P;
   double N[P + 1];
   for (std::size_t i = 0; i < count; ++i) {
     const double u = dom.wrap(ts[i]);
     span = detail::find_span_hint(n, P, U, u, span);
-    basis_fixed<P>(span, u, U, N);
+    cache.update(span, U);
+    cache.basis(u, U, N);
     const V* q = cp + (span - P);
     V acc = N[0] * q[0];
     for (int j = 1; j <= P; ++j) acc += N[j] * q[j];
@@ -197,12 +187,14 @@ void eval_any(const double* U, int n, int p, const V* cp, Domain dom, const doub
 template <int P, class V, class Store>
 void d1_fixed(const double* U, int n, const V* cp, Domain dom, const double* ts, std::size_t count,
               Store&& store) {
+  SpanCache<P> cache;
   int span = P;
   double N[P + 1], D[P + 1];
   for (std::size_t i = 0; i < count; ++i) {
     const double u = dom.wrap(ts[i]);
     span = detail::find_span_hint(n, P, U, u, span);
-    basis_d1_fixed<P>(span, u, U, N, D);
+    cache.update(span, U);
+    cache.basis(u, U, N, D);
     const V* q = cp + (span - P);
     V c = N[0] * q[0], d = D[0] * q[0];
     for (int j = 1; j <= P; ++j) {
