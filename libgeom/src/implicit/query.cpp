@@ -241,7 +241,7 @@ struct Cell {
 
 }  // namespace
 
-MassProperties mass_properties(const Solid& solid, const MassSettings& settings) {
+SolidMassProperties mass_properties(const Solid& solid, const MassSettings& settings) {
   if (!(settings.tolerance > 0.0))
     throw Error(ErrorCode::InvalidArgument, "mass_properties: tolerance must be positive");
   if (settings.max_depth < 1 || settings.max_depth > 12)
@@ -262,7 +262,7 @@ MassProperties mass_properties(const Solid& solid, const MassSettings& settings)
   ProgressReporter progress(settings.progress, settings.cancel);
   progress.phase("integrating", 0.0, 1.0);
 
-  MassProperties out;
+  SolidMassProperties out;
   Moments inside;  // cells proved inside so far
   std::vector<Cell> boundary{{bounds, compile(solid.field())}};
   double previous = std::numeric_limits<double>::quiet_NaN();

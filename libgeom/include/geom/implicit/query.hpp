@@ -79,7 +79,7 @@ class RayCaster {
                                            const RayHitSettings& settings = {});
 
 /// Volume, centroid and inertia tensor (about the centroid, for unit density).
-struct MassProperties {
+struct SolidMassProperties {
   double volume = 0.0;
   vec3 centroid{0.0};
   mat3 inertia{0.0};
@@ -103,6 +103,6 @@ struct MassSettings {
 /// contribute exactly (moments of a box), cells proved outside nothing, and
 /// boundary cells at the finest level are sampled on a 4×4×4 sub-grid.
 /// @throws Error(InvalidArgument) for an unbounded solid without bounds.
-[[nodiscard]] MassProperties mass_properties(const Solid& solid, const MassSettings& settings = {});
+[[nodiscard]] SolidMassProperties mass_properties(const Solid& solid, const MassSettings& settings = {});
 
 }  // namespace geom

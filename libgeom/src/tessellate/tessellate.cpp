@@ -1,0 +1,382 @@
+// tessellate(): interval-pruned octree over bricks of 8×8×8 cells, marching
+// cubes on the leaf bricks with per-brick simplified tapes, root polishing,
+// gradient normals, and a deterministic merge of the bricks by edge key.
+#include <geom/tessellate/tessellate.hpp>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <numeric>
+#include <string>
+
+#include <tbb/concurrent_vector.h>
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
+#include <tbb/parallel_sort.h>
+#include <tbb/task_arena.h>
+
+#include <geom/core/error.hpp>
+#include <geom/implicit/query.hpp>
+#include <geom/implicit/tape.hpp>
+
+#include "brick_impl.hpp"
+
+namespace geom {
+
+namespace {
+
+using detail::BlockMesh;
+using detail::BlockScratch;
+using detail::Lattice;
+using Clock = std::chrono::steady_clock;
+
+constexpr int kBrick = 8;  // cells per brick side
+
+double seconds_since(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
+
+std::string num(double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.17g", v);
+  return buf;
+}
+
+struct Leaf {
+  std::int64_t order;             // linear brick index (z-major)
+  std::array<std::int64_t, 3> brick;
+  Tape tape;
+};
+
+struct Octree {
+  const Lattice& lat;
+  std::array<std::int64_t, 3> cells;   // lattice cells per axis
+  std::array<std::int64_t, 3> bricks;  // bricks per axis
+  tbb::enumerable_thread_specific<IntervalEvaluator>& evaluators;
+  tbb::concurrent_vector<Leaf>& leaves;
+  std::atomic<std::size_t> visited{0}, culled{0};
+  const CancelToken& cancel;
+
+  Box3 node_box(const std::array<std::int64_t, 3>& lo, std::int64_t size) const {
+    vec3 a, b;
+    for (int k = 0; k < 3; ++k) {
+      a[k] = lat.coord(k, lo[static_cast<std::size_t>(k)] * kBrick);
+      b[k] = lat.coord(k, std::min((lo[static_cast<std::size_t>(k)] + size) * kBrick,
+                                   cells[static_cast<std::size_t>(k)]));
+    }
+    return {a, b};
+  }
+
+  void visit(const std::array<std::int64_t, 3>& lo, std::int64_t size, const Tape& tape) {
+    for (int k = 0; k < 3; ++k)
+      if (lo[static_cast<std::size_t>(k)] >= bricks[static_cast<std::size_t>(k)]) return;
+    if (cancel.cancelled()) return;
+    IntervalEvaluator& ev = evaluators.local();
+    ev.set_tape(tape);
+    const Interval v = ev.eval(node_box(lo, size));
+    visited.fetch_add(1, std::memory_order_relaxed);
+    // Zero counts as outside: a node with f >= 0 everywhere has no inside
+    // corner, one with f < 0 everywhere no outside corner.
+    if (v.lo >= 0.0 || v.hi < 0.0) {
+      culled.fetch_add(1, std::memory_order_relaxed);
+      return;
+    }
+    Tape sub = ev.simplify();
+    if (size == 1) {
+      const std::int64_t order = (lo[2] * bricks[1] + lo[1]) * bricks[0] + lo[0];
+      leaves.push_back({order, lo, std::move(sub)});
+      return;
+    }
+    const std::int64_t half = size / 2;
+    const auto child = [&](int c) {
+      return std::array<std::int64_t, 3>{lo[0] + ((c & 1) ? half : 0), lo[1] + ((c & 2) ? half : 0),
+                                         lo[2] + ((c & 4) ? half : 0)};
+    };
+    if (size >= 4) {
+      tbb::parallel_for(0, 8, [&](int c) { visit(child(c), half, sub); });
+    } else {
+      for (int c = 0; c < 8; ++c) visit(child(c), half, sub);
+    }
+  }
+};
+
+// Per-thread scratch for meshing bricks.
+struct Worker {
+  std::unique_ptr<PointEvaluator> point;
+  std::unique_ptr<GradientEvaluator> gradient;
+  BlockScratch scratch;
+  std::vector<double> xs, ys, zs, values;
+  std::vector<vec3> pts;
+  std::vector<double> pv;
+  std::vector<std::uint32_t> active;
+};
+
+// Safeguarded secant (Illinois) on every crossing of a block at once: each
+// round evaluates all unconverged vertices in one batch.
+void polish(BlockMesh& m, PointEvaluator& ev, Worker& w) {
+  const std::size_t n = m.verts.size();
+  std::vector<double> lo(n, 0.0), hi(n, 1.0), flo(n), fhi(n);
+  std::vector<int> side(n, 0);
+  w.active.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    flo[i] = m.verts[i].va;
+    fhi[i] = m.verts[i].vb;
+    w.active[i] = static_cast<std::uint32_t>(i);
+  }
+  constexpr double kTol = 1e-10;
+  for (int iter = 0; iter < 48 && !w.active.empty(); ++iter) {
+    const std::size_t na = w.active.size();
+    w.pts.resize(na);
+    w.pv.resize(na);
+    for (std::size_t q = 0; q < na; ++q) {
+      detail::EdgeVertex& v = m.verts[w.active[q]];
+      w.pts[q] = v.a + v.t * (v.b - v.a);
+    }
+    ev.eval(w.pts, w.pv);
+    std::size_t keep = 0;
+    for (std::size_t q = 0; q < na; ++q) {
+      const std::uint32_t i = w.active[q];
+      detail::EdgeVertex& v = m.verts[i];
+      const double f = w.pv[q];
+      if (f == 0.0 || std::isnan(f)) continue;  // exact root (or give up)
+      // The lower end's sign is the reference: same sign → move lo.
+      if ((f < 0.0) == (m.verts[i].va < 0.0)) {
+        lo[i] = v.t;
+        flo[i] = f;
+        if (side[i] == -1) fhi[i] *= 0.5;  // Illinois: lo moved twice
+        side[i] = -1;
+      } else {
+        hi[i] = v.t;
+        fhi[i] = f;
+        if (side[i] == 1) flo[i] *= 0.5;
+        side[i] = 1;
+      }
+      const double width = hi[i] - lo[i];
+      double t = lo[i] - flo[i] * width / (fhi[i] - flo[i]);
+      if (!(t > lo[i] && t < hi[i])) t = 0.5 * (lo[i] + hi[i]);
+      v.t = std::clamp(t, detail::kMinEdgeFraction, 1.0 - detail::kMinEdgeFraction);
+      if (width <= kTol) continue;
+      w.active[keep++] = i;
+    }
+    w.active.resize(keep);
+  }
+}
+
+void finish_positions(BlockMesh& m) {
+  m.positions.resize(m.verts.size());
+  for (std::size_t i = 0; i < m.verts.size(); ++i) {
+    const auto& v = m.verts[i];
+    m.positions[i] = v.a + v.t * (v.b - v.a);
+  }
+}
+
+// The meshed region as a field: max over the six planes of the bounds.
+Expr bounds_field(const Box3& b) {
+  const Expr X = x(), Y = y(), Z = z();
+  const Expr terms[6] = {Expr(b.min.x) - X, X - Expr(b.max.x), Expr(b.min.y) - Y,
+                         Y - Expr(b.max.y), Expr(b.min.z) - Z, Z - Expr(b.max.z)};
+  return max(std::span<const Expr>(terms, 6));
+}
+
+}  // namespace
+
+std::string TessellateStats::summary() const {
+  char buf[512];
+  std::snprintf(buf, sizeof buf,
+                "%dx%dx%d cells of %.6g, %zu octree nodes (%zu culled), %zu bricks, %zu surface "
+                "cells, tape %zu -> %.1f instructions, %.3f s (bounds %.3f, octree %.3f, cells "
+                "%.3f, merge %.3f)%s",
+                nx, ny, nz, cell, nodes_visited, nodes_culled, bricks, surface_cells, tape_length,
+                mean_leaf_tape_length, time_total, time_bounds, time_octree, time_cells, time_merge,
+                clipped ? ", clipped by the bounds" : "");
+  return buf;
+}
+
+Mesh tessellate(const Solid& solid, const TessellateSettings& s, TessellateStats* stats_out) {
+  const auto t_start = Clock::now();
+  TessellateStats st;
+  if (s.cell != 0.0 && s.resolution != 0)
+    throw Error(ErrorCode::InvalidArgument,
+                "tessellate: give either cell or resolution, not both (cell=" + num(s.cell) +
+                    ", resolution=" + std::to_string(s.resolution) + ")");
+  if (s.cell < 0.0 || !std::isfinite(s.cell))
+    throw Error(ErrorCode::InvalidArgument,
+                "tessellate: cell must be a positive number, got " + num(s.cell));
+  if (s.resolution < 0 || (s.resolution > 0 && s.resolution < 4))
+    throw Error(ErrorCode::InvalidArgument,
+                "tessellate: resolution must be at least 4, got " + std::to_string(s.resolution));
+  if (s.threads < 0)
+    throw Error(ErrorCode::InvalidArgument,
+                "tessellate: threads must be >= 0, got " + std::to_string(s.threads));
+  ProgressReporter progress(s.progress, s.cancel);
+
+  // Bounds and lattice.
+  progress.phase("bounds", 0.0, 0.05);
+  const int resolution = s.cell > 0 ? 0 : (s.resolution > 0 ? s.resolution : 128);
+  Box3 region = s.bounds;
+  double h = s.cell;
+  if (region.is_empty()) {
+    const SolidBounds sb = solid_bounds(solid);
+    if (!sb.bounded)
+      throw Error(ErrorCode::InvalidArgument,
+                  "tessellate: the solid is unbounded (it reaches " + num(1e6) +
+                      " in some direction); give bounds to mesh a part of it");
+    if (sb.box.is_empty()) {
+      if (stats_out) *stats_out = st;
+      return {};
+    }
+    const double L = sb.box.size()[sb.box.longest_axis()];
+    if (h == 0.0) h = (L > 0 ? L : 1.0) / (resolution - 2);
+    region = sb.box.padded(h);
+  } else {
+    if (!region.is_finite())
+      throw Error(ErrorCode::InvalidArgument, "tessellate: bounds must be finite");
+    const vec3 sz = region.size();
+    if (!(sz.x > 0 && sz.y > 0 && sz.z > 0))
+      throw Error(ErrorCode::InvalidArgument, "tessellate: bounds must have a positive size");
+    if (h == 0.0) h = sz[region.longest_axis()] / resolution;
+  }
+  st.time_bounds = seconds_since(t_start);
+  Lattice lat;
+  lat.h = vec3(h);
+  lat.origin = region.min - vec3(0.5 * h);
+  std::array<std::int64_t, 3> cells{};
+  for (int k = 0; k < 3; ++k) {
+    const double n = std::ceil(region.size()[k] / h) + 1.0;
+    if (!(n <= static_cast<double>(detail::kMaxLattice - 2)))
+      throw Error(ErrorCode::InvalidArgument,
+                  "tessellate: the lattice would have " + num(n) + " cells along axis " +
+                      std::to_string(k) + " (at most " + std::to_string(detail::kMaxLattice - 2) +
+                      "); use a larger cell");
+    cells[static_cast<std::size_t>(k)] = static_cast<std::int64_t>(n);
+  }
+  const double total_cells = double(cells[0]) * double(cells[1]) * double(cells[2]);
+  if (total_cells > static_cast<double>(s.max_cells))
+    throw Error(ErrorCode::InvalidArgument,
+                "tessellate: " + num(total_cells) + " lattice cells exceed max_cells=" +
+                    std::to_string(s.max_cells));
+  st.nx = static_cast<int>(cells[0]);
+  st.ny = static_cast<int>(cells[1]);
+  st.nz = static_cast<int>(cells[2]);
+  st.cell = h;
+  st.bounds = region;
+
+  const Tape tape = compile(max(solid.field(), bounds_field(region)));
+  st.tape_length = tape.size();
+
+  tbb::task_arena arena(s.threads > 0 ? s.threads : tbb::task_arena::automatic);
+  Mesh mesh;
+  arena.execute([&] {
+    // 1. Octree culling.
+    progress.phase("octree", 0.05, 0.15);
+    const auto t_oct = Clock::now();
+    std::array<std::int64_t, 3> bricks{};
+    std::int64_t top = 1;
+    for (int k = 0; k < 3; ++k) {
+      bricks[static_cast<std::size_t>(k)] = (cells[static_cast<std::size_t>(k)] + kBrick - 1) / kBrick;
+      while (top < bricks[static_cast<std::size_t>(k)]) top *= 2;
+    }
+    tbb::enumerable_thread_specific<IntervalEvaluator> ievs([&] { return IntervalEvaluator(tape); });
+    tbb::concurrent_vector<Leaf> leaves;
+    Octree oct{lat, cells, bricks, ievs, leaves, {}, {}, progress.token()};
+    oct.visit({0, 0, 0}, top, tape);
+    progress.check();
+    std::vector<Leaf> order(leaves.begin(), leaves.end());
+    std::sort(order.begin(), order.end(), [](const Leaf& a, const Leaf& b) { return a.order < b.order; });
+    st.nodes_visited = oct.visited;
+    st.nodes_culled = oct.culled;
+    st.bricks = order.size();
+    double tape_sum = 0;
+    for (const auto& l : order) tape_sum += static_cast<double>(l.tape.size());
+    st.mean_leaf_tape_length = order.empty() ? 0.0 : tape_sum / static_cast<double>(order.size());
+    st.time_octree = seconds_since(t_oct);
+
+    // 2. Marching cubes on the leaf bricks.
+    progress.phase("marching cubes", 0.15, 0.9);
+    const auto t_cells = Clock::now();
+    std::vector<BlockMesh> blocks(order.size());
+    tbb::enumerable_thread_specific<Worker> workers;
+    std::atomic<std::size_t> corner_evals{0};
+    const std::size_t chunk = std::max<std::size_t>(64, order.size() / 50 + 1);
+    for (std::size_t begin = 0; begin < order.size(); begin += chunk) {
+      const std::size_t end = std::min(order.size(), begin + chunk);
+      tbb::parallel_for(tbb::blocked_range<std::size_t>(begin, end, 1), [&](const auto& r) {
+        Worker& w = workers.local();
+        for (std::size_t li = r.begin(); li < r.end(); ++li) {
+          if (progress.cancelled()) return;
+          const Leaf& leaf = order[li];
+          if (!w.point) {
+            w.point = std::make_unique<PointEvaluator>(leaf.tape);
+            w.gradient = std::make_unique<GradientEvaluator>(leaf.tape);
+          } else {
+            w.point->set_tape(leaf.tape);
+            w.gradient->set_tape(leaf.tape);
+          }
+          std::array<std::int64_t, 3> base{};
+          int dims[3];
+          for (int k = 0; k < 3; ++k) {
+            base[static_cast<std::size_t>(k)] = leaf.brick[static_cast<std::size_t>(k)] * kBrick;
+            dims[k] = static_cast<int>(std::min<std::int64_t>(kBrick, cells[static_cast<std::size_t>(k)] -
+                                                                          base[static_cast<std::size_t>(k)])) + 1;
+          }
+          const std::size_t nc = static_cast<std::size_t>(dims[0]) * dims[1] * dims[2];
+          w.xs.resize(nc);
+          w.ys.resize(nc);
+          w.zs.resize(nc);
+          w.values.resize(nc);
+          std::size_t q = 0;
+          for (int k = 0; k < dims[2]; ++k)
+            for (int j = 0; j < dims[1]; ++j)
+              for (int i = 0; i < dims[0]; ++i, ++q) {
+                w.xs[q] = lat.coord(0, base[0] + i);
+                w.ys[q] = lat.coord(1, base[1] + j);
+                w.zs[q] = lat.coord(2, base[2] + k);
+              }
+          w.point->eval(w.xs.data(), w.ys.data(), w.zs.data(), w.values.data(), nc);
+          corner_evals.fetch_add(nc, std::memory_order_relaxed);
+          BlockMesh& bm = blocks[li];
+          detail::mesh_block(lat, base, dims[0], dims[1], dims[2], w.values.data(), w.scratch, bm);
+          if (s.polish) polish(bm, *w.point, w);
+          finish_positions(bm);
+          if (s.normals) {
+            bm.normals.resize(bm.positions.size());
+            w.gradient->eval(bm.positions, {}, bm.normals);
+            for (auto& nrm : bm.normals) {
+              const double len = glm::length(nrm);
+              nrm = len > 0.0 ? nrm / len : vec3(0.0);
+            }
+          }
+          bm.verts.shrink_to_fit();
+        }
+      });
+      progress.update(static_cast<double>(end) / static_cast<double>(order.size()));
+    }
+    progress.check();
+    st.corner_evaluations = corner_evals;
+    for (const auto& b : blocks) st.surface_cells += b.surface_cells;
+    st.time_cells = seconds_since(t_cells);
+
+    // 3. Merge: sort every (key, sequence) pair; equal keys are the same
+    // vertex seen from neighbouring bricks. Vertex order = key order, so the
+    // result does not depend on the number of threads.
+    progress.phase("merge", 0.9, 1.0);
+    const auto t_merge = Clock::now();
+    mesh = detail::merge_blocks(blocks, s.normals);
+    // Clipped: some vertex lies on a plane of the bounds.
+    const double eps = 1e-7 * h;
+    for (const vec3& p : mesh.positions) {
+      for (int k = 0; k < 3 && !st.clipped; ++k)
+        st.clipped = std::fabs(p[k] - region.min[k]) <= eps || std::fabs(p[k] - region.max[k]) <= eps;
+      if (st.clipped) break;
+    }
+    st.time_merge = seconds_since(t_merge);
+  });
+  progress.finish();
+  st.time_total = seconds_since(t_start);
+  if (stats_out) *stats_out = st;
+  return mesh;
+}
+
+}  // namespace geom

@@ -1,0 +1,277 @@
+#include <geom/tessellate/tessellate.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include <geom/implicit/implicit.hpp>
+#include <geom/mesh/check.hpp>
+#include <geom/mesh/mesh_ops.hpp>
+
+#include "support/test_support.hpp"
+
+using namespace geom;
+
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+
+// The issue's part (b): box [−1,1]³ minus sphere r = 1.3, union cylinder
+// r = 0.4 along z with |z| <= 1.5.
+Solid part_b() { return (box(vec3(2.0)) - sphere(1.3)) | cylinder(0.4, 3.0); }
+
+// Exact volume of part (b): box minus ball (the ball's caps outside the box
+// removed), plus the cylinder outside the remaining solid.
+double part_b_volume() {
+  const double r = 1.3;
+  // Volume of ball ∩ cube [−1,1]³ by the cap formula: the ball minus six caps
+  // of height h = r − 1 (caps do not overlap: r < √2).
+  const double h = r - 1.0;
+  const double cap = kPi * h * h * (3 * r - h) / 3.0;
+  const double ball_in_box = 4.0 / 3.0 * kPi * r * r * r - 6.0 * cap;
+  const double box_minus_ball = 8.0 - ball_in_box;
+  // The cylinder r = 0.4, |z| <= 1.5 lies inside the ball for |z| <= √(1.69 − 0.16)
+  // = 1.2369..., i.e. it is removed there; it adds its full volume (3.0 length)
+  // minus the part already in box-minus-ball (none: within r < 0.4 of the axis
+  // the box points with |z| <= 1 are inside the ball since 0.16 + 1 < 1.69).
+  const double cyl = kPi * 0.16 * 3.0;
+  return box_minus_ball + cyl;
+}
+
+void check_solid_mesh(const Mesh& m, double volume, double rel_tol, std::size_t components,
+                      int genus, bool self_intersections = true) {
+  CheckOptions opt;
+  opt.self_intersections = self_intersections;
+  const MeshReport r = check_mesh(m, opt);
+  INFO(r.summary());
+  CHECK(r.closed);
+  CHECK(r.edge_manifold);
+  CHECK(r.vertex_manifold);
+  CHECK(r.oriented);
+  CHECK(r.outward);
+  CHECK_FALSE(r.has_degenerate);
+  CHECK_FALSE(r.has_duplicates);
+  if (self_intersections) CHECK_FALSE(r.self_intersecting);
+  CHECK(r.components == components);
+  CHECK(r.genus == genus);
+  CHECK(r.volume == Approx(volume).epsilon(rel_tol));
+}
+
+// Every vertex within tol (relative to the cell) of the zero set: the field
+// changes sign within tol·cell along the vertex's lattice axis.
+void check_on_surface(const Mesh& m, const Solid& s, double cell, double tol) {
+  PointEvaluator ev(compile(s.field()));
+  std::size_t bad = 0;
+  for (const vec3& p : m.positions) {
+    bool ok = false;
+    for (int a = 0; a < 3 && !ok; ++a) {
+      vec3 lo = p, hi = p;
+      lo[a] -= tol * cell;
+      hi[a] += tol * cell;
+      const double f0 = ev.eval(lo), f1 = ev.eval(hi), f = ev.eval(p);
+      ok = f == 0.0 || (f0 < 0.0) != (f1 < 0.0) || (f0 < 0.0) != (f < 0.0);
+    }
+    if (!ok) ++bad;
+  }
+  CHECK(bad == 0);
+}
+
+}  // namespace
+
+TEST_CASE("tessellate: sphere is closed, manifold, outward, on the surface", "[tessellate]") {
+  const int res = GENERATE(16, 64, 128);
+  TessellateSettings s;
+  s.resolution = res;
+  TessellateStats st;
+  const Solid ball = sphere(1.0);
+  const Mesh m = tessellate(ball, s, &st);
+  INFO(st.summary());
+  check_solid_mesh(m, 4.0 / 3.0 * kPi, res >= 128 ? 0.005 : 0.05, 1, 0, res <= 64);
+  check_on_surface(m, ball, st.cell, 1e-9);
+  REQUIRE(m.normals.size() == m.positions.size());
+  for (std::size_t i = 0; i < m.positions.size(); i += 17)
+    test::require_near(m.normals[i], glm::normalize(m.positions[i]), 1e-9);
+  CHECK_FALSE(st.clipped);
+}
+
+TEST_CASE("tessellate: the CSG part (b) meets the quality bar", "[tessellate]") {
+  const int res = GENERATE(64, 128);
+  TessellateSettings s;
+  s.resolution = res;
+  TessellateStats st;
+  const Solid part = part_b();
+  const Mesh m = tessellate(part, s, &st);
+  INFO(st.summary());
+  // Box minus ball is the frame of the cube's 12 edges (genus 5: the face
+  // holes of radius √0.69 do not reach the edges); the cylinder passes
+  // through the top and bottom holes without touching it: 2 components.
+  check_solid_mesh(m, part_b_volume(), res >= 128 ? 0.005 : 0.02, 2, 5, res == 64);
+  check_on_surface(m, part, st.cell, 1e-9);
+  CHECK(st.nodes_culled > 0);
+  CHECK(st.mean_leaf_tape_length < st.tape_length);
+}
+
+TEST_CASE("tessellate: identical for 1 and 2 threads", "[tessellate]") {
+  TessellateSettings s;
+  s.resolution = 96;
+  s.threads = 1;
+  const Mesh a = tessellate(part_b(), s);
+  s.threads = 2;
+  const Mesh b = tessellate(part_b(), s);
+  REQUIRE(a.positions.size() == b.positions.size());
+  REQUIRE(a.triangles.size() == b.triangles.size());
+  CHECK(a.positions == b.positions);
+  CHECK(a.triangles == b.triangles);
+  CHECK(a.normals == b.normals);
+}
+
+TEST_CASE("tessellate: a solid crossing the bounds is cut and closed", "[tessellate]") {
+  TessellateSettings s;
+  s.bounds = Box3(vec3(-2, -2, -2), vec3(2, 2, 0.0));
+  s.resolution = 64;
+  TessellateStats st;
+  const Mesh m = tessellate(sphere(1.0), s, &st);
+  CHECK(st.clipped);
+  check_solid_mesh(m, 2.0 / 3.0 * kPi, 0.01, 1, 0);
+  // The cut face lies on z = 0.
+  std::size_t on_plane = 0;
+  for (const vec3& p : m.positions) on_plane += std::fabs(p.z) < 1e-12;
+  CHECK(on_plane > 50);
+}
+
+TEST_CASE("tessellate: grid points exactly on the surface give no degenerate triangles",
+          "[tessellate]") {
+  // Bounds [−1, 1]³ at cell 0.125 puts lattice corners at odd multiples of
+  // 1/16; a box of half size 1.0625 − 1/16·k has faces exactly on them.
+  TessellateSettings s;
+  s.cell = 0.125;
+  s.bounds = Box3(vec3(-1.0), vec3(1.0));
+  const Solid b = box(vec3(2 * 0.6875));  // faces at ±0.6875 = −1.0625 + 3·0.125
+  const Mesh m = tessellate(b, s);
+  // Marching cubes bevels each box edge by at most half a cell square per
+  // unit length (sharp edges are issue 11's feature mode).
+  const double a = 2 * 0.6875, bevel = 12 * a * 0.125 * 0.125 / 2;
+  check_solid_mesh(m, a * a * a, bevel / (a * a * a), 1, 0);
+  // A plane through many grid points, cut by the bounds: z < 0.3125.
+  const Mesh h = tessellate(half_space(vec3(0, 0, 1), 0.6875 - 1.0), s);
+  const double v = 4.0 * 1.3125, edges = 8 * 2.0 + 4 * 1.3125;
+  check_solid_mesh(h, v, edges * 0.125 * 0.125 / 2 / v, 1, 0);
+}
+
+TEST_CASE("tessellate: touching spheres and thin walls stay manifold", "[tessellate]") {
+  TessellateSettings s;
+  s.resolution = 48;
+  const Solid two = sphere(0.5, vec3(-0.5, 0, 0)) | sphere(0.5, vec3(0.5, 0, 0));
+  const MeshReport r = check_mesh(tessellate(two, s));
+  CHECK(r.closed);
+  CHECK(r.edge_manifold);
+  CHECK(r.vertex_manifold);
+  CHECK(r.oriented);
+  CHECK_FALSE(r.self_intersecting);
+  // A wall half a cell thick: resolved or absent, never non-manifold.
+  const double cell = 2.0 / 40;
+  const Solid wall = box(vec3(1.0, 1.0, 0.5 * cell));
+  const MeshReport w = check_mesh(tessellate(wall, s));
+  CHECK(w.closed);
+  CHECK(w.edge_manifold);
+  CHECK(w.vertex_manifold);
+  CHECK(w.oriented);
+  CHECK_FALSE(w.has_degenerate);
+}
+
+TEST_CASE("tessellate: the dense path equals the octree path on the same lattice",
+          "[tessellate]") {
+  TessellateSettings s;
+  s.resolution = 40;
+  s.polish = false;
+  s.normals = false;
+  TessellateStats st;
+  const Solid part = part_b();
+  const Mesh a = tessellate(part, s, &st);
+  // Sample the same (clipped) field at the same lattice corners.
+  const Box3& B = st.bounds;
+  const Expr clip = max(max(max(Expr(B.min.x) - x(), x() - Expr(B.max.x)),
+                            max(Expr(B.min.y) - y(), y() - Expr(B.max.y))),
+                        max(Expr(B.min.z) - z(), z() - Expr(B.max.z)));
+  PointEvaluator ev(compile(max(part.field(), clip)));
+  const int nx = st.nx + 1, ny = st.ny + 1, nz = st.nz + 1;
+  const vec3 origin = B.min - vec3(0.5 * st.cell);
+  std::vector<double> v(static_cast<std::size_t>(nx) * ny * nz);
+  for (int k = 0; k < nz; ++k)
+    for (int j = 0; j < ny; ++j)
+      for (int i = 0; i < nx; ++i)
+        v[static_cast<std::size_t>((k * ny + j) * nx + i)] =
+            ev.eval(origin + st.cell * vec3(i, j, k));
+  const Mesh b = marching_cubes(v, nx, ny, nz, vec3(st.cell), origin, 0.0);
+  REQUIRE(a.triangles.size() == b.triangles.size());
+  REQUIRE(a.positions.size() == b.positions.size());
+  // Same vertices in the same (edge-key) order; the same triangles, listed
+  // in another order since the two paths cut the lattice into other blocks.
+  const auto canonical = [](std::vector<Mesh::Triangle> t) {
+    for (auto& tri : t) std::rotate(tri.begin(), std::min_element(tri.begin(), tri.end()), tri.end());
+    std::sort(t.begin(), t.end());
+    return t;
+  };
+  CHECK(canonical(a.triangles) == canonical(b.triangles));
+  for (std::size_t i = 0; i < a.positions.size(); ++i)
+    REQUIRE(glm::length(a.positions[i] - b.positions[i]) < 1e-12);
+}
+
+TEST_CASE("marching_cubes: closes solids at the grid boundary and rejects bad input",
+          "[tessellate]") {
+  const int n = 20;
+  std::vector<double> v(n * n * n);
+  for (int k = 0; k < n; ++k)
+    for (int j = 0; j < n; ++j)
+      for (int i = 0; i < n; ++i) v[static_cast<std::size_t>((k * n + j) * n + i)] = k - 9.5;  // half-space
+  const Mesh m = marching_cubes(v, n, n, n);
+  const MeshReport r = check_mesh(m);
+  CHECK(r.is_valid_solid());
+  // Slab from z = −0.5 (cap) to z = 9.5, x, y from −0.5 to 19.5, with its
+  // 12 edges bevelled by a right triangle of legs 1/2 (area 1/8) each.
+  const double edges = 4 * 10.0 + 8 * 20.0;
+  CHECK(r.volume == Approx(20.0 * 20.0 * 10.0 - edges / 8.0).epsilon(0.001));
+  CHECK_GEOM_ERROR(marching_cubes(v, n, n, n - 1), InvalidArgument, "expected nx*ny*nz");
+  CHECK_GEOM_ERROR(marching_cubes(v, 1, n * n, n), InvalidArgument, "at least 2");
+  CHECK_GEOM_ERROR(marching_cubes(v, n, n, n, vec3(1, 0, 1)), InvalidArgument, "spacing");
+  v[5] = std::nan("");
+  CHECK_GEOM_ERROR(marching_cubes(v, n, n, n), InvalidArgument, "values[5]");
+}
+
+TEST_CASE("tessellate: bad settings are rejected with clear messages", "[tessellate]") {
+  TessellateSettings s;
+  s.cell = 0.1;
+  s.resolution = 10;
+  CHECK_GEOM_ERROR(tessellate(sphere(1), s), InvalidArgument, "either cell or resolution");
+  s = {};
+  s.cell = -1;
+  CHECK_GEOM_ERROR(tessellate(sphere(1), s), InvalidArgument, "cell must be a positive");
+  s = {};
+  s.resolution = 2;
+  CHECK_GEOM_ERROR(tessellate(sphere(1), s), InvalidArgument, "at least 4");
+  s = {};
+  CHECK_GEOM_ERROR(tessellate(gyroid(1.0, 0.1), s), InvalidArgument, "unbounded");
+  s.cell = 1e-7;
+  CHECK_GEOM_ERROR(tessellate(sphere(1), s), InvalidArgument, "use a larger cell");
+}
+
+TEST_CASE("tessellate: cancellation and progress", "[tessellate]") {
+  TessellateSettings s;
+  s.resolution = 64;
+  int calls = 0;
+  s.progress = [&](const ProgressInfo& i) {
+    ++calls;
+    return i.fraction < 0.2;
+  };
+  CHECK_GEOM_ERROR(tessellate(sphere(1), s), Cancelled, "cancelled");
+  CHECK(calls > 0);
+  s.progress = nullptr;
+  s.cancel.cancel();
+  CHECK_GEOM_ERROR(tessellate(sphere(1), s), Cancelled, "cancelled");
+}
+
+TEST_CASE("tessellate: an empty solid gives an empty mesh", "[tessellate]") {
+  const Solid nothing = sphere(1.0) & sphere(1.0, vec3(5, 0, 0));
+  const Mesh m = tessellate(nothing);
+  CHECK(m.empty());
+}
