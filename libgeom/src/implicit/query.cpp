@@ -46,6 +46,19 @@ void negative_hull(IntervalEvaluator& ev, const Tape& tape, const Box3& cell, in
   for (const Box3& c : split8(cell)) negative_hull(ev, sub, c, depth - 1, hull);
 }
 
+// True unless intervals prove the field >= 0 on every cell of `cell` (to
+// `depth` levels); stops at the first cell that may be negative.
+bool may_be_negative(IntervalEvaluator& ev, const Tape& tape, const Box3& cell, int depth) {
+  ev.set_tape(tape);
+  const Interval v = ev.eval(cell);
+  if (v.lo >= 0.0) return false;
+  if (v.hi < 0.0 || depth == 0) return true;
+  const Tape sub = ev.simplify();
+  for (const Box3& c : split8(cell))
+    if (may_be_negative(ev, sub, c, depth - 1)) return true;
+  return false;
+}
+
 }  // namespace
 
 SolidBounds solid_bounds(const Solid& solid, double limit, int depth) {
@@ -73,6 +86,27 @@ SolidBounds solid_bounds(const Solid& solid, double limit, int depth) {
     const double shrink = 1.0 - hull.diagonal() / search.diagonal();
     search = hull;
     if (same || shrink < 1e-4) break;
+  }
+  // The uniform rounds resolve a side only to (extent / 2^depth): when
+  // another side reaches the limit, the finite sides stay that coarse. Bisect
+  // each such side on slabs proved non-negative.
+  const bool reaches_limit = glm::any(glm::lessThanEqual(search.min, vec3(-limit))) ||
+                             glm::any(glm::greaterThanEqual(search.max, vec3(limit)));
+  for (int k = 0; k < 3 && reaches_limit; ++k) {
+    for (int side = 0; side < 2; ++side) {
+      const double bound = side ? search.max[k] : search.min[k];
+      if (std::fabs(bound) >= limit) continue;
+      // empty_at: the slab from t to this side is proved free of the solid.
+      double full = side ? search.min[k] : search.max[k], empty = bound;
+      for (int it = 0; it < 80 && std::fabs(empty - full) > 1e-9 * (1.0 + std::fabs(empty)); ++it) {
+        const double mid = 0.5 * (full + empty);
+        Box3 slab = search;
+        (side ? slab.min[k] : slab.max[k]) = mid;
+        if (may_be_negative(ev, tape, slab, std::min(depth, 3))) full = mid;
+        else empty = mid;
+      }
+      (side ? search.max[k] : search.min[k]) = empty;
+    }
   }
   out.box = search;
   for (int k = 0; k < 3; ++k) {
@@ -255,6 +289,7 @@ SolidMassProperties mass_properties(const Solid& solid, const MassSettings& sett
       throw Error(ErrorCode::InvalidArgument,
                   "mass_properties: the solid is unbounded; intersect it with a bounded solid "
                   "or give bounds");
+    if (sb.box.is_empty()) return {};  // an empty solid: all moments zero
     bounds = sb.box;
   }
   if (!bounds.is_finite())

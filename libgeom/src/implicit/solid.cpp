@@ -296,7 +296,10 @@ Solid ellipsoid_distance(const vec3& r) {
   require_positive("ellipsoid_distance", "radii", r);
   const Expr k0 = length(x() / Expr(r.x), y() / Expr(r.y), z() / Expr(r.z));
   const Expr k1 = length(x() / Expr(r.x * r.x), y() / Expr(r.y * r.y), z() / Expr(r.z * r.z));
-  return Solid(k0 * (k0 - Expr(1.0)) / k1, centered_box(r));
+  // k1 = 0 only at the center, where the quotient is 0/0: the center is
+  // inside, so take the limit's bound -min(r) there.
+  const double rmin = std::min({r.x, r.y, r.z});
+  return Solid(select(k1 - Expr(1e-300), Expr(-rmin), k0 * (k0 - Expr(1.0)) / k1), centered_box(r));
 }
 
 namespace {
