@@ -236,3 +236,21 @@ def test_errors():
         c.intersect_line([0, 0], [1, 0, 0])
     with pytest.raises(ValueError, match=r"find_span: u=7 outside the domain \[0, 1\]"):
         lg.find_span(1, [0, 0, 1, 1], 7.0)
+
+
+def test_sample_figure(tmp_path):
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[2] / "samples" / "curves" / "curve_figure.py"
+    spec = importlib.util.spec_from_file_location("curve_figure", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    out = tmp_path / "curves.svg"
+    b, left, right, c = mod.main(str(out))
+    text = out.read_text()
+    assert text.startswith("<svg") and text.rstrip().endswith("</svg>")
+    assert text.count("<path") >= 8
+    np.testing.assert_allclose(left.control_points[-1], b.evaluate(0.4), atol=1e-15)
+    np.testing.assert_allclose(right.control_points[0], b.evaluate(0.4), atol=1e-15)
+    assert c.control_points.shape == (9, 3)
