@@ -615,6 +615,7 @@ Image render(const Mesh& mesh, const Camera& camera, const RenderSettings& setti
 
 Image render(const Mesh& mesh, const RenderSettings& settings, View view, Projection projection) {
   settings.validate();
+  mesh.validate();
   Box3 b = detail::bounds_of(mesh);
   if (b.is_empty()) b = Box3(vec3(-1.0), vec3(1.0));
   const Camera cam = Camera::framing(b, view, projection,

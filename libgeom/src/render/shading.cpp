@@ -70,6 +70,9 @@ void RenderSettings::validate() const {
   if (!(shadow_strength >= 0.0 && shadow_strength <= 1.0))
     throw Error(ErrorCode::InvalidArgument, "RenderSettings: shadow_strength must be in [0, 1] (got " +
                                                 std::to_string(shadow_strength) + ")");
+  if (!(hit_tolerance > 0.0 && hit_tolerance < 0.1))
+    throw Error(ErrorCode::InvalidArgument, "RenderSettings: hit_tolerance must be in (0, 0.1) (got " +
+                                                std::to_string(hit_tolerance) + ")");
   if (threads < 0 || threads > 1024)
     throw Error(ErrorCode::InvalidArgument,
                 "RenderSettings: threads must be in [0, 1024] (got " + std::to_string(threads) + ")");

@@ -71,7 +71,7 @@ inline geom::Mesh grid_quad(double x0, double x1, double y0, double y1, double z
 
 /// Hit function factory of the sphere |p - c| = r.
 inline geom::HitFunctionFactory sphere_hits(geom::vec3 c, double r) {
-  return [c, r] {
+  return [c, r](const geom::Box3&) {
     return geom::HitFunction([c, r](const geom::Ray& ray, double t0, double t1, geom::SurfaceHit& h) {
       const geom::vec3 o = ray.origin - c;
       const double b = glm::dot(o, ray.direction);
@@ -92,12 +92,12 @@ inline geom::HitFunctionFactory sphere_hits(geom::vec3 c, double r) {
 
 /// Union of several spheres as a hit function.
 inline geom::HitFunctionFactory spheres_hits(std::vector<std::pair<geom::vec3, double>> spheres) {
-  return [spheres] {
+  return [spheres](const geom::Box3&) {
     return geom::HitFunction([spheres](const geom::Ray& ray, double t0, double t1, geom::SurfaceHit& h) {
       bool any = false;
       for (const auto& [c, r] : spheres) {
         geom::SurfaceHit one;
-        if (sphere_hits(c, r)()(ray, t0, t1, one) && (!any || one.t < h.t)) {
+        if (sphere_hits(c, r)(geom::Box3())(ray, t0, t1, one) && (!any || one.t < h.t)) {
           h = one;
           any = true;
         }

@@ -98,6 +98,10 @@ struct RenderSettings {
   double shadow_strength = 0.35;  ///< fraction of the light removed in a shadow
   /// Ray casting: test every light with a shadow ray (hard shadows).
   bool shadows = true;
+  /// Ray casting: supersample only the pixels that differ from a neighbour.
+  bool adaptive = true;
+  /// Ray casting: accuracy of a hit, relative to the bounds' diagonal.
+  double hit_tolerance = 1e-6;
   /// Worker threads (0: all cores). The picture does not depend on it.
   int threads = 0;
   ProgressFn progress;
@@ -131,16 +135,24 @@ struct SurfaceHit {
 };
 /// First hit of `ray` with t in [t_min, t_max]; false if none.
 using HitFunction = std::function<bool(const Ray& ray, double t_min, double t_max, SurfaceHit& hit)>;
-/// Makes one HitFunction per worker thread (so that each can own its
-/// evaluator state); the functions it makes must answer identically.
-using HitFunctionFactory = std::function<HitFunction()>;
+/// Makes a HitFunction that answers correctly for every ray segment inside
+/// `region`. The ray caster asks for one per image tile with the region the
+/// tile's primary rays can reach (so that a factory may specialise, e.g.
+/// shorten a CSG tape to the primitives there) and one per thread for shadow
+/// rays with the whole bounds. A factory may ignore `region`; the functions
+/// it makes are used by one thread each and must answer identically.
+using HitFunctionFactory = std::function<HitFunction(const Box3& region)>;
 
 /// Ray casts the object answered by the hit functions made by `make_hit`,
-/// which lies inside `bounds` (primary rays are clipped to it): one ray per
-/// sample, the same shading as render(Mesh), shadow rays towards every
-/// light when settings.shadows, and the ground shadow by a shadow ray from
-/// the ground plane. Parallel over image tiles, deterministic.
-/// Cost: width * height * k² primary rays plus one shadow ray per light and hit.
+/// which lies inside `bounds` (rays are clipped to it), with the same camera,
+/// shading and reconstruction as render(Mesh): shadow rays towards every
+/// light when settings.shadows, the ground shadow by a shadow ray from the
+/// ground plane. With settings.adaptive, one ray per pixel centre is cast
+/// first and only pixels that differ from a neighbour (silhouettes, shadow
+/// and highlight boundaries, creases) get all k² rays; the others are shaded
+/// once, as the rasterizer does. Parallel over image tiles, deterministic.
+/// Cost: up to width * height * k² primary rays, plus one shadow ray per
+/// light and hit.
 /// @throws Error(InvalidArgument) for invalid settings or bounds.
 [[nodiscard]] Image render_hits(const HitFunctionFactory& make_hit, const Box3& bounds,
                                 const Camera& camera, const RenderSettings& settings = {});
