@@ -4,8 +4,8 @@
 #include <string>
 #include <utility>
 
-#include <geom/mesh/io.hpp>
 #include <geom/mesh/mesh.hpp>
+#include <geom/subdiv/cage_io.hpp>
 #include <geom/subdiv/subdivision_surface.hpp>
 
 #include "py_common.hpp"
@@ -257,7 +257,7 @@ void bind_subdiv(py::module_& m) {
           "from_file",
           [](const std::string& path, const std::string& scheme, const std::string& boundary, py::object creases,
              py::object corners) {
-            SubdivCage c = SubdivCage::from_polygons(geom::load_polygons(path));
+            SubdivCage c = geom::load_cage(path);
             add_tags(c, creases, corners, py::none());
             return SubdivisionSurface(std::move(c),
                                       make_options(scheme, boundary, "corners_plus1", "uniform", "catmark", 6));
@@ -265,7 +265,8 @@ void bind_subdiv(py::module_& m) {
           py::arg("path"), py::arg("scheme") = "catmark", py::arg("boundary") = "edge_and_corner",
           py::arg("creases") = py::none(), py::arg("corners") = py::none(),
           "The cage of a polygon file (OBJ, OFF, PLY), faces kept as they are; vertices at equal positions are "
-          "welded and uvs become face-varying.")
+          "welded and uvs become face-varying. OBJ may carry OpenSubdiv tags (t crease/corner/hole); creases and "
+          "corners given here are added to those.")
       .def_property_readonly("vertices",
                              [](const SubdivisionSurface& s) { return pygeom::from_points(std::vector<vec3>(s.cage().positions)); })
       .def_property_readonly("face_sizes", [](const SubdivisionSurface& s) { return index_array(s.cage().face_sizes); })
