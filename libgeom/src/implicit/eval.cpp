@@ -7,6 +7,7 @@
 #include <geom/core/error.hpp>
 #include <geom/implicit/tape.hpp>
 
+#include "fast_math_impl.hpp"
 #include "ops_impl.hpp"
 #include "tape_impl.hpp"
 
@@ -14,7 +15,7 @@
 // -march=native for the rest of the library. Sanitizer builds keep one version.
 #if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && \
     !defined(__SANITIZE_ADDRESS__) && !defined(LIBGEOM_NO_CLONES)
-#define LIBGEOM_CLONES __attribute__((target_clones("default", "avx2", "arch=x86-64-v4")))
+#define LIBGEOM_CLONES __attribute__((target_clones("default", "arch=haswell", "arch=x86-64-v4")))
 #else
 #define LIBGEOM_CLONES
 #endif
@@ -63,10 +64,22 @@ void run_block(const TapeInstruction* code, std::size_t ncode, double* slots, st
         for (std::size_t i = 0; i < n; ++i) o[i] = detail::op_log(a[i]);
         break;
       case TapeOp::Sin:
-        for (std::size_t i = 0; i < n; ++i) o[i] = std::sin(a[i]);
+        if (o == a) {  // in place: the kernel wants distinct buffers
+          double tmp[B];
+          detail::trig_array<false>(a, tmp, n);
+          std::copy(tmp, tmp + n, o);
+        } else {
+          detail::trig_array<false>(a, o, n);
+        }
         break;
       case TapeOp::Cos:
-        for (std::size_t i = 0; i < n; ++i) o[i] = std::cos(a[i]);
+        if (o == a) {
+          double tmp[B];
+          detail::trig_array<true>(a, tmp, n);
+          std::copy(tmp, tmp + n, o);
+        } else {
+          detail::trig_array<true>(a, o, n);
+        }
         break;
       case TapeOp::PowInt:
         if (imm == 3.0) {

@@ -1,6 +1,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
+#include <limits>
 
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_sort.h>
@@ -80,10 +81,40 @@ void mesh_block(const Lattice& lat, const std::array<std::int64_t, 3>& base, int
             vid[m] = static_cast<std::uint32_t>(id);
           }
           // Triangulate the loop (its order gives the outward normal).
+          const std::uint8_t apex = loops.apex[l];
           if (len == 3) {
             out.tris.push_back({vid[0], vid[1], vid[2]});
-          } else if (len == 4) {
-            // Split a quad along its shorter diagonal.
+          } else if (apex == kCenterApex) {
+            // Fan around a new vertex inside the cell, on the segment from
+            // the mean of the loop's inside edge ends to the mean of its
+            // outside ends; it starts at the loop centroid's projection.
+            vec3 ci(0.0), co(0.0), centroid(0.0);
+            for (int m = 0; m < len; ++m) {
+              const EdgeVertex& ev = out.verts[vid[m]];
+              const bool a_in = ev.va < 0.0;
+              ci += a_in ? ev.a : ev.b;
+              co += a_in ? ev.b : ev.a;
+              centroid += ev.a + ev.t * (ev.b - ev.a);
+            }
+            ci /= double(len);
+            co /= double(len);
+            centroid /= double(len);
+            const vec3 d = co - ci;
+            const double dd = glm::dot(d, d);
+            EdgeVertex cv;
+            const std::int64_t gi = base[0] + i, gj = base[1] + j, gk = base[2] + k;
+            cv.key = edge_key(static_cast<std::uint64_t>(gi), static_cast<std::uint64_t>(gj),
+                              static_cast<std::uint64_t>(gk), kCenterAxis) |
+                     (static_cast<std::uint64_t>(l) << 62);
+            cv.a = ci;
+            cv.b = co;
+            cv.va = cv.vb = std::numeric_limits<double>::quiet_NaN();
+            cv.t = dd > 0.0 ? std::clamp(glm::dot(centroid - ci, d) / dd, 0.0, 1.0) : 0.5;
+            const auto c = static_cast<std::uint32_t>(out.verts.size());
+            out.verts.push_back(cv);
+            for (int m = 0; m < len; ++m) out.tris.push_back({c, vid[m], vid[(m + 1) % len]});
+          } else if (len == 4 && loops.apex_ok[l] == 0xF) {
+            // Both diagonals are valid: split along the shorter one.
             const auto P = [&](int m) {
               const EdgeVertex& ev = out.verts[vid[m]];
               return ev.a + ev.t * (ev.b - ev.a);
@@ -97,7 +128,8 @@ void mesh_block(const Lattice& lat, const std::array<std::int64_t, 3>& base, int
               out.tris.push_back({vid[1], vid[3], vid[0]});
             }
           } else {
-            for (int m = 1; m + 1 < len; ++m) out.tris.push_back({vid[0], vid[m], vid[m + 1]});
+            for (int m = 1; m + 1 < len; ++m)
+              out.tris.push_back({vid[apex], vid[(apex + m) % len], vid[(apex + m + 1) % len]});
           }
           pos += len;
         }

@@ -37,12 +37,18 @@ struct Lattice {
   }
 };
 
-/// One vertex on a lattice edge before polishing.
+/// Axis code of the keys of vertices inside a cell (loop fan centres); the
+/// loop's number within the cell goes in the top two bits.
+constexpr unsigned kCenterAxis = 3;
+
+/// One vertex before polishing: on a lattice edge, or (centre vertices) on a
+/// segment inside a cell from the loop's inside corners to its outside ones.
 struct EdgeVertex {
   std::uint64_t key;
-  vec3 a, b;       // ends of the edge
-  double va, vb;   // field values at the ends (signs differ)
+  vec3 a, b;       // ends of the edge (segment)
+  double va, vb;   // field values at the ends (signs differ); NaN for centres
   double t;        // parameter of the vertex on [a, b]
+  [[nodiscard]] bool is_center() const { return (key & 3u) == kCenterAxis; }
 };
 
 /// Output of one block: vertices keyed by lattice edge, triangles over them.

@@ -24,10 +24,22 @@
 
 namespace geom::detail {
 
+/// Apex value meaning "triangulate the loop as a fan around a new vertex
+/// inside the cell".
+constexpr std::uint8_t kCenterApex = 255;
+
 struct CellLoops {
   std::uint8_t num_loops = 0;
   std::uint8_t length[4] = {0, 0, 0, 0};
   std::uint8_t edges[12] = {};  // loop 0's edges, then loop 1's, ...
+  /// Per loop: a vertex (position in the loop) from which a fan creates no
+  /// diagonal between two vertices on one cell face, or kCenterApex when no
+  /// such vertex exists. Such a diagonal could also be created by the cell
+  /// across that face, giving an edge with four triangles.
+  std::uint8_t apex[4] = {0, 0, 0, 0};
+  /// Bit mask over loop positions usable as apex (quads choose at run time
+  /// between valid diagonals).
+  std::uint16_t apex_ok[4] = {0, 0, 0, 0};
 };
 
 /// Corner index of the two ends of edge e.
@@ -51,6 +63,9 @@ constexpr std::array<std::array<std::uint8_t, 4>, 6> kFaceCorners = {{
 /// `connected` says that the inside corners of ambiguous face f are joined
 /// through the face (ignored for faces that are not ambiguous).
 const CellLoops& cell_loops(unsigned config, unsigned connected);
+
+/// Bit f set when edge e lies on face f.
+unsigned edge_faces(int e);
 
 /// Faces of a configuration whose four corners alternate in sign (bit f).
 unsigned ambiguous_faces(unsigned config);

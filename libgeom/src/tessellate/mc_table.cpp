@@ -65,6 +65,25 @@ CellLoops build(unsigned config, unsigned connected) {
       ++len;
       e = next[static_cast<std::size_t>(e)];
     } while (e != start);
+    // Valid fan apexes: no diagonal between vertices on a common face.
+    const int first = pos - len;
+    std::uint16_t ok = 0;
+    for (int a = 0; a < len; ++a) {
+      bool good = true;
+      for (int j = 0; j < len && good; ++j) {
+        if (j == a || j == (a + 1) % len || (j + 1) % len == a) continue;
+        good = (edge_faces(out.edges[first + a]) & edge_faces(out.edges[first + j])) == 0;
+      }
+      if (good) ok = static_cast<std::uint16_t>(ok | (1u << a));
+    }
+    std::uint8_t apex = kCenterApex;
+    for (int a = 0; a < len; ++a)
+      if ((ok >> a) & 1u) {
+        apex = static_cast<std::uint8_t>(a);
+        break;
+      }
+    out.apex[out.num_loops] = apex;
+    out.apex_ok[out.num_loops] = ok;
     out.length[out.num_loops++] = static_cast<std::uint8_t>(len);
   }
   return out;
@@ -99,6 +118,17 @@ const Table& table() {
 }
 
 }  // namespace
+
+unsigned edge_faces(int e) {
+  const auto& ec = kEdgeCorners[static_cast<std::size_t>(e)];
+  unsigned faces = 0;
+  for (int f = 0; f < 6; ++f) {
+    const auto& q = kFaceCorners[static_cast<std::size_t>(f)];
+    const auto has = [&](int c) { return q[0] == c || q[1] == c || q[2] == c || q[3] == c; };
+    if (has(ec[0]) && has(ec[1])) faces |= 1u << f;
+  }
+  return faces;
+}
 
 const CellLoops& cell_loops(unsigned config, unsigned connected) {
   const Table& t = table();

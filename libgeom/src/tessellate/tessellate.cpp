@@ -117,13 +117,35 @@ struct Worker {
 // round evaluates all unconverged vertices in one batch.
 void polish(BlockMesh& m, PointEvaluator& ev, Worker& w) {
   const std::size_t n = m.verts.size();
+  // Centre vertices: evaluate their segment's ends; without a sign change
+  // they keep their starting point (the loop centroid's projection).
+  w.active.clear();
+  for (std::size_t i = 0; i < n; ++i)
+    if (m.verts[i].is_center()) w.active.push_back(static_cast<std::uint32_t>(i));
+  if (!w.active.empty()) {
+    w.pts.resize(2 * w.active.size());
+    w.pv.resize(w.pts.size());
+    for (std::size_t q = 0; q < w.active.size(); ++q) {
+      w.pts[2 * q] = m.verts[w.active[q]].a;
+      w.pts[2 * q + 1] = m.verts[w.active[q]].b;
+    }
+    ev.eval(w.pts, w.pv);
+    for (std::size_t q = 0; q < w.active.size(); ++q) {
+      detail::EdgeVertex& v = m.verts[w.active[q]];
+      if ((w.pv[2 * q] < 0.0) != (w.pv[2 * q + 1] < 0.0)) {
+        v.va = w.pv[2 * q];
+        v.vb = w.pv[2 * q + 1];
+        v.t = detail::crossing_parameter(v.va, v.vb);
+      }
+    }
+  }
   std::vector<double> lo(n, 0.0), hi(n, 1.0), flo(n), fhi(n);
   std::vector<int> side(n, 0);
-  w.active.resize(n);
+  w.active.clear();
   for (std::size_t i = 0; i < n; ++i) {
     flo[i] = m.verts[i].va;
     fhi[i] = m.verts[i].vb;
-    w.active[i] = static_cast<std::uint32_t>(i);
+    if (!std::isnan(flo[i])) w.active.push_back(static_cast<std::uint32_t>(i));
   }
   constexpr double kTol = 1e-10;
   for (int iter = 0; iter < 48 && !w.active.empty(); ++iter) {

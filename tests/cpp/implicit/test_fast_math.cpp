@@ -1,0 +1,47 @@
+// The vectorized sin/cos of the point evaluator stay within 2 ulps of libm.
+#include <cmath>
+#include <limits>
+#include <vector>
+
+#include <geom/implicit/implicit.hpp>
+
+#include "support/test_support.hpp"
+
+using namespace geom;
+
+namespace {
+double ulps(double a, double b) {
+  if (a == b) return 0.0;
+  const double scale = std::max(std::fabs(b), std::numeric_limits<double>::min());
+  return std::fabs(a - b) / (scale * std::numeric_limits<double>::epsilon());
+}
+}  // namespace
+
+TEST_CASE("PointEvaluator: sin and cos match libm to 2 ulps", "[implicit]") {
+  PointEvaluator s(compile(sin(x())));
+  PointEvaluator c(compile(cos(x())));
+  std::vector<double> xs;
+  for (double scale : {1e-300, 1e-8, 1.0, 10.0, 1e3, 1e5, 1e6, 1e7, 1e12}) {
+    for (int i = 0; i < 4000; ++i) xs.push_back(test::uniform(-scale, scale));
+  }
+  for (double v : {0.0, -0.0, 1.5707963267948966, 3.141592653589793, 1e6 + 0.5, 1048576.0})
+    xs.push_back(v);
+  std::vector<double> zeros(xs.size(), 0.0), os(xs.size()), oc(xs.size());
+  s.eval(xs.data(), zeros.data(), zeros.data(), os.data(), xs.size());
+  c.eval(xs.data(), zeros.data(), zeros.data(), oc.data(), xs.size());
+  double worst = 0.0;
+  for (std::size_t i = 0; i < xs.size(); ++i) {
+    // Near a zero of the function relative ulps blow up: measure in units of
+    // the argument's magnitude there (absolute error ~ ulp(1)).
+    const double rs = std::sin(xs[i]), rc = std::cos(xs[i]);
+    const double es = std::fabs(rs) > 1e-3 ? ulps(os[i], rs) : std::fabs(os[i] - rs) / 2.2e-16;
+    const double ec = std::fabs(rc) > 1e-3 ? ulps(oc[i], rc) : std::fabs(oc[i] - rc) / 2.2e-16;
+    worst = std::max({worst, es, ec});
+    INFO("x = " << xs[i] << " sin " << os[i] << " vs " << rs << ", cos " << oc[i] << " vs " << rc);
+    REQUIRE(es <= 2.0);
+    REQUIRE(ec <= 2.0);
+  }
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  CHECK(std::isnan(s.eval(vec3(nan, 0, 0))));
+  CHECK(std::isnan(c.eval(vec3(std::numeric_limits<double>::infinity(), 0, 0))));
+}

@@ -1,0 +1,160 @@
+"""libgeom.mesh and libgeom.marching_cubes: watertight meshes, checked with
+libgeom's own check and independently with trimesh."""
+
+import math
+
+import numpy as np
+import pytest
+import trimesh
+
+import libgeom as lg
+
+
+def part_b():
+    return (lg.box([2, 2, 2]) - lg.sphere(1.3)) | lg.cylinder(0.4, 3)
+
+
+def part_b_volume():
+    r, h = 1.3, 0.3
+    cap = math.pi * h * h * (3 * r - h) / 3
+    return 8 - (4 / 3 * math.pi * r**3 - 6 * cap) + math.pi * 0.16 * 3
+
+
+def gyroid_ball():
+    return lg.gyroid(2.0, 0.3) & lg.sphere(3.0)
+
+
+def spheres50():
+    rng = np.random.default_rng(50)
+    c = rng.uniform(-1, 1, (50, 3))
+    r = rng.uniform(0.1, 0.4, 50)
+    return lg.union(*[lg.sphere(float(ri), center=ci) for ci, ri in zip(c, r)])
+
+
+def inside_by_parity(point, tri):
+    """Point-in-solid by counting crossings of the +x ray with triangles (n, 3, 3)."""
+    d = np.array([1.0, 0.37, 0.11])  # generic direction: no ray along mesh edges
+    e1, e2 = tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]
+    p = np.cross(d, e2)
+    det = np.einsum("ij,ij->i", e1, p)
+    ok = np.abs(det) > 1e-300
+    inv = np.where(ok, 1 / np.where(ok, det, 1), 0)
+    s = point - tri[:, 0]
+    u = np.einsum("ij,ij->i", s, p) * inv
+    q = np.cross(s, e1)
+    v = (q @ d) * inv
+    t = np.einsum("ij,ij->i", e2, q) * inv
+    hit = ok & (u >= 0) & (v >= 0) & (u + v <= 1) & (t > 0)
+    return int(hit.sum()) % 2 == 1
+
+
+def independent_check(m):
+    t = trimesh.Trimesh(m.vertices, m.faces, process=False)
+    assert t.is_watertight
+    assert t.is_winding_consistent
+    assert t.volume > 0
+    return t
+
+
+@pytest.mark.parametrize("res", [64, 128])
+def test_sphere_quality_bar(res):
+    m = lg.mesh(lg.sphere(1.0), resolution=res)
+    rep = m.check()
+    assert rep.is_valid_solid
+    assert rep.components == 1 and rep.genus == 0
+    assert rep.volume == pytest.approx(4 / 3 * math.pi, rel=0.005 if res == 128 else 0.02)
+    t = independent_check(m)
+    assert t.volume == pytest.approx(rep.volume, rel=1e-12)
+    # vertices on the unit sphere to ~1e-9 of the cell
+    r = np.linalg.norm(m.vertices, axis=1)
+    assert np.max(np.abs(r - 1)) < 1e-8
+    # normals are the exact gradient
+    np.testing.assert_allclose(m.normals, m.vertices / r[:, None], atol=1e-9)
+
+
+@pytest.mark.parametrize("res", [64, 128])
+def test_part_quality_bar(res):
+    m = lg.mesh(part_b(), resolution=res)
+    rep = m.check()
+    assert rep.is_valid_solid, rep
+    assert rep.components == 2 and rep.genus == 5
+    assert rep.volume == pytest.approx(part_b_volume(), rel=0.005 if res == 128 else 0.02)
+    independent_check(m)
+
+
+def test_gyroid_and_spheres():
+    g = lg.mesh(gyroid_ball(), resolution=64)
+    rg = g.check()
+    assert rg.closed and rg.edge_manifold and rg.vertex_manifold and rg.outward
+    assert not rg.has_degenerate
+    independent_check(g)
+    s = lg.mesh(spheres50(), resolution=64)
+    rs = s.check()
+    assert rs.closed and rs.edge_manifold and rs.vertex_manifold and rs.oriented
+    assert not rs.has_degenerate and not rs.self_intersecting
+    # The 50 overlapping spheres enclose small pockets of empty space: those
+    # components are cavities, correctly oriented inward, inside the others.
+    t = independent_check(s)
+    parts = t.split(only_watertight=True)
+    outer = [p for p in parts if p.volume > 0]
+    for cavity in (p for p in parts if p.volume < 0):
+        point = cavity.vertices[0]
+        assert any(inside_by_parity(point, o.triangles) for o in outer)
+
+
+def test_threads_give_identical_meshes():
+    a = lg.mesh(part_b(), resolution=80, threads=1)
+    b = lg.mesh(part_b(), resolution=80, threads=2)
+    np.testing.assert_array_equal(a.vertices, b.vertices)
+    np.testing.assert_array_equal(a.faces, b.faces)
+
+
+def test_bounds_cut_and_close():
+    m, st = lg.mesh(lg.sphere(1.0), bounds=([-2, -2, -2], [2, 2, 0]), resolution=64,
+                    return_stats=True)
+    assert st["clipped"]
+    assert m.check().is_valid_solid
+    assert m.volume == pytest.approx(2 / 3 * math.pi, rel=0.01)
+
+
+def test_progress_and_cancel():
+    seen = []
+    lg.mesh(lg.sphere(1), resolution=64, progress=lambda phase, f: seen.append(phase) or True)
+    assert "marching cubes" in seen
+    with pytest.raises(lg.Cancelled):
+        lg.mesh(lg.sphere(1), resolution=64, progress=lambda phase, f: f < 0.3)
+
+    def boom(phase, f):
+        raise KeyError("stop here")
+
+    with pytest.raises(KeyError, match="stop here"):
+        lg.mesh(lg.sphere(1), resolution=64, progress=boom)
+
+
+def test_errors():
+    with pytest.raises(ValueError, match="unbounded"):
+        lg.mesh(lg.gyroid(1.0, 0.1))
+    with pytest.raises(ValueError, match="either cell or resolution"):
+        lg.mesh(lg.sphere(1), cell=0.1, resolution=10)
+    with pytest.raises(ValueError, match="bounds: expected"):
+        lg.mesh(lg.sphere(1), bounds=[1, 2, 3])
+    with pytest.raises(ValueError, match="volume: expected a 3-D array"):
+        lg.marching_cubes(np.zeros((4, 4)))
+    with pytest.raises(ValueError, match="NaN"):
+        lg.marching_cubes(np.full((4, 4, 4), np.nan))
+
+
+def test_marching_cubes_matches_numpy_axes():
+    n = 48
+    ax = np.linspace(-1.5, 1.5, n)
+    x, y, z = np.meshgrid(ax, ax, ax, indexing="ij")
+    vol = np.sqrt((x / 1.2) ** 2 + y**2 + (z / 0.6) ** 2) - 1  # ellipsoid 1.2 x 1 x 0.6
+    step = ax[1] - ax[0]
+    m = lg.marching_cubes(vol, spacing=(step,) * 3, origin=(-1.5,) * 3)
+    rep = m.check()
+    assert rep.is_valid_solid
+    lo, hi = m.vertices.min(0), m.vertices.max(0)
+    np.testing.assert_allclose(hi, [1.2, 1.0, 0.6], atol=step)
+    np.testing.assert_allclose(lo, [-1.2, -1.0, -0.6], atol=step)
+    assert rep.volume == pytest.approx(4 / 3 * math.pi * 1.2 * 0.6, rel=0.02)
+    independent_check(m)
