@@ -10,6 +10,7 @@ else libgeom.GeomError (cancellation: libgeom.Cancelled, a GeomError).
 
 from libgeom import _core
 from libgeom._core import *  # noqa: F401,F403  (the compiled API)
+from libgeom.implicit import *  # noqa: F401,F403,E402  (field functions on Exprs and numbers)
 
 __version__ = _core.__version__
 

@@ -359,8 +359,35 @@ SolidMassProperties mass_properties(const Solid& solid, const MassSettings& sett
               pts[q++] = b.min + step * vec3(c + 0.5, bb + 0.5, a + 0.5);
         ev.set_tape(boundary[i].tape);
         ev.eval(pts, vals);
-        for (std::size_t k = 0; k < pts.size(); ++k)
-          if (vals[k] < 0.0) m.add_box(Box3(pts[k] - 0.5 * step, pts[k] + 0.5 * step));
+        // Occupancy of a sample's sub-cell, 1/2 − f / (Σ |∂f/∂xᵢ| stepᵢ)
+        // clipped to [0, 1], with the partial derivatives from differences
+        // on the sub-grid: the signed distance to the surface over the
+        // cell's width along the normal. Exact when the surface is a plane
+        // across a column of samples, O(h²) for smooth surfaces, where a 0/1
+        // count errs by O(h) whenever the surface is not aligned with the grid.
+        const auto at = [&](int a, int bb, int c) {
+          return vals[static_cast<std::size_t>((a * kSub + bb) * kSub + c)];
+        };
+        const auto diff = [&](int i, double vm, double v0, double vp) {
+          return i == 0 ? vp - v0 : i == kSub - 1 ? v0 - vm : 0.5 * (vp - vm);
+        };
+        for (int a = 0; a < kSub; ++a)
+          for (int bb = 0; bb < kSub; ++bb)
+            for (int c = 0; c < kSub; ++c) {
+              const double v = at(a, bb, c);
+              const double gx = diff(c, c > 0 ? at(a, bb, c - 1) : v, v, c + 1 < kSub ? at(a, bb, c + 1) : v);
+              const double gy = diff(bb, bb > 0 ? at(a, bb - 1, c) : v, v, bb + 1 < kSub ? at(a, bb + 1, c) : v);
+              const double gz = diff(a, a > 0 ? at(a - 1, bb, c) : v, v, a + 1 < kSub ? at(a + 1, bb, c) : v);
+              // Differences are already per sub-cell step: Σ |∂f/∂xᵢ| stepᵢ.
+              const double width = std::fabs(gx) + std::fabs(gy) + std::fabs(gz);
+              double occupied = v < 0.0 ? 1.0 : 0.0;
+              if (width > 0.0 && std::isfinite(width) && std::isfinite(v))
+                occupied = std::clamp(0.5 - v / width, 0.0, 1.0);
+              if (occupied > 0.0) {
+                const vec3 p = b.min + step * vec3(c + 0.5, bb + 0.5, a + 0.5);
+                m.add_box(Box3(p - 0.5 * step, p + 0.5 * step), occupied);
+              }
+            }
       }
       partial[chunk] = m;
     });

@@ -1,6 +1,7 @@
 #pragma once
 /// @file
 /// Everything in the implicit module.
+#include <geom/implicit/batch.hpp>
 #include <geom/implicit/expr.hpp>
 #include <geom/implicit/query.hpp>
 #include <geom/implicit/solid.hpp>
