@@ -75,9 +75,16 @@ AtomicWriter::AtomicWriter(const std::string& path, std::string_view writer)
   if (p.filename().empty())
     throw Error(ErrorCode::Io, writer_ + ": " + path + ": not a file name");
   const std::filesystem::path dir = p.parent_path();
-  temp_ = (dir / ("." + p.filename().string() + ".tmp" + std::to_string(::getpid()) + "_" +
-                  std::to_string(temp_counter++)))
-              .string();
+  // Hidden, unique per process and writer, in the target's folder so that
+  // the final rename stays on one file system. (Appended piecewise: GCC 12
+  // -O3 warns falsely on "." + std::string&&.)
+  std::string name(1, '.');
+  name += p.filename().string();
+  name += ".tmp";
+  name += std::to_string(::getpid());
+  name += '_';
+  name += std::to_string(temp_counter++);
+  temp_ = (dir / name).string();
   file_ = std::fopen(temp_.c_str(), "wb");
   if (!file_)
     throw Error(ErrorCode::Io, writer_ + ": " + path + ": cannot create a file in its folder: " +

@@ -201,25 +201,31 @@ PolygonMesh read_ply(const std::string& path, const std::string& data) {
       default: break;
     }
   };
-  const auto finish_vertex = [&](const vec3& p, const vec3& n, const vec2& t, const std::string& where) {
+  // Positions in errors: a line number (ASCII) or byte offset (binary),
+  // formatted only when an error is thrown.
+  const bool ascii_body = enc == Encoding::Ascii;
+  const auto where_of = [ascii_body](std::size_t at) {
+    return (ascii_body ? "line " : "byte ") + std::to_string(at);
+  };
+  const auto finish_vertex = [&](const vec3& p, const vec3& n, const vec2& t, std::size_t at) {
     if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
-      io_fail(kReader, path, where, "vertex " + std::to_string(mesh.positions.size()) +
+      io_fail(kReader, path, where_of(at), "vertex " + std::to_string(mesh.positions.size()) +
                                         " has a coordinate that is not finite");
     mesh.positions.push_back(p);
     if (has_n) mesh.normals.push_back(n);
     if (has_uv) mesh.uvs.push_back(t);
   };
-  const auto add_index = [&](double value, const std::string& where) {
+  const auto add_index = [&](double value, std::size_t at) {
     if (!(value >= 0.0) || value >= static_cast<double>(nv) || value != std::floor(value))
-      io_fail(kReader, path, where,
+      io_fail(kReader, path, where_of(at),
               "face " + std::to_string(mesh.face_sizes.size()) + " has vertex index " +
                   std::to_string(static_cast<long long>(value)) + " out of range (" +
                   std::to_string(nv) + " vertices)");
     mesh.face_indices.push_back(static_cast<index_t>(value));
   };
-  const auto check_face_size = [&](double k, const std::string& where) {
+  const auto check_face_size = [&](double k, std::size_t at) {
     if (!(k >= 3.0))
-      io_fail(kReader, path, where, "face " + std::to_string(mesh.face_sizes.size()) +
+      io_fail(kReader, path, where_of(at), "face " + std::to_string(mesh.face_sizes.size()) +
                                         " has " + std::to_string(static_cast<long long>(k)) +
                                         " vertices (at least 3 needed)");
   };
@@ -235,7 +241,7 @@ PolygonMesh read_ply(const std::string& path, const std::string& data) {
                           std::to_string(e.count) + " entries, found " + std::to_string(i));
           skip_space(l);
         } while (l.empty());
-        const std::string where = "line " + std::to_string(cur.line);
+        const std::size_t where = cur.line;
         const auto number = [&](Type t) {
           const std::string_view tok = next_token(l);
           if (tok.empty())
@@ -272,6 +278,65 @@ PolygonMesh read_ply(const std::string& path, const std::string& data) {
                     cur.pos, enc == Encoding::BigEndian};
     for (const auto& e : elements) {
       const bool is_vertex = e.name == "vertex";
+      // Fast path: records of fixed size (no lists) checked for size once.
+      bool fixed = true;
+      std::size_t record = 0;
+      for (const auto& pr : e.props) {
+        fixed = fixed && !pr.list;
+        record += type_size(pr.type);
+      }
+      if (fixed && e.count > 0) {
+        if (bc.pos + e.count * record > bc.size) {
+          const std::size_t whole = (bc.size - bc.pos) / record;
+          fail_byte(kReader, path, bc.pos + whole * record,
+                    "unexpected end of file: element '" + e.name + "' announces " +
+                        std::to_string(e.count) + " entries of " + std::to_string(record) +
+                        " bytes, the file holds " + std::to_string(whole));
+        }
+        for (std::uint64_t i = 0; i < e.count; ++i) {
+          const std::size_t start = bc.pos;
+          vec3 p(0.0), n(0.0);
+          vec2 t(0.0);
+          for (const auto& pr : e.props) {
+            if (pr.role == Role::Ignore) bc.pos += type_size(pr.type);
+            else store(pr.role, bc.read(pr.type, "a vertex property"), p, n, t);
+          }
+          if (is_vertex) finish_vertex(p, n, t, start);
+        }
+        continue;
+      }
+      // Fast path: the common face layout (uchar count, 32-bit indices).
+      if (e.props.size() == 1 && e.props[0].role == Role::Indices && e.props[0].count_type == Type::U8 &&
+          (e.props[0].type == Type::I32 || e.props[0].type == Type::U32)) {
+        const bool sw = bc.swap;
+        const bool is_signed = e.props[0].type == Type::I32;
+        mesh.face_sizes.reserve(e.count);
+        mesh.face_indices.reserve(3 * e.count);
+        for (std::uint64_t i = 0; i < e.count; ++i) {
+          const std::size_t start = bc.pos;
+          if (bc.pos >= bc.size) fail_byte(kReader, path, bc.pos, "unexpected end of file while reading a list length");
+          const unsigned k = bc.data[bc.pos++];
+          check_face_size(k, start);
+          if (bc.pos + 4ull * k > bc.size)
+            fail_byte(kReader, path, bc.pos, "unexpected end of file while reading a face index");
+          for (unsigned j = 0; j < k; ++j) {
+            unsigned char b[4];
+            std::memcpy(b, bc.data + bc.pos, 4);
+            if (sw) {
+              std::swap(b[0], b[3]);
+              std::swap(b[1], b[2]);
+            }
+            std::uint32_t u;
+            std::memcpy(&u, b, 4);
+            if ((is_signed && static_cast<std::int32_t>(u) < 0) || u >= nv)
+              add_index(is_signed ? static_cast<double>(static_cast<std::int32_t>(u)) : u, bc.pos);  // throws
+            mesh.face_indices.push_back(u);
+            bc.pos += 4;
+          }
+          mesh.face_sizes.push_back(static_cast<index_t>(k));
+        }
+        continue;
+      }
       for (std::uint64_t i = 0; i < e.count; ++i) {
         const std::size_t start = bc.pos;
         vec3 p(0.0), n(0.0);
@@ -279,7 +344,7 @@ PolygonMesh read_ply(const std::string& path, const std::string& data) {
         for (const auto& pr : e.props) {
           if (pr.list) {
             const double k = bc.read(pr.count_type, "a list length");
-            if (pr.role == Role::Indices) check_face_size(k, "byte " + std::to_string(start));
+            if (pr.role == Role::Indices) check_face_size(k, start);
             if (k < 0) fail_byte(kReader, path, start, "negative list length");
             const auto kk = static_cast<std::uint64_t>(k);
             if (pr.role != Role::Indices) {
@@ -290,7 +355,7 @@ PolygonMesh read_ply(const std::string& path, const std::string& data) {
             }
             for (std::uint64_t j = 0; j < kk; ++j) {
               const std::size_t at = bc.pos;
-              add_index(bc.read(pr.type, "a face index"), "byte " + std::to_string(at));
+              add_index(bc.read(pr.type, "a face index"), at);
             }
             mesh.face_sizes.push_back(static_cast<index_t>(kk));
           } else if (pr.role == Role::Ignore) {
@@ -301,7 +366,7 @@ PolygonMesh read_ply(const std::string& path, const std::string& data) {
             store(pr.role, bc.read(pr.type, "a vertex property"), p, n, t);
           }
         }
-        if (is_vertex) finish_vertex(p, n, t, "byte " + std::to_string(start));
+        if (is_vertex) finish_vertex(p, n, t, start);
       }
     }
   }

@@ -285,7 +285,7 @@ TEST_CASE("io: malformed files give errors with file and position", "[mesh]") {
   CHECK_GEOM_ERROR((void)load_mesh(f("p6.ply", "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nend_header\n")), Io, "line 3: the vertex element lacks an x, y or z property");
   CHECK_GEOM_ERROR((void)load_mesh(f("p7.ply", hdr + "0 0 0\n1 0 0\n0 1 0\n2 0 1\n")), Io, "face 0 has 2 vertices (at least 3 needed)");
   CHECK_GEOM_ERROR((void)load_mesh(f("p8.ply", "ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nend_header\n" + std::string(20, '\0'))), Io,
-                   "byte 135: unexpected end of file while reading a vertex property (135 bytes in the file)");
+                   "byte 127: unexpected end of file: element 'vertex' announces 3 entries of 12 bytes, the file holds 1");
   CHECK_GEOM_ERROR((void)load_mesh(f("p9.ply", "ply\nformat ascii 1.0\nelement vertex 99999999999\nproperty float x\nproperty float y\nproperty float z\nend_header\n")), Io,
                    "line 2: too many vertices for 32-bit indices (99999999999)");
   CHECK_GEOM_ERROR((void)load_mesh(f("p10.ply", "ply\nformat ascii 1.0\nelement vertex 999999\nproperty float x\nproperty float y\nproperty float z\nend_header\n0 0 0\n")), Io,
