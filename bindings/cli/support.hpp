@@ -1,0 +1,89 @@
+#pragma once
+// Helpers shared by the geom subcommands (implemented in support_*.cpp):
+// progress bar, Ctrl-C cancellation, output checks, memory guard rail and
+// the mesh report printed by mesh / info / check.
+#include <chrono>
+#include <cstdint>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include <geom/core/box.hpp>
+#include <geom/core/progress.hpp>
+#include <geom/mesh/check.hpp>
+#include <geom/mesh/mesh.hpp>
+
+#include "cli.hpp"
+
+namespace cli {
+
+/// A progress bar on stderr, drawn only when stderr is a terminal and the
+/// run is not --quiet: "[#####-----]  52%  part: marching cubes   1.4 s".
+class ProgressBar {
+ public:
+  explicit ProgressBar(const Context& ctx);
+  ~ProgressBar();
+  ProgressBar(const ProgressBar&) = delete;
+  ProgressBar& operator=(const ProgressBar&) = delete;
+  [[nodiscard]] bool enabled() const noexcept { return enabled_; }
+  /// A callback for library calls; `label` prefixes the phase name.
+  [[nodiscard]] geom::ProgressFn callback(const std::string& label);
+  /// Draw one state (fraction in [0, 1]).
+  void draw(const std::string& phase, double fraction);
+  /// Erase the bar (before printing other text).
+  void clear();
+
+ private:
+  bool enabled_ = false;
+  bool drawn_ = false;
+  std::chrono::steady_clock::time_point start_;
+};
+
+/// While alive, SIGINT (Ctrl-C) cancels `token()` instead of killing the
+/// process; a second Ctrl-C kills as usual.
+class InterruptScope {
+ public:
+  InterruptScope();
+  ~InterruptScope();
+  InterruptScope(const InterruptScope&) = delete;
+  InterruptScope& operator=(const InterruptScope&) = delete;
+  [[nodiscard]] const geom::CancelToken& token() const noexcept { return token_; }
+  [[nodiscard]] bool interrupted() const noexcept { return token_.cancelled(); }
+
+ private:
+  geom::CancelToken token_;
+};
+
+/// Check that `path` can be written before any work: its folder exists, is
+/// a folder and accepts a new file, and `path` itself is not a folder.
+/// @throws geom::Error(Io) naming the path and the problem.
+void check_output_path(const std::string& path);
+
+/// Bytes of physical memory of the machine (0 if unknown).
+[[nodiscard]] std::uint64_t physical_memory();
+
+/// "1.5 GiB".
+[[nodiscard]] std::string human_bytes(double bytes);
+
+/// `path` with "-name" inserted before the extension: out.stl -> out-bracket.stl.
+[[nodiscard]] std::string output_with_name(const std::string& path, const std::string& name);
+
+/// Lower-case extension without the dot ("" if none).
+[[nodiscard]] std::string lower_extension(const std::string& path);
+
+/// JSON summary of a mesh and its check.
+[[nodiscard]] nlohmann::json mesh_json(const geom::Mesh& mesh, const geom::MeshReport& report);
+
+/// "closed, manifold" / "open (12 boundary edges), non-manifold" ...
+[[nodiscard]] std::string shape_words(const geom::MeshReport& report);
+
+/// Add --json and -q/--quiet to a subcommand too, so that they may follow it.
+void add_common_flags(CLI::App* sub, Context& ctx);
+
+/// Seconds since `start`.
+[[nodiscard]] double seconds_since(std::chrono::steady_clock::time_point start);
+
+/// Parse "x0,y0,z0,x1,y1,z1"; returns an error text for CLI11 ("" if fine).
+[[nodiscard]] std::string parse_bounds(const std::string& text, geom::Box3& out);
+
+}  // namespace cli
