@@ -32,6 +32,14 @@ target_link_libraries(geom
           lib3mf::lib3mf)
 target_include_directories(geom SYSTEM PRIVATE ${TINYGLTF_INCLUDE_DIR})
 libgeom_use_flags(geom)
+# The implicit block evaluator runs in the default rounding mode and never
+# reads errno; with CGAL's -frounding-math and the default -fmath-errno GCC
+# keeps its sqrt loops scalar, and at -O2 (RelWithDebInfo) its cost model
+# vectorizes none of the kernel's loops (3-4x slower batch evaluation).
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND "implicit" IN_LIST LIBGEOM_MODULES)
+  set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/src/implicit/eval.cpp PROPERTIES
+    COMPILE_OPTIONS "-O3;-fno-math-errno;-fno-rounding-math")
+endif()
 foreach(module IN LISTS LIBGEOM_MODULES)
   target_compile_definitions(geom PUBLIC LIBGEOM_HAS_${module})
 endforeach()
