@@ -267,11 +267,11 @@ Mesh load_mesh(const std::string& path, const LoadOptions& options) {
   switch (f) {
     case MeshFormat::StlBinary:
     case MeshFormat::StlAscii: return detail::read_stl(path, data, options);
-    case MeshFormat::Obj: return triangulate(detail::read_obj(path, data));
+    case MeshFormat::Obj: return detail::triangulate_valid(detail::read_obj(path, data));
     case MeshFormat::PlyAscii:
     case MeshFormat::PlyBinary:
-    case MeshFormat::PlyBinaryBigEndian: return triangulate(detail::read_ply(path, data));
-    case MeshFormat::Off: return triangulate(detail::read_off(path, data));
+    case MeshFormat::PlyBinaryBigEndian: return detail::triangulate_valid(detail::read_ply(path, data));
+    case MeshFormat::Off: return detail::triangulate_valid(detail::read_off(path, data));
     case MeshFormat::ThreeMF: return detail::read_3mf(path, data);
     case MeshFormat::Gltf:
     case MeshFormat::Glb:

@@ -153,6 +153,9 @@ inline bool starts_with_ci(std::string_view s, std::string_view prefix) noexcept
   return true;
 }
 
+/// triangulate() without validation, moving the buffers (triangulate.cpp).
+Mesh triangulate_valid(PolygonMesh&& mesh);
+
 // Per-format readers and writers (io_<format>.cpp). `data` is the whole file.
 Mesh read_stl(const std::string& path, const std::string& data, const LoadOptions& options);
 void write_stl(const Mesh& mesh, AtomicWriter& out, bool binary, const SaveOptions& options);

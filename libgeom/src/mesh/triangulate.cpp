@@ -6,6 +6,8 @@
 
 #include <geom/core/error.hpp>
 
+#include "io_impl.hpp"
+
 namespace geom {
 
 namespace detail {
@@ -77,16 +79,24 @@ void ear_clip(const std::vector<vec2>& p, std::vector<std::array<std::size_t, 3>
 
 Mesh triangulate(const PolygonMesh& mesh) {
   mesh.validate();
+  return detail::triangulate_valid(PolygonMesh(mesh));
+}
+
+namespace detail {
+
+// The readers' path: the polygon mesh is valid by construction and its
+// buffers move into the result.
+Mesh triangulate_valid(PolygonMesh&& mesh) {
   Mesh out;
-  out.positions = mesh.positions;
-  out.normals = mesh.normals;
-  out.uvs = mesh.uvs;
+  out.positions = std::move(mesh.positions);
+  out.normals = std::move(mesh.normals);
+  out.uvs = std::move(mesh.uvs);
   out.triangles.reserve(mesh.face_indices.size() - 2 * mesh.face_sizes.size());
   std::size_t o = 0;
   std::vector<const vec3*> pts;
   std::vector<vec2> proj;
   std::vector<std::array<std::size_t, 3>> local;
-  const auto& P = mesh.positions;
+  const auto& P = out.positions;
   for (const index_t k : mesh.face_sizes) {
     const index_t* f = mesh.face_indices.data() + o;
     o += k;
@@ -128,6 +138,8 @@ Mesh triangulate(const PolygonMesh& mesh) {
   }
   return out;
 }
+
+}  // namespace detail
 
 PolygonMesh to_polygon_mesh(const Mesh& mesh) {
   PolygonMesh p;

@@ -386,3 +386,46 @@ TEST_CASE("io: malformed 3MF and glTF files", "[mesh]") {
   text.replace(at, 11, "\"count\": 99");
   CHECK_GEOM_ERROR((void)load_mesh(f("count.gltf", text)), Io, "count.gltf: accessor");
 }
+
+TEST_CASE("io: truncated and corrupted files fail cleanly in every reader", "[mesh]") {
+  const auto dir = fixture::temp_dir("fuzz");
+  const Mesh m = with_normals(fixture::cube());
+  std::mt19937 rng(12345);
+  for (const char* name : {"c.stl", "a.stl", "c.obj", "c.ply", "a.ply", "b.ply", "c.off", "c.glb", "c.gltf", "c.3mf"}) {
+    INFO(name);
+    const std::string src = (dir / (std::string("src_") + name)).string();
+    MeshFormat f = mesh_format_from_path(src);
+    if (name[0] == 'a') f = f == MeshFormat::StlBinary ? MeshFormat::StlAscii : MeshFormat::PlyAscii;
+    if (name[0] == 'b') f = MeshFormat::PlyBinaryBigEndian;
+    save_mesh(m, src, f);
+    const std::string bytes = slurp(src);
+    const std::size_t step = std::max<std::size_t>(1, bytes.size() / 97);
+    std::size_t errors = 0, loads = 0;
+    int serial = 0;
+    const auto attempt = [&](const std::string& content) {
+      // A fresh name each time: rewriting a file in place makes ext4 flush it.
+      const std::string dst = (dir / (std::to_string(serial++) + "_" + name)).string();
+      fixture::write_file(dst, content);
+      struct Remove {
+        std::string p;
+        ~Remove() { std::remove(p.c_str()); }
+      } remove_after{dst};
+      try {
+        const Mesh r = load_mesh(dst);
+        r.validate();  // whatever loads is a valid mesh
+        ++loads;
+      } catch (const Error& e) {
+        CHECK((e.code() == ErrorCode::Io || e.code() == ErrorCode::Unsupported));
+        ++errors;
+      }
+    };
+    for (std::size_t cut = 0; cut < bytes.size(); cut += step) attempt(bytes.substr(0, cut));
+    for (int k = 0; k < 60; ++k) {
+      std::string c = bytes;
+      for (int j = 0; j < 3; ++j) c[rng() % c.size()] = static_cast<char>(rng() & 0xff);
+      attempt(c);
+    }
+    CHECK(errors > 0);
+    CHECK(loads + errors == 60 + (bytes.size() + step - 1) / step);
+  }
+}
