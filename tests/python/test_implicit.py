@@ -519,3 +519,32 @@ def test_evaluate_releases_the_gil():
     for t in threads:
         t.join()
     np.testing.assert_array_equal(out[0], out[1])
+
+
+# --------------------------------------------------------------- samples ---
+
+
+def test_sample_parts_program(tmp_path):
+    import importlib.util
+    from pathlib import Path
+
+    from scipy.integrate import dblquad
+
+    path = Path(__file__).resolve().parents[2] / "samples" / "implicit" / "parts.py"
+    spec = importlib.util.spec_from_file_location("implicit_parts", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    out = tmp_path / "parts.png"
+    result = mod.main(str(out), tile=32, tolerance=2e-2)
+    data = out.read_bytes()
+    assert data.startswith(b"\x89PNG\r\n\x1a\n") and b"IEND" in data[-12:]
+    assert set(result) == {"part", "bracket", "molecule", "gyroid_ball", "ring", "twisted"}
+    # The part: box minus sphere (box ∩ sphere by scipy quadrature) plus the
+    # pin, which lies inside the sphere where it crosses the box.
+    inter, _ = dblquad(lambda y, x: 2 * min(1.0, math.sqrt(max(0.0, 1.69 - x * x - y * y))), -1, 1, -1, 1, epsabs=1e-10)
+    expected = 8 - inter + math.pi * 0.16 * 3
+    assert result["part"][1] == pytest.approx(expected, rel=2e-2)
+    for name, (solid, volume) in result.items():
+        assert volume > 0.2, name
+        lo, hi, bounded = solid.bounds()
+        assert bounded and np.all(hi - lo < 4), name
