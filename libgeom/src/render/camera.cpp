@@ -115,6 +115,7 @@ Camera::Camera(const vec3& eye, const vec3& center, const vec3& up, double fov_y
                                                 std::to_string(near) + ", far=" + std::to_string(far) + ")");
   right_ = glm::normalize(glm::cross(forward_, up));
   true_up_ = glm::cross(right_, forward_);
+  tan_half_ = std::tan(0.5 * fov_y_ * std::numbers::pi / 180.0);
 }
 
 Camera Camera::framing(const Box3& box, View view, Projection projection, double aspect,
@@ -170,7 +171,7 @@ Ray Camera::ray(double px, double py, int width, int height) const noexcept {
     const vec3 o = eye_ + nx * h * aspect * right_ + ny * h * true_up_ + near_ * forward_;
     return {o, forward_};
   }
-  const double t = std::tan(0.5 * fov_y_ * std::numbers::pi / 180.0);
+  const double t = tan_half_;
   const vec3 d = forward_ + nx * t * aspect * right_ + ny * t * true_up_;
   return {eye_, glm::normalize(d)};
 }
@@ -186,7 +187,7 @@ vec3 Camera::project(const vec3& p, int width, int height) const noexcept {
     nx = x / (h * aspect);
     ny = y / h;
   } else {
-    const double t = std::tan(0.5 * fov_y_ * std::numbers::pi / 180.0);
+    const double t = tan_half_;
     nx = x / (depth * t * aspect);
     ny = y / (depth * t);
   }

@@ -141,8 +141,24 @@ Image separable(std::span<const float> in, int in_w, int in_h, int nc, const Tap
       for (int x = 0; x < out_w; ++x) {
         const float* w = tx.weights.data() + static_cast<std::size_t>(x) * static_cast<std::size_t>(tx.stride);
         const float* src = row + static_cast<std::size_t>(tx.first[static_cast<std::size_t>(x)]) * static_cast<std::size_t>(nc);
-        float acc[4] = {0, 0, 0, 0};
         const int n = tx.count[static_cast<std::size_t>(x)];
+        if (nc == 4) {  // the supersample buffers: a fixed width vectorizes
+          float a0 = 0, a1 = 0, a2 = 0, a3 = 0;
+          for (int j = 0; j < n; ++j) {
+            const float wj = w[j];
+            const float* q = src + j * 4;
+            a0 += wj * q[0];
+            a1 += wj * q[1];
+            a2 += wj * q[2];
+            a3 += wj * q[3];
+          }
+          out[x * 4 + 0] = a0;
+          out[x * 4 + 1] = a1;
+          out[x * 4 + 2] = a2;
+          out[x * 4 + 3] = a3;
+          continue;
+        }
+        float acc[4] = {0, 0, 0, 0};
         for (int j = 0; j < n; ++j)
           for (int c = 0; c < nc; ++c) acc[c] += w[j] * src[j * nc + c];
         for (int c = 0; c < nc; ++c) out[x * nc + c] = acc[c];

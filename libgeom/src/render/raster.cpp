@@ -525,6 +525,7 @@ class Rasterizer {
     auto no_shadow = [](std::size_t, const vec3&, const vec3&, const vec3&, double) { return false; };
     auto ground = [&](const vec3& g) { return shadow_at(g); };
     const int kk = k_ * k_;
+    const vec4 plain_background = ctx_.transparent ? vec4(0.0) : vec4(ctx_.background, 1.0);
     std::vector<std::uint32_t> groups;  // distinct mesh triangles of a pixel
     std::vector<vec4> group_color;
     for (int py = py0; py < py1; ++py)
@@ -564,6 +565,10 @@ class Rasterizer {
           const std::size_t gi = static_cast<std::size_t>(gy) * static_cast<std::size_t>(sw_) + static_cast<std::size_t>(gx);
           const std::uint32_t si = id[li];
           if (si == kNone) {
+            if (!ctx_.ground) {  // the background does not depend on the ray
+              detail::put_sample(samples_, gi, plain_background);
+              continue;
+            }
             const Ray ray = cam_.ray(sxp[li] / k_, syp[li] / k_, s_.width, s_.height);
             detail::put_sample(samples_, gi, detail::background(ctx_, ray, ground));
             continue;

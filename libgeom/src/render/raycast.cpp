@@ -114,7 +114,10 @@ class Caster {
     return intersection(r.padded(1e-6 * scale_), padded_);
   }
 
-  Trace trace(const HitFunction* primary, HitFunction& shadow, const vec2& pos) const {
+  // shadow[i]: hit function for shadow rays towards light i from the tile's
+  // surface points (empty: nothing can block it); ground: whole bounds.
+  Trace trace(const HitFunction* primary, const std::vector<HitFunction>& shadow, HitFunction& ground_hit,
+              const vec2& pos) const {
     Trace tr;
     const Ray ray = cam_.ray(pos.x, pos.y, s_.width, s_.height);
     auto first_hit = [&](const HitFunction& hit, const Ray& r, double t_min, double t_max, SurfaceHit& h) {
@@ -136,9 +139,9 @@ class Caster {
       n = l > 0.0 && std::isfinite(l) ? n / l : -ray.direction;
       if (glm::dot(n, ray.direction) > 0.0) n = -n;
       auto blocked = [&](std::size_t i, const vec3& q, const vec3& nn, const vec3& dir, double dist) {
-        if (!s_.shadows) return false;
+        if (!s_.shadows || !shadow[i]) return false;
         SurfaceHit sh;
-        const bool b = first_hit(shadow, Ray{q + eps_ * nn, dir}, 0.0, dist, sh);
+        const bool b = first_hit(shadow[i], Ray{q + eps_ * nn, dir}, 0.0, dist, sh);
         if (b && i < 32) tr.blocked |= 1u << i;
         return b;
       };
@@ -152,7 +155,7 @@ class Caster {
       double dist;
       const vec3 l = detail::towards_light(ctx_.lights.front(), g, dist);
       SurfaceHit sh;
-      return first_hit(shadow, Ray{g, l}, 0.0, dist, sh) ? 1.0 : 0.0;
+      return first_hit(ground_hit, Ray{g, l}, 0.0, dist, sh) ? 1.0 : 0.0;
     };
     tr.color = detail::background(ctx_, ray, ground);
     return tr;
@@ -172,8 +175,24 @@ class Caster {
       primary = make_hit_(reg);
       if (!primary) throw Error(ErrorCode::InvalidArgument, "render_hits: make_hit returned an empty function");
     }
-    HitFunction& shadow = shadow_hits_.local();
-    if (!shadow) throw Error(ErrorCode::InvalidArgument, "render_hits: make_hit returned an empty function");
+    HitFunction& ground_hit = shadow_hits_.local();
+    if (!ground_hit) throw Error(ErrorCode::InvalidArgument, "render_hits: make_hit returned an empty function");
+    // Shadow rays leave the tile's surface points towards each light: they
+    // stay in the hull of the region and its sweep towards the light.
+    std::vector<HitFunction> shadow(ctx_.lights.size());
+    if (s_.shadows && !reg.is_empty())
+      for (std::size_t i = 0; i < ctx_.lights.size(); ++i) {
+        const detail::ResolvedLight& l = ctx_.lights[i];
+        const Box3 start = reg.padded(2.0 * eps_);
+        Box3 sweep = start;
+        if (l.directional) {
+          sweep.expand(Box3(start.min + 2.0 * scale_ * l.v, start.max + 2.0 * scale_ * l.v));
+        } else {
+          sweep.expand(l.v);
+        }
+        const Box3 sr = intersection(sweep, padded_);
+        if (!sr.is_empty()) shadow[i] = make_hit_(sr);
+      }
     const HitFunction* prim = primary ? &primary : nullptr;
     auto put = [&](long long sx, long long sy, const vec4& c) {
       detail::put_sample(samples_, static_cast<std::size_t>(sy * sw_ + sx), c);
@@ -181,14 +200,14 @@ class Caster {
     if (!s_.adaptive || k_ == 1) {
       for (long long sy = static_cast<long long>(py0) * k_; sy < static_cast<long long>(py1) * k_; ++sy)
         for (long long sx = static_cast<long long>(px0) * k_; sx < static_cast<long long>(px1) * k_; ++sx)
-          put(sx, sy, trace(prim, shadow, s_.samples.position(sx, sy)).color);
+          put(sx, sy, trace(prim, shadow, ground_hit, s_.samples.position(sx, sy)).color);
       return;
     }
     const int ew = ex1 - ex0;
     std::vector<Trace> centre(static_cast<std::size_t>(ew * (ey1 - ey0)));
     for (int y = ey0; y < ey1; ++y)
       for (int x = ex0; x < ex1; ++x)
-        centre[static_cast<std::size_t>((y - ey0) * ew + (x - ex0))] = trace(prim, shadow, vec2(x + 0.5, y + 0.5));
+        centre[static_cast<std::size_t>((y - ey0) * ew + (x - ex0))] = trace(prim, shadow, ground_hit, vec2(x + 0.5, y + 0.5));
     const double depth_jump = 0.02 * scale_;
     for (int y = py0; y < py1; ++y)
       for (int x = px0; x < px1; ++x) {
@@ -202,7 +221,7 @@ class Caster {
           }
         for (int j = 0; j < k_ * k_; ++j) {
           const long long sx = static_cast<long long>(x) * k_ + j % k_, sy = static_cast<long long>(y) * k_ + j / k_;
-          put(sx, sy, edge ? trace(prim, shadow, s_.samples.position(sx, sy)).color : c.color);
+          put(sx, sy, edge ? trace(prim, shadow, ground_hit, s_.samples.position(sx, sy)).color : c.color);
         }
       }
   }

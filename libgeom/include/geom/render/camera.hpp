@@ -104,6 +104,7 @@ class Camera {
   Projection projection_;
   double ortho_height_, near_, far_;
   vec3 right_, true_up_, forward_;
+  double tan_half_ = 0.0;  // tan(fov_y / 2), cached: ray() runs per sample
 };
 
 }  // namespace geom
