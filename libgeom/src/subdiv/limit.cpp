@@ -3,11 +3,15 @@
 // tessellation of the limit surface.
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <cmath>
 #include <string>
+#include <type_traits>
 
 #include <fmt/format.h>
 #include <opensubdiv/far/patchTableFactory.h>
+#include <opensubdiv/far/topologyDescriptor.h>
+#include <opensubdiv/far/topologyRefinerFactory.h>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
@@ -26,54 +30,61 @@ constexpr int kMaxPatchPoints = 32;  // Gregory basis: 20, Loop Gregory: 18, B-s
   throw Error(code, std::string(kType) + ": " + what);
 }
 
-// Evaluates one point on a ptex face; returns false when the face has no
-// patch there (a hole, or a boundary face under BoundaryInterpolation::None).
-bool eval_point(const detail::LimitPatches& lp, int ptex, double u, double v, vec3* pos, vec3* du, vec3* dv,
-                vec3* normal) {
+// Evaluates one point on a ptex face (position, and the derivatives when
+// kDerivs); returns false when the face has no patch there (a hole, or a
+// boundary face under BoundaryInterpolation::None). Inlined into the batch
+// loops so that the hot path has no per-point branches on the outputs.
+template <bool kDerivs>
+inline bool eval_core(const detail::LimitPatches& lp, int ptex, double u, double v, vec3& p, vec3& pu, vec3& pv) {
   const auto* h = lp.map->FindPatch(ptex, u, v);
   if (!h) return false;
   double w[kMaxPatchPoints], wu[kMaxPatchPoints], wv[kMaxPatchPoints];
-  const bool derivs = du || dv || normal;
-  lp.table->EvaluateBasis(*h, u, v, w, derivs ? wu : nullptr, derivs ? wv : nullptr);
+  lp.table->EvaluateBasis(*h, u, v, w, kDerivs ? wu : nullptr, kDerivs ? wv : nullptr);
   const auto cvs = lp.table->GetPatchVertices(*h);
-  vec3 p(0.0), pu(0.0), pv(0.0);
   const auto* pts = lp.points.data();
-  if (derivs) {
-    for (int k = 0; k < cvs.size(); ++k) {
-      const vec3& c = pts[cvs[k]].p;
-      p += w[k] * c;
-      pu += wu[k] * c;
-      pv += wv[k] * c;
+  vec3 a(0.0), b(0.0), c(0.0);
+  for (int k = 0; k < cvs.size(); ++k) {
+    const vec3& q = pts[cvs[k]].p;
+    a += w[k] * q;
+    if constexpr (kDerivs) {
+      b += wu[k] * q;
+      c += wv[k] * q;
     }
-  } else {
-    for (int k = 0; k < cvs.size(); ++k) p += w[k] * pts[cvs[k]].p;
   }
+  p = a;
+  if constexpr (kDerivs) {
+    pu = b;
+    pv = c;
+  }
+  return true;
+}
+
+// Unit normal du × dv. Where the tangent plane degenerates (derivatives can
+// vanish at corners of end-cap patches) the normal is taken a hair inside
+// the face.
+vec3 normal_of(const detail::LimitPatches& lp, int ptex, double u, double v, const vec3& pu, const vec3& pv) {
+  vec3 n = glm::cross(pu, pv);
+  double len = glm::length(n);
+  if (!(len > 1e-14 * std::max(1.0, glm::dot(pu, pu) + glm::dot(pv, pv)))) {
+    const double s = 1e-7;
+    const double uu = u + s * (0.4 - u), vv = v + s * (0.3 - v);
+    vec3 p, qu, qv;
+    if (eval_core<true>(lp, ptex, uu, vv, p, qu, qv)) {
+      n = glm::cross(qu, qv);
+      len = glm::length(n);
+    }
+  }
+  return len > 0.0 ? n / len : vec3(0.0);
+}
+
+bool eval_point(const detail::LimitPatches& lp, int ptex, double u, double v, vec3* pos, vec3* du, vec3* dv,
+                vec3* normal) {
+  vec3 p, pu, pv;
+  if (!eval_core<true>(lp, ptex, u, v, p, pu, pv)) return false;
   if (pos) *pos = p;
   if (du) *du = pu;
   if (dv) *dv = pv;
-  if (normal) {
-    vec3 n = glm::cross(pu, pv);
-    double len = glm::length(n);
-    if (!(len > 1e-14 * std::max(1.0, glm::dot(pu, pu) + glm::dot(pv, pv)))) {
-      // A degenerate tangent plane (derivatives vanish at some corners of
-      // end-cap patches): take the normal a hair inside the face.
-      const double s = 1e-7;
-      const double uu = u + s * (0.4 - u), vv = v + s * (0.3 - v);
-      const auto* h2 = lp.map->FindPatch(ptex, uu, vv);
-      if (h2) {
-        lp.table->EvaluateBasis(*h2, uu, vv, w, wu, wv);
-        const auto c2 = lp.table->GetPatchVertices(*h2);
-        vec3 qu(0.0), qv(0.0);
-        for (int k = 0; k < c2.size(); ++k) {
-          qu += wu[k] * pts[c2[k]].p;
-          qv += wv[k] * pts[c2[k]].p;
-        }
-        n = glm::cross(qu, qv);
-        len = glm::length(n);
-      }
-    }
-    *normal = len > 0.0 ? n / len : vec3(0.0);
-  }
+  if (normal) *normal = normal_of(lp, ptex, u, v, pu, pv);
   return true;
 }
 
@@ -84,7 +95,10 @@ const detail::LimitPatches& SubdivisionSurface::Impl::patches() const {
     auto lp = std::make_unique<detail::LimitPatches>();
     {
       detail::OsdErrorScope scope;
-      lp->refiner = create_refiner();
+      // A new refiner sharing the base level (no second topology build).
+      lp->refiner.reset(
+          OpenSubdiv::Far::TopologyRefinerFactory<OpenSubdiv::Far::TopologyDescriptor>::Create(*base));
+      if (!lp->refiner) fail(ErrorCode::Internal, "OpenSubdiv could not copy the cage topology: " + scope.message());
       osd::PatchTableFactory::Options po(static_cast<unsigned>(options.isolation_level));
       po.SetPatchPrecision<double>();
       po.useInfSharpPatch = true;
@@ -117,7 +131,18 @@ const detail::LimitPatches& SubdivisionSurface::Impl::patches() const {
 
 namespace {
 
-// Checks one query and returns its ptex face.
+// Checks one query; returns its ptex face, or -1 if it is invalid.
+int try_ptex(const SubdivisionSurface::Impl& impl, index_t face, double u, double v, index_t corner) noexcept {
+  if (face >= impl.native.size() || !(u >= 0.0 && u <= 1.0 && v >= 0.0 && v <= 1.0)) return -1;
+  if (impl.native[face]) {
+    if (corner != 0 || (impl.options.scheme == SubdivScheme::Loop && u + v > 1.0 + 1e-12)) return -1;
+  } else if (corner >= impl.cage.face_sizes[face]) {
+    return -1;
+  }
+  return impl.ptex_first[face] + static_cast<int>(corner);
+}
+
+// Checks one query and returns its ptex face, or throws naming the problem.
 int ptex_of(const SubdivisionSurface::Impl& impl, std::size_t i, index_t face, double u, double v,
             index_t corner) {
   const std::size_t nf = impl.cage.face_sizes.size();
@@ -174,22 +199,43 @@ void SubdivisionSurface::evaluate_limit(std::span<const index_t> faces, std::spa
   if (!out.normals.empty()) check_size(out.normals.size(), "out.normals");
   if (n == 0) return;
   const Impl& impl = *impl_;
-  std::vector<int> ptex(n);
-  for (std::size_t i = 0; i < n; ++i)
-    ptex[i] = ptex_of(impl, i, faces[i], u[i], v[i], corners.empty() ? 0 : corners[i]);
   const auto& lp = impl.patches();
-  std::vector<unsigned char> missing(n, 0);
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1024), [&](const tbb::blocked_range<std::size_t>& r) {
-    for (std::size_t i = r.begin(); i != r.end(); ++i) {
-      if (!eval_point(lp, ptex[i], u[i], v[i], out.positions.empty() ? nullptr : &out.positions[i],
-                      out.du.empty() ? nullptr : &out.du[i], out.dv.empty() ? nullptr : &out.dv[i],
-                      out.normals.empty() ? nullptr : &out.normals[i]))
-        missing[i] = 1;
+  // One pass: check and evaluate each point; the first bad point (lowest
+  // index, whatever the thread schedule) is reported after the loop.
+  constexpr std::size_t kNone = ~std::size_t{0};
+  std::atomic<std::size_t> first_bad{kNone};
+  auto mark_bad = [&first_bad](std::size_t i) {
+    std::size_t cur = first_bad.load(std::memory_order_relaxed);
+    while (i < cur && !first_bad.compare_exchange_weak(cur, i, std::memory_order_relaxed)) {
     }
-  });
-  const auto it = std::find(missing.begin(), missing.end(), 1);
-  if (it != missing.end()) {
-    const auto i = static_cast<std::size_t>(it - missing.begin());
+  };
+  auto run = [&](auto derivs) {
+    constexpr bool kDerivs = decltype(derivs)::value;
+    const bool want_p = !out.positions.empty(), want_du = !out.du.empty(), want_dv = !out.dv.empty(),
+               want_n = !out.normals.empty();
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1024), [&](const tbb::blocked_range<std::size_t>& r) {
+      for (std::size_t i = r.begin(); i != r.end(); ++i) {
+        const int ptex = try_ptex(impl, faces[i], u[i], v[i], corners.empty() ? 0 : corners[i]);
+        vec3 p, pu, pv;
+        if (ptex < 0 || !eval_core<kDerivs>(lp, ptex, u[i], v[i], p, pu, pv)) {
+          mark_bad(i);
+          continue;
+        }
+        if (want_p) out.positions[i] = p;
+        if constexpr (kDerivs) {
+          if (want_du) out.du[i] = pu;
+          if (want_dv) out.dv[i] = pv;
+          if (want_n) out.normals[i] = normal_of(lp, ptex, u[i], v[i], pu, pv);
+        }
+      }
+    });
+  };
+  if (out.du.empty() && out.dv.empty() && out.normals.empty())
+    run(std::false_type{});
+  else
+    run(std::true_type{});
+  if (const std::size_t i = first_bad.load(); i != kNone) {
+    (void)ptex_of(impl, i, faces[i], u[i], v[i], corners.empty() ? 0 : corners[i]);  // throws if invalid
     no_patch(i, faces[i]);
   }
 }

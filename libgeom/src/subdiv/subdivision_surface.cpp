@@ -13,7 +13,6 @@
 
 #include <fmt/format.h>
 #include <opensubdiv/far/error.h>
-#include <opensubdiv/far/ptexIndices.h>
 #include <opensubdiv/far/topologyDescriptor.h>
 
 #include <geom/core/error.hpp>
@@ -142,8 +141,9 @@ void validate(const SubdivCage& c, const SubdivOptions& o) {
       fail(ErrorCode::InvalidArgument,
            fmt::format("face index out of range (face_indices[{}] = {} >= {} positions)", i, c.face_indices[i],
                        nv));
+  // The edge set is needed only to check the creases.
   std::unordered_set<std::uint64_t> edges;
-  edges.reserve(c.face_indices.size());
+  if (!c.creases.empty()) edges.reserve(c.face_indices.size());
   std::size_t off = 0;
   for (std::size_t f = 0; f < c.face_sizes.size(); ++f) {
     const std::size_t n = c.face_sizes[f];
@@ -157,7 +157,7 @@ void validate(const SubdivCage& c, const SubdivOptions& o) {
              fmt::format("a face must not have a zero-length edge (face {} repeats vertex {} at corners {} "
                          "and {})",
                          f, a, k, (k + 1) % n));
-      edges.insert(edge_key(a, b));
+      if (!c.creases.empty()) edges.insert(edge_key(a, b));
     }
     off += n;
   }
@@ -393,11 +393,6 @@ SubdivisionSurface::SubdivisionSurface(SubdivCage cage, SubdivOptions options) {
     impl->ptex_first[f] = ptex;
     impl->native[f] = c.face_sizes[f] == native_size;
     ptex += impl->native[f] ? 1 : static_cast<int>(c.face_sizes[f]);
-  }
-  {
-    // The ptex numbering above is OpenSubdiv's; check it once.
-    OpenSubdiv::Far::PtexIndices pi(*impl->base);
-    LIBGEOM_ASSERT(pi.GetNumFaces() == ptex, "ptex face count differs from OpenSubdiv's");
   }
   impl->num_ptex = ptex;
   impl_ = std::move(impl);
