@@ -5,6 +5,7 @@ closed forms for the cube and the icosahedron."""
 import json
 import pathlib
 import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -241,3 +242,18 @@ def test_cli_subdiv(tmp_path):
     r = subprocess.run(["geom", "subdiv", str(SAMPLES / "cube.obj"), "-o", str(out), "--levels", "12"],
                        capture_output=True, text=True)
     assert r.returncode == 2
+
+
+def test_levels_picture_sample(tmp_path):
+    out = tmp_path / "levels.svg"
+    script = SAMPLES / "levels_svg.py"
+    r = subprocess.run([sys.executable, str(script), "-o", str(out)], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    import xml.etree.ElementTree as ET
+
+    root = ET.parse(out).getroot()
+    polys = root.findall("{http://www.w3.org/2000/svg}polygon")
+    texts = [t.text for t in root.findall("{http://www.w3.org/2000/svg}text")]
+    assert texts == ["cage", "level 1", "level 2", "level 3", "limit surface"]
+    # the visible half of each level: 3 cage faces, then about half of 24, 96, 384 quads
+    assert 3 + 12 + 48 + 192 < len(polys) < 3 + 24 + 96 + 384 + 6 * 16 * 16 * 2
