@@ -66,3 +66,13 @@ namespace detail {
 void append_polyline(const BezierCurve& c, double a, double b, double tol, Polyline& out);
 }  // namespace detail
 }  // namespace geom
+
+namespace geom::detail {
+/// Control points of the degree-p B-spline with knots U (n + p + 1 values,
+/// n = Q.size()) through Q[k] at params[k] (a totally positive collocation
+/// system, solved banded without pivoting).
+std::vector<vec3> interpolate_with(std::span<const vec3> Q, std::span<const double> params,
+                                   const std::vector<double>& U, int p);
+/// Averaged knots (NURBS Book eq. 9.8) for parameters ub and degree p.
+std::vector<double> averaged_knots(std::span<const double> ub, int p);
+}  // namespace geom::detail

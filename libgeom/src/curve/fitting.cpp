@@ -214,3 +214,37 @@ BSplineCurve approximate(std::span<const vec3> Q, int n_control, int p, Parametr
 }
 
 }  // namespace geom
+
+namespace geom::detail {
+
+std::vector<double> averaged_knots(std::span<const double> ub, int p) {
+  const int n = static_cast<int>(ub.size()) - 1;
+  std::vector<double> U(static_cast<std::size_t>(n + p + 2));
+  for (int i = 0; i <= p; ++i) {
+    U[static_cast<std::size_t>(i)] = 0.0;
+    U[U.size() - 1 - static_cast<std::size_t>(i)] = 1.0;
+  }
+  for (int j = 1; j <= n - p; ++j) {
+    double s = 0.0;
+    for (int i = j; i <= j + p - 1; ++i) s += ub[static_cast<std::size_t>(i)];
+    U[static_cast<std::size_t>(j + p)] = s / p;
+  }
+  return U;
+}
+
+std::vector<vec3> interpolate_with(std::span<const vec3> Q, std::span<const double> params,
+                                   const std::vector<double>& U, int p) {
+  const int n = static_cast<int>(Q.size());
+  Band A(n, p + 1);
+  std::vector<vec3> b(Q.begin(), Q.end());
+  std::vector<double> N;
+  int span = 0;
+  for (int k = 0; k < n; ++k) {
+    basis_row(p, U, n, params[static_cast<std::size_t>(k)], span, N);
+    for (int j = 0; j <= p; ++j) A.at(k, span - p + j) = N[static_cast<std::size_t>(j)];
+  }
+  A.solve(b);
+  return b;
+}
+
+}  // namespace geom::detail

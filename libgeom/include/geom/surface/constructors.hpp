@@ -1,0 +1,43 @@
+#pragma once
+/// @file
+/// Surfaces built from curves: ruled, extruded, revolved, Coons, swept and
+/// interpolated surfaces. Each result is an exact B-spline surface.
+
+#include <numbers>
+#include <span>
+
+#include <geom/core/types.hpp>
+#include <geom/curve/bspline_curve.hpp>
+#include <geom/surface/bspline_surface.hpp>
+
+namespace geom {
+
+/// S(u, v) = (1 - v) c0(u) + v c1(u) after making the curves compatible
+/// (same degree, domain [0, 1] and knots; weights multiply through). u along
+/// the curves, v across (degree 1).
+[[nodiscard]] BSplineSurface ruled(const BSplineCurve& c0, const BSplineCurve& c1);
+/// S(u, v) = c(u) + v · vector, v in [0, 1]. @throws for a zero vector.
+[[nodiscard]] BSplineSurface extrude(const BSplineCurve& c, const vec3& vector);
+/// Surface of revolution of profile about the axis through axis_point along
+/// axis_dir, by `angle` radians (0 < angle <= 2π) counter-clockwise about
+/// axis_dir: u around the axis (rational quadratic arcs, exact), v along the
+/// profile. Profile points on the axis give poles. A profile going in the
+/// +axis direction on the side of the axis gives outward normals (Su × Sv).
+[[nodiscard]] BSplineSurface revolve(const BSplineCurve& profile, const vec3& axis_point,
+                                     const vec3& axis_dir, double angle = 2 * std::numbers::pi);
+/// Bilinear Coons patch: S(u,0) = c0, S(u,1) = c1, S(0,v) = d0, S(1,v) = d1.
+/// Polynomial curves whose corners meet (to 1e-9 relative).
+/// @throws Error(InvalidArgument) if corners do not match, Error(Unsupported)
+/// for rational curves.
+[[nodiscard]] BSplineSurface coons(const BSplineCurve& c0, const BSplineCurve& c1, const BSplineCurve& d0,
+                                   const BSplineCurve& d1);
+/// Translational sweep: S(u, v) = profile(u) + path(v) - path(start), exact
+/// for rational curves too (weights multiply). u along the profile.
+[[nodiscard]] BSplineSurface sweep(const BSplineCurve& profile, const BSplineCurve& path);
+/// Global interpolation of a rows_u × cols_v grid of points (row-major):
+/// chord-length parameters averaged over rows / columns, averaged knots.
+/// @throws Error(InvalidArgument) for too few points for the degrees.
+[[nodiscard]] BSplineSurface interpolate_surface(std::span<const vec3> points, int rows_u, int cols_v,
+                                                 int degree_u = 3, int degree_v = 3);
+
+}  // namespace geom

@@ -1,0 +1,673 @@
+#include <geom/surface/bspline_surface.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include <geom/curve/basis.hpp>
+
+#include "../curve/curve_impl.hpp"
+
+namespace geom {
+namespace {
+
+using detail::fail;
+constexpr const char* kWho = "BSplineSurface";
+
+void check_direction(const char* dir, int n, int p, const std::vector<double>& U) {
+  if (p < 1) fail(ErrorCode::InvalidArgument, "{}: degree_{} must be >= 1 (degree_{}={})", kWho, dir, dir, p);
+  if (n < p + 1)
+    fail(ErrorCode::InvalidArgument, "{}: need at least degree_{}+1 control points along {} (degree_{}={}, points={})",
+         kWho, dir, dir, dir, p, n);
+  const std::size_t need = static_cast<std::size_t>(n + p + 1);
+  if (U.size() != need)
+    fail(ErrorCode::InvalidArgument, "{}: knots_{} count must equal points along {} + degree_{} + 1 (expected {}, got {})",
+         kWho, dir, dir, dir, need, U.size());
+  for (std::size_t i = 0; i < U.size(); ++i)
+    if (!std::isfinite(U[i])) fail(ErrorCode::InvalidArgument, "{}: knots_{} must be finite (knots_{}[{}]={})", kWho, dir, dir, i, U[i]);
+  for (std::size_t i = 0; i + 1 < U.size(); ++i)
+    if (U[i] > U[i + 1])
+      fail(ErrorCode::InvalidArgument, "{}: knots_{} must be non-decreasing (knots_{}[{}]={} > knots_{}[{}]={})", kWho, dir,
+           dir, i, U[i], dir, i + 1, U[i + 1]);
+  for (std::size_t i = 0; i < U.size();) {
+    std::size_t j = i;
+    while (j < U.size() && U[j] == U[i]) ++j;
+    if (j - i > static_cast<std::size_t>(p) + 1)
+      fail(ErrorCode::InvalidArgument,
+           "{}: knots_{} multiplicity must not exceed degree_{}+1 (knot {} has multiplicity {}, degree_{}={})", kWho, dir,
+           dir, U[i], j - i, dir, p);
+    i = j;
+  }
+  if (!(U[static_cast<std::size_t>(p)] < U[static_cast<std::size_t>(n)]))
+    fail(ErrorCode::InvalidArgument, "{}: the {} domain [{}, {}] must not be empty", kWho, dir, U[static_cast<std::size_t>(p)],
+         U[static_cast<std::size_t>(n)]);
+}
+
+std::vector<double> clamped_knots(int n, int p) {
+  std::vector<double> U(static_cast<std::size_t>(n + p + 1));
+  for (int i = 0; i < static_cast<int>(U.size()); ++i)
+    U[static_cast<std::size_t>(i)] = i <= p ? 0.0 : i >= n ? 1.0 : static_cast<double>(i - p) / (n - p);
+  return U;
+}
+
+// Knots of a periodic direction with n distinct points (wrapped to n + p).
+std::vector<double> periodic_knots(const char* dir, int n, int p, std::vector<double> br) {
+  if (br.empty()) {
+    br.resize(static_cast<std::size_t>(n + 1));
+    for (int i = 0; i <= n; ++i) br[static_cast<std::size_t>(i)] = static_cast<double>(i) / n;
+  }
+  if (br.size() != static_cast<std::size_t>(n + 1))
+    fail(ErrorCode::InvalidArgument, "{}: periodic knots_{} are the breakpoints of one period: need points along {} + 1 values (expected {}, got {})",
+         kWho, dir, dir, n + 1, br.size());
+  for (std::size_t i = 0; i + 1 < br.size(); ++i)
+    if (!(br[i] < br[i + 1]))
+      fail(ErrorCode::InvalidArgument, "{}: periodic knots_{} must be strictly increasing (knots_{}[{}]={} >= knots_{}[{}]={})", kWho,
+           dir, dir, i, br[i], dir, i + 1, br[i + 1]);
+  const double T = br.back() - br.front();
+  std::vector<double> U(static_cast<std::size_t>(n + 2 * p + 1));
+  for (int idx = 0; idx < static_cast<int>(U.size()); ++idx) {
+    const int i = idx - p;
+    U[static_cast<std::size_t>(idx)] = i < 0 ? br[static_cast<std::size_t>(i + n)] - T
+                                     : i > n ? br[static_cast<std::size_t>(i - n)] + T
+                                             : br[static_cast<std::size_t>(i)];
+  }
+  return U;
+}
+
+double binom(int n, int k) {
+  double r = 1.0;
+  for (int i = 1; i <= k; ++i) r = r * (n - k + i) / i;
+  return r;
+}
+
+std::vector<double> bezier_refinement(const std::vector<double>& U, int p, Interval d) {
+  std::vector<double> X;
+  for (std::size_t i = 0; i < U.size();) {
+    std::size_t j = i;
+    while (j < U.size() && U[j] == U[i]) ++j;
+    if (U[i] > d.lo && U[i] < d.hi)
+      for (std::size_t k = j - i; k < static_cast<std::size_t>(p); ++k) X.push_back(U[i]);
+    i = j;
+  }
+  return X;
+}
+
+inline double wrap_param(double t, Interval d, bool periodic, const char* who, const char* name) {
+  if (t >= d.lo && t <= d.hi) return t;
+  if (periodic && std::isfinite(t)) {
+    double r = std::fmod(t - d.lo, d.hi - d.lo);
+    if (r < 0) r += d.hi - d.lo;
+    return d.lo + r;
+  }
+  fail(ErrorCode::DomainError, "{}: {}={} outside the domain [{}, {}]", who, name, t, d.lo, d.hi);
+}
+
+}  // namespace
+
+BSplineSurface::BSplineSurface(Unchecked, std::vector<vec3> grid, int nu, int nv, int pu, int pv, std::vector<double> ku,
+                               std::vector<double> kv, std::vector<double> w, bool periodic_u, bool periodic_v)
+    : grid_(std::move(grid)),
+      ku_(std::move(ku)),
+      kv_(std::move(kv)),
+      w_(std::move(w)),
+      nu_(nu),
+      nv_(nv),
+      pu_(pu),
+      pv_(pv),
+      periodic_u_(periodic_u),
+      periodic_v_(periodic_v) {}
+
+BSplineSurface::BSplineSurface(std::vector<vec3> grid, int rows_u, int cols_v, int degree_u, int degree_v,
+                               std::vector<double> weights)
+    : BSplineSurface(std::move(grid), rows_u, cols_v, Spec{degree_u, degree_v, {}, {}, std::move(weights), false, false}) {}
+
+BSplineSurface::BSplineSurface(std::vector<vec3> grid, int rows_u, int cols_v, const Spec& spec)
+    : grid_(std::move(grid)), w_(spec.weights), nu_(rows_u), nv_(cols_v), pu_(spec.degree_u), pv_(spec.degree_v) {
+  if (rows_u < 1 || cols_v < 1 || grid_.size() != static_cast<std::size_t>(rows_u) * static_cast<std::size_t>(cols_v))
+    fail(ErrorCode::InvalidArgument, "{}: the grid must have rows_u*cols_v points (rows_u={}, cols_v={}, points={})", kWho,
+         rows_u, cols_v, grid_.size());
+  detail::check_finite_points(grid_, kWho, "control_grid");
+  detail::check_weights(w_, grid_.size(), kWho);
+  if (pu_ < 1) fail(ErrorCode::InvalidArgument, "{}: degree_u must be >= 1 (degree_u={})", kWho, pu_);
+  if (pv_ < 1) fail(ErrorCode::InvalidArgument, "{}: degree_v must be >= 1 (degree_v={})", kWho, pv_);
+  if (spec.periodic_u) {
+    if (nu_ < pu_ + 1)
+      fail(ErrorCode::InvalidArgument, "{}: need at least degree_u+1 control points along u (degree_u={}, points={})", kWho,
+           pu_, nu_);
+    ku_ = periodic_knots("u", nu_, pu_, spec.knots_u);
+    for (int i = 0; i < pu_; ++i)
+      for (int j = 0; j < nv_; ++j) {
+        grid_.push_back(grid_[static_cast<std::size_t>(i * nv_ + j)]);
+        if (!w_.empty()) w_.push_back(w_[static_cast<std::size_t>(i * nv_ + j)]);
+      }
+    nu_ += pu_;
+    periodic_u_ = true;
+  } else {
+    ku_ = spec.knots_u.empty() && nu_ >= pu_ + 1 ? clamped_knots(nu_, pu_) : spec.knots_u;
+  }
+  if (spec.periodic_v) {
+    if (nv_ < pv_ + 1)
+      fail(ErrorCode::InvalidArgument, "{}: need at least degree_v+1 control points along v (degree_v={}, points={})", kWho,
+           pv_, nv_);
+    kv_ = periodic_knots("v", nv_, pv_, spec.knots_v);
+    std::vector<vec3> g;
+    std::vector<double> w;
+    for (int i = 0; i < nu_; ++i)
+      for (int j = 0; j < nv_ + pv_; ++j) {
+        const auto src = static_cast<std::size_t>(i * nv_ + (j % nv_));
+        g.push_back(grid_[src]);
+        if (!w_.empty()) w.push_back(w_[src]);
+      }
+    grid_ = std::move(g);
+    w_ = std::move(w);
+    nv_ += pv_;
+    periodic_v_ = true;
+  } else {
+    kv_ = spec.knots_v.empty() && nv_ >= pv_ + 1 ? clamped_knots(nv_, pv_) : spec.knots_v;
+  }
+  check_direction("u", nu_, pu_, ku_);
+  check_direction("v", nv_, pv_, kv_);
+}
+
+Interval BSplineSurface::domain_u() const noexcept {
+  return {ku_[static_cast<std::size_t>(pu_)], ku_[static_cast<std::size_t>(nu_)]};
+}
+Interval BSplineSurface::domain_v() const noexcept {
+  return {kv_[static_cast<std::size_t>(pv_)], kv_[static_cast<std::size_t>(nv_)]};
+}
+double BSplineSurface::wrap_u(double u) const { return wrap_param(u, domain_u(), periodic_u_, "BSplineSurface::evaluate", "u"); }
+double BSplineSurface::wrap_v(double v) const { return wrap_param(v, domain_v(), periodic_v_, "BSplineSurface::evaluate", "v"); }
+
+namespace {
+
+struct Basis1 {
+  int p;
+  std::vector<double> N, left, right;
+  int span = -1;
+  explicit Basis1(int p_) : p(p_), N(static_cast<std::size_t>(p_ + 1)), left(N.size()), right(N.size()) {}
+  void at(int n, const double* U, double u) {
+    span = detail::find_span_hint(n, p, U, u, span < 0 ? p : span);
+    detail::basis_unchecked(span, u, p, U, N.data(), left.data(), right.data());
+  }
+};
+
+std::vector<vec4> hom_grid(const std::vector<vec3>& g, const std::vector<double>& w) {
+  std::vector<vec4> h(g.size());
+  for (std::size_t i = 0; i < g.size(); ++i) h[i] = vec4(g[i] * w[i], w[i]);
+  return h;
+}
+inline vec3 proj(const vec3& v) { return v; }
+inline vec3 proj(const vec4& v) { return vec3(v) / v.w; }
+
+}  // namespace
+
+vec3 BSplineSurface::evaluate(double u, double v) const {
+  u = wrap_u(u);
+  v = wrap_v(v);
+  Basis1 bu(pu_), bv(pv_);
+  bu.at(nu_, ku_.data(), u);
+  bv.at(nv_, kv_.data(), v);
+  vec4 acc(0.0);
+  for (int a = 0; a <= pu_; ++a) {
+    vec4 row(0.0);
+    const int i = bu.span - pu_ + a;
+    for (int b = 0; b <= pv_; ++b) {
+      const auto idx = static_cast<std::size_t>(i * nv_ + bv.span - pv_ + b);
+      const double w = w_.empty() ? 1.0 : w_[idx];
+      row += bv.N[static_cast<std::size_t>(b)] * vec4(grid_[idx] * w, w);
+    }
+    acc += bu.N[static_cast<std::size_t>(a)] * row;
+  }
+  return vec3(acc) / acc.w;
+}
+
+void BSplineSurface::evaluate(std::span<const double> us, std::span<const double> vs, std::span<vec3> out,
+                              Threads threads) const {
+  if (us.size() != vs.size() || out.size() != us.size())
+    fail(ErrorCode::InvalidArgument, "BSplineSurface::evaluate: us, vs and out must have the same size (us={}, vs={}, out={})",
+         us.size(), vs.size(), out.size());
+  auto run = [&](const auto& H) {
+    detail::for_chunks(us.size(), threads == Threads::Auto, [&](std::size_t b0, std::size_t e) {
+      Basis1 bu(pu_), bv(pv_);
+      using V = std::decay_t<decltype(H[0])>;
+      for (std::size_t k = b0; k < e; ++k) {
+        bu.at(nu_, ku_.data(), wrap_u(us[k]));
+        bv.at(nv_, kv_.data(), wrap_v(vs[k]));
+        V acc(0.0);
+        for (int a = 0; a <= pu_; ++a) {
+          const V* row = H.data() + static_cast<std::size_t>((bu.span - pu_ + a) * nv_ + bv.span - pv_);
+          V r = bv.N[0] * row[0];
+          for (int b = 1; b <= pv_; ++b) r += bv.N[static_cast<std::size_t>(b)] * row[b];
+          acc += bu.N[static_cast<std::size_t>(a)] * r;
+        }
+        out[k] = proj(acc);
+      }
+    });
+  };
+  if (is_rational()) run(hom_grid(grid_, w_));
+  else run(grid_);
+}
+
+void BSplineSurface::evaluate_grid(std::span<const double> us, std::span<const double> vs, std::span<vec3> out,
+                                   Threads threads) const {
+  if (out.size() != us.size() * vs.size())
+    fail(ErrorCode::InvalidArgument,
+         "BSplineSurface::evaluate_grid: out.size() must equal us.size()*vs.size() (us={}, vs={}, out={})", us.size(),
+         vs.size(), out.size());
+  // Basis once per v.
+  const auto wv = static_cast<std::size_t>(pv_ + 1);
+  std::vector<int> sv(vs.size());
+  std::vector<double> Nv(vs.size() * wv);
+  {
+    Basis1 bv(pv_);
+    for (std::size_t j = 0; j < vs.size(); ++j) {
+      bv.at(nv_, kv_.data(), wrap_v(vs[j]));
+      sv[j] = bv.span - pv_;
+      std::copy(bv.N.begin(), bv.N.end(), Nv.begin() + static_cast<std::ptrdiff_t>(j * wv));
+    }
+  }
+  for (double u : us) (void)wrap_u(u);  // domain errors before any work
+  auto run = [&](const auto& H) {
+    using V = std::decay_t<decltype(H[0])>;
+    const std::size_t grain = std::max<std::size_t>(1, 8192 / std::max<std::size_t>(1, vs.size()));
+    const std::size_t nchunks = (us.size() + grain - 1) / grain;
+    detail::for_chunks(nchunks, threads == Threads::Auto && us.size() * vs.size() > 65536, [&](std::size_t c0, std::size_t c1) {
+      Basis1 bu(pu_);
+      std::vector<V> R(static_cast<std::size_t>(nv_));
+      for (std::size_t i = c0 * grain; i < std::min(us.size(), c1 * grain); ++i) {
+        bu.at(nu_, ku_.data(), wrap_u(us[i]));
+        // Contract the p+1 rows of the span into one row of nv points.
+        const V* r0 = H.data() + static_cast<std::size_t>((bu.span - pu_) * nv_);
+        for (int c = 0; c < nv_; ++c) R[static_cast<std::size_t>(c)] = bu.N[0] * r0[c];
+        for (int a = 1; a <= pu_; ++a) {
+          const V* ra = r0 + static_cast<std::size_t>(a * nv_);
+          const double Na = bu.N[static_cast<std::size_t>(a)];
+          for (int c = 0; c < nv_; ++c) R[static_cast<std::size_t>(c)] += Na * ra[c];
+        }
+        vec3* o = out.data() + i * vs.size();
+        for (std::size_t j = 0; j < vs.size(); ++j) {
+          const double* N = Nv.data() + j * wv;
+          const V* q = R.data() + sv[j];
+          V acc = N[0] * q[0];
+          for (int b = 1; b <= pv_; ++b) acc += N[b] * q[b];
+          o[j] = proj(acc);
+        }
+      }
+    });
+  };
+  if (is_rational()) run(hom_grid(grid_, w_));
+  else run(grid_);
+}
+
+std::vector<vec3> BSplineSurface::derivatives(double u, double v, int order) const {
+  if (order < 0) fail(ErrorCode::InvalidArgument, "BSplineSurface::derivatives: order must be >= 0 (order={})", order);
+  u = wrap_param(u, domain_u(), periodic_u_, "BSplineSurface::derivatives", "u");
+  v = wrap_param(v, domain_v(), periodic_v_, "BSplineSurface::derivatives", "v");
+  const int d = order;
+  const int su = detail::find_span_unchecked(nu_, pu_, ku_.data(), u);
+  const int sv = detail::find_span_unchecked(nv_, pv_, kv_.data(), v);
+  const auto wu = static_cast<std::size_t>(pu_ + 1), wv = static_cast<std::size_t>(pv_ + 1);
+  std::vector<double> Du(wu * static_cast<std::size_t>(d + 1)), Dv(wv * static_cast<std::size_t>(d + 1));
+  std::vector<double> scr(static_cast<std::size_t>(detail::basis_derivs_scratch_size(std::max(pu_, pv_))));
+  detail::basis_derivs_unchecked(su, u, pu_, d, ku_.data(), Du.data(), scr.data());
+  detail::basis_derivs_unchecked(sv, v, pv_, d, kv_.data(), Dv.data(), scr.data());
+  const auto W = static_cast<std::size_t>(d + 1);
+  std::vector<vec4> A(W * W, vec4(0.0));
+  for (std::size_t k = 0; k < W; ++k) {
+    for (int a = 0; a <= pu_; ++a) {
+      const double nu = Du[k * wu + static_cast<std::size_t>(a)];
+      if (nu == 0.0) continue;
+      const int i = su - pu_ + a;
+      for (std::size_t l = 0; l < W; ++l) {
+        vec4 t(0.0);
+        for (int b = 0; b <= pv_; ++b) {
+          const auto idx = static_cast<std::size_t>(i * nv_ + sv - pv_ + b);
+          const double w = w_.empty() ? 1.0 : w_[idx];
+          t += Dv[l * wv + static_cast<std::size_t>(b)] * vec4(grid_[idx] * w, w);
+        }
+        A[k * W + l] += nu * t;
+      }
+    }
+  }
+  std::vector<vec3> S(W * W);
+  for (std::size_t k = 0; k < W; ++k)
+    for (std::size_t l = 0; l < W; ++l) {
+      vec3 s = vec3(A[k * W + l]);
+      for (std::size_t j = 1; j <= l; ++j) s -= binom(static_cast<int>(l), static_cast<int>(j)) * A[j].w * S[k * W + l - j];
+      for (std::size_t i = 1; i <= k; ++i) {
+        const double bk = binom(static_cast<int>(k), static_cast<int>(i));
+        s -= bk * A[i * W].w * S[(k - i) * W + l];
+        for (std::size_t j = 1; j <= l; ++j)
+          s -= bk * binom(static_cast<int>(l), static_cast<int>(j)) * A[i * W + j].w * S[(k - i) * W + l - j];
+      }
+      S[k * W + l] = s / A[0].w;
+    }
+  return S;
+}
+
+namespace {
+// (u, v) moved a fraction f of the way toward the center of the domain.
+std::pair<double, double> inward(double u, double v, Interval du, Interval dv, double f) {
+  return {u + f * (du.mid() - u), v + f * (dv.mid() - v)};
+}
+}  // namespace
+
+vec3 BSplineSurface::normal(double u, double v) const {
+  for (double f : {0.0, 1e-7, 1e-5, 1e-3}) {
+    const auto [uu, vv] = inward(u, v, domain_u(), domain_v(), f);
+    const auto d = derivatives(uu, vv, 1);
+    const vec3 c = glm::cross(d[2], d[1]);  // Su × Sv
+    const double l = glm::length(c);
+    const double scale = glm::dot(d[2], d[2]) + glm::dot(d[1], d[1]);
+    if (l > 1e-12 * scale && l > 0.0) return c / l;
+  }
+  return vec3(0.0);
+}
+
+void BSplineSurface::normals(std::span<const double> us, std::span<const double> vs, std::span<vec3> out,
+                             Threads threads) const {
+  if (us.size() != vs.size() || out.size() != us.size())
+    fail(ErrorCode::InvalidArgument, "BSplineSurface::normals: us, vs and out must have the same size (us={}, vs={}, out={})",
+         us.size(), vs.size(), out.size());
+  detail::for_chunks(us.size(), threads == Threads::Auto, [&](std::size_t b, std::size_t e) {
+    for (std::size_t k = b; k < e; ++k) out[k] = normal(us[k], vs[k]);
+  });
+}
+
+SurfaceCurvature BSplineSurface::curvature(double u, double v) const {
+  SurfaceCurvature c;
+  for (double f : {0.0, 1e-6, 1e-4}) {
+    const auto [uu, vv] = inward(u, v, domain_u(), domain_v(), f);
+    const auto d = derivatives(uu, vv, 2);  // W = 3: [k*3 + l]
+    const vec3 Su = d[3], Sv = d[1], Suu = d[6], Suv = d[4], Svv = d[2];
+    const vec3 cr = glm::cross(Su, Sv);
+    const double lc = glm::length(cr);
+    if (!(lc > 1e-12 * (glm::dot(Su, Su) + glm::dot(Sv, Sv)))) continue;
+    const vec3 n = cr / lc;
+    const double E = glm::dot(Su, Su), F = glm::dot(Su, Sv), G = glm::dot(Sv, Sv);
+    const double L = glm::dot(Suu, n), M = glm::dot(Suv, n), N = glm::dot(Svv, n);
+    const double det = E * G - F * F;
+    c.gaussian = (L * N - M * M) / det;
+    c.mean = (E * N - 2 * F * M + G * L) / (2 * det);
+    const double disc = std::sqrt(std::max(0.0, c.mean * c.mean - c.gaussian));
+    c.k1 = c.mean + disc;
+    c.k2 = c.mean - disc;
+    // Principal directions: eigenvectors of the shape operator I^-1 II.
+    const double a11 = (G * L - F * M) / det, a12 = (G * M - F * N) / det;
+    const double a21 = (E * M - F * L) / det, a22 = (E * N - F * M) / det;
+    auto dir = [&](double k) {
+      vec2 e(a12, k - a11);
+      if (glm::length(e) < 1e-12 * (std::fabs(a11) + std::fabs(a12) + std::fabs(a21) + std::fabs(a22) + 1e-300))
+        e = vec2(k - a22, a21);
+      if (glm::length(e) == 0.0) e = vec2(1.0, 0.0);
+      const vec3 t = e.x * Su + e.y * Sv;
+      return glm::normalize(t);
+    };
+    if (disc > 1e-12 * (std::fabs(c.mean) + 1e-300)) {
+      c.dir1 = dir(c.k1);
+      c.dir2 = glm::normalize(glm::cross(n, c.dir1));
+    } else {  // umbilic: every direction is principal
+      c.dir1 = glm::normalize(Su);
+      c.dir2 = glm::normalize(glm::cross(n, c.dir1));
+    }
+    return c;
+  }
+  return c;
+}
+
+// ---- structural edits through the curves of the grid ------------------------
+
+std::vector<BSplineCurve> BSplineSurface::columns() const {
+  std::vector<BSplineCurve> out;
+  for (int j = 0; j < nv_; ++j) {
+    std::vector<vec3> P(static_cast<std::size_t>(nu_));
+    std::vector<double> W;
+    if (is_rational()) W.resize(P.size());
+    for (int i = 0; i < nu_; ++i) {
+      P[static_cast<std::size_t>(i)] = grid_[static_cast<std::size_t>(i * nv_ + j)];
+      if (is_rational()) W[static_cast<std::size_t>(i)] = w_[static_cast<std::size_t>(i * nv_ + j)];
+    }
+    out.emplace_back(std::move(P), ku_, pu_, std::move(W));
+  }
+  return out;
+}
+
+std::vector<BSplineCurve> BSplineSurface::row_curves() const {
+  std::vector<BSplineCurve> out;
+  for (int i = 0; i < nu_; ++i) {
+    std::vector<vec3> P(grid_.begin() + i * nv_, grid_.begin() + (i + 1) * nv_);
+    std::vector<double> W;
+    if (is_rational()) W.assign(w_.begin() + i * nv_, w_.begin() + (i + 1) * nv_);
+    out.emplace_back(std::move(P), kv_, pv_, std::move(W));
+  }
+  return out;
+}
+
+BSplineSurface BSplineSurface::from_columns(const std::vector<BSplineCurve>& cols, const BSplineSurface& like) {
+  const int nu = static_cast<int>(cols[0].control_points().size()), nv = static_cast<int>(cols.size());
+  std::vector<vec3> g(static_cast<std::size_t>(nu * nv));
+  std::vector<double> w;
+  if (like.is_rational()) w.resize(g.size());
+  for (int j = 0; j < nv; ++j)
+    for (int i = 0; i < nu; ++i) {
+      g[static_cast<std::size_t>(i * nv + j)] = cols[static_cast<std::size_t>(j)].control_points()[static_cast<std::size_t>(i)];
+      if (like.is_rational()) w[static_cast<std::size_t>(i * nv + j)] = cols[static_cast<std::size_t>(j)].weights()[static_cast<std::size_t>(i)];
+    }
+  return BSplineSurface(Unchecked{}, std::move(g), nu, nv, cols[0].degree(), like.pv_, cols[0].knots(), like.kv_, std::move(w),
+                        false, like.periodic_v_);
+}
+
+BSplineSurface BSplineSurface::from_rows(const std::vector<BSplineCurve>& rows, const BSplineSurface& like) {
+  const int nu = static_cast<int>(rows.size()), nv = static_cast<int>(rows[0].control_points().size());
+  std::vector<vec3> g;
+  std::vector<double> w;
+  for (const auto& r : rows) {
+    g.insert(g.end(), r.control_points().begin(), r.control_points().end());
+    if (like.is_rational()) w.insert(w.end(), r.weights().begin(), r.weights().end());
+  }
+  return BSplineSurface(Unchecked{}, std::move(g), nu, nv, like.pu_, rows[0].degree(), like.ku_, rows[0].knots(), std::move(w),
+                        like.periodic_u_, false);
+}
+
+#define LIBGEOM_MAP(list, expr)            \
+  [&] {                                    \
+    std::vector<BSplineCurve> r;           \
+    for (const auto& c : (list)) r.push_back(expr); \
+    return r;                              \
+  }()
+
+BSplineSurface BSplineSurface::insert_knot_u(double u, int times) const {
+  const auto cols = columns();
+  (void)cols.front().insert_knot(u, times);  // argument errors before the loop
+  return from_columns(LIBGEOM_MAP(cols, c.insert_knot(u, times)), *this);
+}
+BSplineSurface BSplineSurface::insert_knot_v(double v, int times) const {
+  const auto rows = row_curves();
+  (void)rows.front().insert_knot(v, times);
+  return from_rows(LIBGEOM_MAP(rows, c.insert_knot(v, times)), *this);
+}
+BSplineSurface BSplineSurface::refine_knots_u(std::span<const double> X) const {
+  return from_columns(LIBGEOM_MAP(columns(), c.refine_knots(X)), *this);
+}
+BSplineSurface BSplineSurface::refine_knots_v(std::span<const double> X) const {
+  return from_rows(LIBGEOM_MAP(row_curves(), c.refine_knots(X)), *this);
+}
+std::pair<BSplineSurface, BSplineSurface> BSplineSurface::split_u(double u) const {
+  std::vector<BSplineCurve> a, b;
+  for (const auto& c : columns()) {
+    auto [l, r] = c.split(u);
+    a.push_back(std::move(l));
+    b.push_back(std::move(r));
+  }
+  return {from_columns(a, *this), from_columns(b, *this)};
+}
+std::pair<BSplineSurface, BSplineSurface> BSplineSurface::split_v(double v) const {
+  std::vector<BSplineCurve> a, b;
+  for (const auto& c : row_curves()) {
+    auto [l, r] = c.split(v);
+    a.push_back(std::move(l));
+    b.push_back(std::move(r));
+  }
+  return {from_rows(a, *this), from_rows(b, *this)};
+}
+BSplineSurface BSplineSurface::elevate_degree(int tu, int tv) const {
+  if (tu < 0 || tv < 0)
+    fail(ErrorCode::InvalidArgument, "BSplineSurface::elevate_degree: times must be >= 0 (times_u={}, times_v={})", tu, tv);
+  BSplineSurface s = *this;
+  if (tu > 0) s = from_columns(LIBGEOM_MAP(s.columns(), c.elevate_degree(tu)), s);
+  if (tv > 0) s = from_rows(LIBGEOM_MAP(s.row_curves(), c.elevate_degree(tv)), s);
+  return s;
+}
+BSplineSurface BSplineSurface::clamped() const {
+  BSplineSurface s = from_columns(LIBGEOM_MAP(columns(), c.clamped()), *this);
+  return from_rows(LIBGEOM_MAP(s.row_curves(), c.clamped()), s);
+}
+#undef LIBGEOM_MAP
+
+std::vector<std::vector<BezierPatch>> BSplineSurface::to_bezier() const {
+  BSplineSurface s = clamped();
+  s = s.refine_knots_u(bezier_refinement(s.ku_, pu_, domain_u()));
+  s = s.refine_knots_v(bezier_refinement(s.kv_, pv_, domain_v()));
+  std::vector<std::vector<BezierPatch>> out;
+  for (int ka = pu_; ka < s.nu_; ++ka) {
+    if (!(s.ku_[static_cast<std::size_t>(ka)] < s.ku_[static_cast<std::size_t>(ka + 1)])) continue;
+    std::vector<BezierPatch> row;
+    for (int kb = pv_; kb < s.nv_; ++kb) {
+      if (!(s.kv_[static_cast<std::size_t>(kb)] < s.kv_[static_cast<std::size_t>(kb + 1)])) continue;
+      std::vector<vec3> g;
+      std::vector<double> w;
+      for (int i = ka - pu_; i <= ka; ++i)
+        for (int j = kb - pv_; j <= kb; ++j) {
+          g.push_back(s.grid_[static_cast<std::size_t>(i * s.nv_ + j)]);
+          if (is_rational()) w.push_back(s.w_[static_cast<std::size_t>(i * s.nv_ + j)]);
+        }
+      row.emplace_back(std::move(g), pu_ + 1, pv_ + 1, std::move(w));
+    }
+    out.push_back(std::move(row));
+  }
+  return out;
+}
+
+BSplineCurve BSplineSurface::iso_curve_u(double v) const {
+  v = wrap_param(v, domain_v(), periodic_v_, "BSplineSurface::iso_curve_u", "v");
+  Basis1 bv(pv_);
+  bv.at(nv_, kv_.data(), v);
+  std::vector<vec3> P(static_cast<std::size_t>(nu_));
+  std::vector<double> W;
+  if (is_rational()) W.resize(P.size());
+  for (int i = 0; i < nu_; ++i) {
+    vec4 acc(0.0);
+    for (int b = 0; b <= pv_; ++b) {
+      const auto idx = static_cast<std::size_t>(i * nv_ + bv.span - pv_ + b);
+      const double w = w_.empty() ? 1.0 : w_[idx];
+      acc += bv.N[static_cast<std::size_t>(b)] * vec4(grid_[idx] * w, w);
+    }
+    P[static_cast<std::size_t>(i)] = vec3(acc) / acc.w;
+    if (is_rational()) W[static_cast<std::size_t>(i)] = acc.w;
+  }
+  return BSplineCurve(std::move(P), ku_, pu_, std::move(W));
+}
+
+BSplineCurve BSplineSurface::iso_curve_v(double u) const {
+  u = wrap_param(u, domain_u(), periodic_u_, "BSplineSurface::iso_curve_v", "u");
+  Basis1 bu(pu_);
+  bu.at(nu_, ku_.data(), u);
+  std::vector<vec3> P(static_cast<std::size_t>(nv_));
+  std::vector<double> W;
+  if (is_rational()) W.resize(P.size());
+  for (int j = 0; j < nv_; ++j) {
+    vec4 acc(0.0);
+    for (int a = 0; a <= pu_; ++a) {
+      const auto idx = static_cast<std::size_t>((bu.span - pu_ + a) * nv_ + j);
+      const double w = w_.empty() ? 1.0 : w_[idx];
+      acc += bu.N[static_cast<std::size_t>(a)] * vec4(grid_[idx] * w, w);
+    }
+    P[static_cast<std::size_t>(j)] = vec3(acc) / acc.w;
+    if (is_rational()) W[static_cast<std::size_t>(j)] = acc.w;
+  }
+  return BSplineCurve(std::move(P), kv_, pv_, std::move(W));
+}
+
+BSplineSurface BSplineSurface::transform(const mat4& m) const {
+  std::vector<vec3> g(grid_.size());
+  for (std::size_t i = 0; i < g.size(); ++i) g[i] = vec3(m * vec4(grid_[i], 1.0));
+  detail::check_finite_points(g, "BSplineSurface::transform", "control_grid");
+  return BSplineSurface(Unchecked{}, std::move(g), nu_, nv_, pu_, pv_, ku_, kv_, w_, periodic_u_, periodic_v_);
+}
+
+Box3 BSplineSurface::bounding_box() const {
+  Box3 b;
+  for (const vec3& p : grid_) b.expand(p);
+  return b;
+}
+
+SurfacePoint BSplineSurface::closest_point(const vec3& p) const {
+  const Interval du = domain_u(), dv = domain_v();
+  const int su = std::max(16, 4 * (nu_ - pu_)), sv = std::max(16, 4 * (nv_ - pv_));
+  std::vector<double> us(static_cast<std::size_t>(su + 1)), vs(static_cast<std::size_t>(sv + 1));
+  for (int i = 0; i <= su; ++i) us[static_cast<std::size_t>(i)] = du.lo + du.width() * i / su;
+  for (int j = 0; j <= sv; ++j) vs[static_cast<std::size_t>(j)] = dv.lo + dv.width() * j / sv;
+  std::vector<vec3> g(us.size() * vs.size());
+  evaluate_grid(us, vs, g, Threads::Single);
+  // Seeds: the best few samples.
+  std::vector<std::pair<double, std::size_t>> d(g.size());
+  for (std::size_t k = 0; k < g.size(); ++k) d[k] = {glm::length(g[k] - p), k};
+  const std::size_t nseeds = std::min<std::size_t>(10, d.size());
+  std::partial_sort(d.begin(), d.begin() + static_cast<std::ptrdiff_t>(nseeds), d.end());
+  SurfacePoint best{0, 0, vec3(0.0), std::numeric_limits<double>::infinity()};
+  for (std::size_t s = 0; s < nseeds; ++s) {
+    double u = us[d[s].second / vs.size()], v = vs[d[s].second % vs.size()];
+    for (int it = 0; it < 40; ++it) {
+      const auto D = derivatives(u, v, 2);
+      const vec3 r = D[0] - p, Su = D[3], Sv = D[1], Suu = D[6], Suv = D[4], Svv = D[2];
+      const double g0 = glm::dot(r, Su), g1 = glm::dot(r, Sv);
+      const double h00 = glm::dot(Su, Su) + glm::dot(r, Suu), h01 = glm::dot(Su, Sv) + glm::dot(r, Suv);
+      const double h11 = glm::dot(Sv, Sv) + glm::dot(r, Svv);
+      const double det = h00 * h11 - h01 * h01;
+      double du_ = 0, dv_ = 0;
+      if (det > 0 && h00 > 0) {
+        du_ = -(h11 * g0 - h01 * g1) / det;
+        dv_ = -(h00 * g1 - h01 * g0) / det;
+      } else {  // not convex here: gradient step
+        const double s2 = glm::dot(Su, Su) + glm::dot(Sv, Sv);
+        if (s2 == 0) break;
+        du_ = -g0 / s2;
+        dv_ = -g1 / s2;
+      }
+      // Bound constraints: a coordinate that would leave the domain stays on
+      // the boundary and the other one takes its 1D Newton step.
+      if (!periodic_u_ && ((u <= du.lo && du_ < 0) || (u >= du.hi && du_ > 0))) {
+        du_ = 0;
+        dv_ = h11 > 0 ? -g1 / h11 : dv_;
+      }
+      if (!periodic_v_ && ((v <= dv.lo && dv_ < 0) || (v >= dv.hi && dv_ > 0))) {
+        dv_ = 0;
+        du_ = h00 > 0 && !(!periodic_u_ && ((u <= du.lo && -g0 < 0) || (u >= du.hi && -g0 > 0))) ? -g0 / h00 : 0;
+      }
+      const double f0 = glm::dot(r, r);
+      double step = 1.0, nu2 = u, nv2 = v;
+      for (int ls = 0; ls < 20; ++ls, step *= 0.5) {
+        nu2 = u + step * du_;
+        nv2 = v + step * dv_;
+        nu2 = periodic_u_ ? wrap_u(nu2) : std::clamp(nu2, du.lo, du.hi);
+        nv2 = periodic_v_ ? wrap_v(nv2) : std::clamp(nv2, dv.lo, dv.hi);
+        const vec3 q = evaluate(nu2, nv2) - p;
+        if (glm::dot(q, q) <= f0) break;
+      }
+      const bool done = std::fabs(nu2 - u) <= 1e-15 * (1 + std::fabs(u)) && std::fabs(nv2 - v) <= 1e-15 * (1 + std::fabs(v));
+      u = nu2;
+      v = nv2;
+      if (done) break;
+    }
+    const vec3 q = evaluate(u, v);
+    const double dist = glm::length(q - p);
+    if (dist < best.distance) best = {u, v, q, dist};
+    if (d[s].first < best.distance) {
+      const std::size_t k = d[s].second;
+      best = {us[k / vs.size()], vs[k % vs.size()], g[k], d[s].first};
+    }
+  }
+  return best;
+}
+
+}  // namespace geom

@@ -1,0 +1,273 @@
+#include <geom/surface/constructors.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <numbers>
+
+#include <geom/curve/basis.hpp>
+
+#include "../curve/curve_impl.hpp"
+
+namespace geom {
+namespace {
+
+using detail::fail;
+
+// Same degree, domain [0, 1], clamped, identical knot vectors.
+std::vector<BSplineCurve> compatible(std::vector<BSplineCurve> cs) {
+  int p = 0;
+  for (auto& c : cs) {
+    c = c.clamped().normalize();
+    p = std::max(p, c.degree());
+  }
+  for (auto& c : cs)
+    if (c.degree() < p) c = c.elevate_degree(p - c.degree());
+  std::map<double, int> mult;  // max multiplicity of each interior knot
+  for (const auto& c : cs) {
+    std::map<double, int> m;
+    for (double k : c.knots())
+      if (k > 0.0 && k < 1.0) ++m[k];
+    for (const auto& [k, n] : m) mult[k] = std::max(mult[k], n);
+  }
+  for (auto& c : cs) {
+    std::vector<double> X;
+    for (const auto& [k, n] : mult)
+      for (int i = knot_multiplicity(c.knots(), k); i < n; ++i) X.push_back(k);
+    c = c.refine_knots(X);
+  }
+  return cs;
+}
+
+std::vector<double> hom_weights(const BSplineCurve& c) {
+  return c.is_rational() ? c.weights() : std::vector<double>(c.control_points().size(), 1.0);
+}
+
+BSplineSurface tensor(std::vector<vec3> g, int nu, int nv, int pu, int pv, std::vector<double> ku, std::vector<double> kv,
+                      std::vector<double> w, bool rational) {
+  BSplineSurface::Spec s;
+  s.degree_u = pu;
+  s.degree_v = pv;
+  s.knots_u = std::move(ku);
+  s.knots_v = std::move(kv);
+  if (rational) s.weights = std::move(w);
+  return BSplineSurface(std::move(g), nu, nv, s);
+}
+
+vec2 cos_sin(double a) {
+  double c = std::cos(a), s = std::sin(a);
+  if (std::fabs(c) < 1e-15) c = 0.0;
+  if (std::fabs(s) < 1e-15) s = 0.0;
+  if (c == 0.0) s = s > 0 ? 1.0 : -1.0;
+  if (s == 0.0) c = c > 0 ? 1.0 : -1.0;
+  return {c, s};
+}
+
+}  // namespace
+
+BSplineSurface ruled(const BSplineCurve& a, const BSplineCurve& b) {
+  const auto cs = compatible({a, b});
+  const int n = static_cast<int>(cs[0].control_points().size());
+  const bool rational = a.is_rational() || b.is_rational();
+  const auto w0 = hom_weights(cs[0]), w1 = hom_weights(cs[1]);
+  std::vector<vec3> g;
+  std::vector<double> w;
+  for (int i = 0; i < n; ++i) {
+    g.push_back(cs[0].control_points()[static_cast<std::size_t>(i)]);
+    g.push_back(cs[1].control_points()[static_cast<std::size_t>(i)]);
+    w.push_back(w0[static_cast<std::size_t>(i)]);
+    w.push_back(w1[static_cast<std::size_t>(i)]);
+  }
+  return tensor(std::move(g), n, 2, cs[0].degree(), 1, cs[0].knots(), {0, 0, 1, 1}, std::move(w), rational);
+}
+
+BSplineSurface extrude(const BSplineCurve& c, const vec3& vector) {
+  const double l = glm::length(vector);
+  if (!(l > 0.0) || !std::isfinite(l))
+    fail(ErrorCode::InvalidArgument, "extrude: vector must be non-zero and finite (vector={})", detail::vstr(vector));
+  const int n = static_cast<int>(c.control_points().size());
+  const auto wc = hom_weights(c);
+  std::vector<vec3> g;
+  std::vector<double> w;
+  for (int i = 0; i < n; ++i) {
+    g.push_back(c.control_points()[static_cast<std::size_t>(i)]);
+    g.push_back(c.control_points()[static_cast<std::size_t>(i)] + vector);
+    w.push_back(wc[static_cast<std::size_t>(i)]);
+    w.push_back(wc[static_cast<std::size_t>(i)]);
+  }
+  return tensor(std::move(g), n, 2, c.degree(), 1, c.knots(), {0, 0, 1, 1}, std::move(w), c.is_rational());
+}
+
+BSplineSurface revolve(const BSplineCurve& profile, const vec3& axis_point, const vec3& axis_dir, double angle) {
+  const double la = glm::length(axis_dir);
+  if (!(la > 0.0) || !std::isfinite(la))
+    fail(ErrorCode::InvalidArgument, "revolve: axis_dir must be non-zero and finite (axis_dir={})", detail::vstr(axis_dir));
+  if (!(angle > 0.0 && angle <= 2 * std::numbers::pi * (1 + 1e-12)))
+    fail(ErrorCode::InvalidArgument, "revolve: angle must satisfy 0 < angle <= 2*pi (angle={})", angle);
+  const vec3 a = axis_dir / la;
+  const double q = std::numbers::pi / 2;
+  const int narcs = angle <= q * (1 + 1e-12) ? 1 : angle <= 2 * q * (1 + 1e-12) ? 2 : angle <= 3 * q * (1 + 1e-12) ? 3 : 4;
+  const double dth = angle / narcs, wm = std::cos(dth / 2);
+  const bool full = std::fabs(angle - 2 * std::numbers::pi) <= 1e-12;
+  const int nu = 2 * narcs + 1, nv = static_cast<int>(profile.control_points().size());
+  const auto wp = hom_weights(profile);
+  std::vector<vec3> g(static_cast<std::size_t>(nu * nv));
+  std::vector<double> w(g.size());
+  for (int j = 0; j < nv; ++j) {
+    const vec3 P = profile.control_points()[static_cast<std::size_t>(j)];
+    const vec3 O = axis_point + glm::dot(P - axis_point, a) * a;
+    vec3 X = P - O;
+    const double r = glm::length(X);
+    vec3 Y(0.0);
+    if (r > 0.0) {
+      X /= r;
+      Y = glm::cross(a, X);
+    }
+    for (int i = 0; i < nu; ++i) {
+      const bool mid = i % 2 == 1;
+      const double th = dth * i / 2.0;
+      const vec2 cs = cos_sin(th);
+      const double rr = mid ? r / wm : r;
+      vec3 pt = r > 0.0 ? O + rr * (cs.x * X + cs.y * Y) : P;
+      if (full && i == nu - 1) pt = g[static_cast<std::size_t>(j)];
+      g[static_cast<std::size_t>(i * nv + j)] = pt;
+      w[static_cast<std::size_t>(i * nv + j)] = wp[static_cast<std::size_t>(j)] * (mid ? wm : 1.0);
+    }
+  }
+  std::vector<double> U = {0, 0, 0};
+  for (int i = 1; i < narcs; ++i) {
+    U.push_back(static_cast<double>(i) / narcs);
+    U.push_back(static_cast<double>(i) / narcs);
+  }
+  U.insert(U.end(), {1, 1, 1});
+  return tensor(std::move(g), nu, nv, 2, profile.degree(), std::move(U), profile.knots(), std::move(w), true);
+}
+
+BSplineSurface coons(const BSplineCurve& c0, const BSplineCurve& c1, const BSplineCurve& d0, const BSplineCurve& d1) {
+  for (const auto* c : {&c0, &c1, &d0, &d1})
+    if (c->is_rational())
+      fail(ErrorCode::Unsupported, "coons: the bilinear Coons patch needs polynomial boundary curves (got a rational curve)");
+  const auto ends = [](const BSplineCurve& c) {
+    return std::pair{c.evaluate(c.domain().lo), c.evaluate(c.domain().hi)};
+  };
+  const auto [c00, c01] = ends(c0);
+  const auto [c10, c11] = ends(c1);
+  const auto [d00, d01] = ends(d0);
+  const auto [d10, d11] = ends(d1);
+  double scale = 1.0;
+  for (const vec3& p : {c00, c01, c10, c11}) scale = std::max(scale, glm::length(p));
+  const auto check = [&](const vec3& p, const vec3& q, const char* what) {
+    if (glm::length(p - q) > 1e-9 * scale)
+      fail(ErrorCode::InvalidArgument, "coons: boundary curves must meet at the corners ({}: {} != {})", what, detail::vstr(p),
+           detail::vstr(q));
+  };
+  check(c00, d00, "c0(0) vs d0(0)");
+  check(c01, d10, "c0(1) vs d1(0)");
+  check(c10, d01, "c1(0) vs d0(1)");
+  check(c11, d11, "c1(1) vs d1(1)");
+  const auto cc = compatible({c0, c1}), dd = compatible({d0, d1});
+  const int pc = cc[0].degree(), pd = dd[0].degree();
+  const auto& Uc = cc[0].knots();
+  const auto& Ud = dd[0].knots();
+  const int nc = static_cast<int>(Uc.size()) - pc - 1, nd = static_cast<int>(Ud.size()) - pd - 1;
+  std::vector<double> Xc, Xd;
+  for (double k : Uc)
+    if (k > 0 && k < 1) Xc.push_back(k);
+  for (double k : Ud)
+    if (k > 0 && k < 1) Xd.push_back(k);
+  // R1: along u from c0 to c1 (linear in v); R2: along v from d0 to d1 (linear in u); T: bilinear corners.
+  std::vector<vec3> g1, g2(static_cast<std::size_t>(2 * nd)), gt = {c00, c10, c01, c11};
+  for (int i = 0; i < nc; ++i) {
+    g1.push_back(cc[0].control_points()[static_cast<std::size_t>(i)]);
+    g1.push_back(cc[1].control_points()[static_cast<std::size_t>(i)]);
+  }
+  for (int j = 0; j < nd; ++j) {
+    g2[static_cast<std::size_t>(j)] = dd[0].control_points()[static_cast<std::size_t>(j)];
+    g2[static_cast<std::size_t>(nd + j)] = dd[1].control_points()[static_cast<std::size_t>(j)];
+  }
+  BSplineSurface::Spec s1{pc, 1, Uc, {0, 0, 1, 1}, {}, false, false};
+  BSplineSurface::Spec s2{1, pd, {0, 0, 1, 1}, Ud, {}, false, false};
+  BSplineSurface R1 = BSplineSurface(g1, nc, 2, s1).elevate_degree(0, pd - 1).refine_knots_v(Xd);
+  BSplineSurface R2 = BSplineSurface(g2, 2, nd, s2).elevate_degree(pc - 1, 0).refine_knots_u(Xc);
+  BSplineSurface T = BSplineSurface(gt, 2, 2, 1, 1).elevate_degree(pc - 1, pd - 1).refine_knots_u(Xc).refine_knots_v(Xd);
+  LIBGEOM_ASSERT(R1.control_grid().size() == R2.control_grid().size() && R1.control_grid().size() == T.control_grid().size(),
+                 "coons: incompatible grids");
+  std::vector<vec3> g(R1.control_grid().size());
+  for (std::size_t k = 0; k < g.size(); ++k) g[k] = R1.control_grid()[k] + R2.control_grid()[k] - T.control_grid()[k];
+  BSplineSurface::Spec s{pc, pd, R1.knots_u(), R1.knots_v(), {}, false, false};
+  return BSplineSurface(std::move(g), R1.rows(), R1.cols(), s);
+}
+
+BSplineSurface sweep(const BSplineCurve& profile, const BSplineCurve& path) {
+  const vec3 o = path.evaluate(path.domain().lo);
+  const int nu = static_cast<int>(profile.control_points().size()), nv = static_cast<int>(path.control_points().size());
+  const auto wu = hom_weights(profile), wv = hom_weights(path);
+  std::vector<vec3> g;
+  std::vector<double> w;
+  for (int i = 0; i < nu; ++i)
+    for (int j = 0; j < nv; ++j) {
+      g.push_back(profile.control_points()[static_cast<std::size_t>(i)] + path.control_points()[static_cast<std::size_t>(j)] - o);
+      w.push_back(wu[static_cast<std::size_t>(i)] * wv[static_cast<std::size_t>(j)]);
+    }
+  return tensor(std::move(g), nu, nv, profile.degree(), path.degree(), profile.knots(), path.knots(), std::move(w),
+                profile.is_rational() || path.is_rational());
+}
+
+BSplineSurface interpolate_surface(std::span<const vec3> Q, int nu, int nv, int pu, int pv) {
+  const char* who = "interpolate_surface";
+  if (nu < 1 || nv < 1 || Q.size() != static_cast<std::size_t>(nu) * static_cast<std::size_t>(nv))
+    fail(ErrorCode::InvalidArgument, "{}: points must have rows_u*cols_v entries (rows_u={}, cols_v={}, points={})", who, nu, nv,
+         Q.size());
+  if (pu < 1 || pv < 1) fail(ErrorCode::InvalidArgument, "{}: degrees must be >= 1 (degree_u={}, degree_v={})", who, pu, pv);
+  if (nu < pu + 1 || nv < pv + 1)
+    fail(ErrorCode::InvalidArgument, "{}: need at least degree+1 points per direction (rows_u={}, cols_v={}, degree_u={}, degree_v={})",
+         who, nu, nv, pu, pv);
+  detail::check_finite_points(Q, who, "points");
+  auto at = [&](int i, int j) { return Q[static_cast<std::size_t>(i * nv + j)]; };
+  // Parameters averaged over the lines of each direction (NURBS Book A9.3).
+  auto params = [&](int n, int m, auto pt) {
+    std::vector<double> ub(static_cast<std::size_t>(n), 0.0);
+    int used = 0;
+    for (int l = 0; l < m; ++l) {
+      double total = 0.0;
+      std::vector<double> d(static_cast<std::size_t>(n), 0.0);
+      for (int k = 1; k < n; ++k) {
+        d[static_cast<std::size_t>(k)] = glm::length(pt(k, l) - pt(k - 1, l));
+        total += d[static_cast<std::size_t>(k)];
+      }
+      if (!(total > 0.0)) continue;  // a degenerate line (e.g. a pole) does not vote
+      ++used;
+      double acc = 0.0;
+      for (int k = 1; k < n; ++k) {
+        acc += d[static_cast<std::size_t>(k)];
+        ub[static_cast<std::size_t>(k)] += acc / total;
+      }
+    }
+    if (used == 0) fail(ErrorCode::InvalidArgument, "{}: every line of points is degenerate (all points coincide)", who);
+    for (double& x : ub) x /= used;
+    ub.back() = 1.0;
+    for (int k = 1; k < n; ++k)
+      if (!(ub[static_cast<std::size_t>(k)] > ub[static_cast<std::size_t>(k - 1)]))
+        fail(ErrorCode::InvalidArgument, "{}: parameters must increase (repeated points along a whole row or column)", who);
+    return ub;
+  };
+  const auto ub = params(nu, nv, [&](int k, int l) { return at(k, l); });
+  const auto vb = params(nv, nu, [&](int k, int l) { return at(l, k); });
+  const auto U = detail::averaged_knots(ub, pu), V = detail::averaged_knots(vb, pv);
+  std::vector<vec3> R(Q.size());
+  for (int j = 0; j < nv; ++j) {
+    std::vector<vec3> col(static_cast<std::size_t>(nu));
+    for (int i = 0; i < nu; ++i) col[static_cast<std::size_t>(i)] = at(i, j);
+    const auto c = detail::interpolate_with(col, ub, U, pu);
+    for (int i = 0; i < nu; ++i) R[static_cast<std::size_t>(i * nv + j)] = c[static_cast<std::size_t>(i)];
+  }
+  std::vector<vec3> P(Q.size());
+  for (int i = 0; i < nu; ++i) {
+    const auto r = detail::interpolate_with(std::span<const vec3>(R.data() + i * nv, static_cast<std::size_t>(nv)), vb, V, pv);
+    std::copy(r.begin(), r.end(), P.begin() + i * nv);
+  }
+  BSplineSurface::Spec s{pu, pv, U, V, {}, false, false};
+  return BSplineSurface(std::move(P), nu, nv, s);
+}
+
+}  // namespace geom

@@ -1,0 +1,230 @@
+#include <algorithm>
+
+#include <geom/curve/basis.hpp>
+#include <geom/surface/bspline_surface.hpp>
+
+#include "support/test_support.hpp"
+#include "surface_test_util.hpp"
+
+using namespace geom;
+using surftest::rel_err;
+
+namespace {
+BSplineSurface sample_surface(int pu, int pv, bool rational) {
+  const int nu = pu + 5, nv = pv + 3;
+  const auto g = surftest::wavy_grid(nu, nv);
+  BSplineSurface::Spec s;
+  s.degree_u = pu;
+  s.degree_v = pv;
+  // Non-uniform knots in u, clamped uniform in v.
+  for (int i = 0; i <= pu; ++i) s.knots_u.push_back(0.0);
+  for (double k : {0.2, 0.45, 0.45, 0.7}) s.knots_u.push_back(k);
+  for (int i = 0; i <= pu; ++i) s.knots_u.push_back(1.0);
+  if (rational) s.weights = surftest::some_weights(g.size());
+  return BSplineSurface(g, nu, nv, s);
+}
+void same_shape(const BSplineSurface& a, const BSplineSurface& b, double tol = 1e-12) {
+  for (double u : test::linspace(b.domain_u().lo, b.domain_u().hi, 13))
+    for (double v : test::linspace(b.domain_v().lo, b.domain_v().hi, 11)) {
+      INFO("u=" << u << " v=" << v);
+      CHECK(rel_err(a.evaluate(u, v), b.evaluate(u, v)) < tol);
+    }
+}
+}  // namespace
+
+TEST_CASE("BSplineSurface: corners and batch evaluators equal the scalar one", "[surface]") {
+  const int pu = GENERATE(1, 2, 3), pv = GENERATE(2, 3);
+  const bool rational = GENERATE(false, true);
+  const auto s = sample_surface(pu, pv, rational);
+  const int nu = s.rows(), nv = s.cols();
+  test::require_near(s.evaluate(0, 0), s.control_grid()[0], 1e-14);
+  test::require_near(s.evaluate(1, 1), s.control_grid()[static_cast<std::size_t>(nu * nv - 1)], 1e-14);
+  test::require_near(s.evaluate(1, 0), s.control_grid()[static_cast<std::size_t>((nu - 1) * nv)], 1e-14);
+  const auto us = test::linspace(0, 1, 23), vs = test::linspace(0, 1, 17);
+  std::vector<vec3> g(us.size() * vs.size());
+  s.evaluate_grid(us, vs, g);
+  std::vector<double> su, sv;
+  for (double u : us)
+    for (double v : vs) {
+      su.push_back(u);
+      sv.push_back(v);
+    }
+  std::vector<std::size_t> perm(su.size());
+  for (std::size_t k = 0; k < perm.size(); ++k) perm[k] = k;
+  std::shuffle(perm.begin(), perm.end(), test::rng());
+  std::vector<double> pu_(su.size()), pv_(sv.size());
+  for (std::size_t k = 0; k < perm.size(); ++k) {
+    pu_[k] = su[perm[k]];
+    pv_[k] = sv[perm[k]];
+  }
+  std::vector<vec3> sc(su.size()), nn(su.size());
+  s.evaluate(pu_, pv_, sc);
+  s.normals(pu_, pv_, nn);
+  for (std::size_t k = 0; k < perm.size(); ++k) {
+    const vec3 ref = s.evaluate(pu_[k], pv_[k]);
+    CHECK(rel_err(g[perm[k]], ref) < 1e-14);
+    CHECK(rel_err(sc[k], ref) < 1e-14);
+    CHECK(glm::length(nn[k]) == Approx(1.0));
+  }
+  // Through the exposed basis functions of each direction.
+  const double u = 0.33, v = 0.61;
+  const int a = find_span(pu, s.knots_u(), u), b = find_span(pv, s.knots_v(), v);
+  const auto Nu = basis_functions(pu, s.knots_u(), u), Nv = basis_functions(pv, s.knots_v(), v);
+  vec4 acc(0.0);
+  for (int i = 0; i <= pu; ++i)
+    for (int j = 0; j <= pv; ++j) {
+      const auto idx = static_cast<std::size_t>((a - pu + i) * nv + b - pv + j);
+      const double w = rational ? s.weights()[idx] : 1.0;
+      acc += Nu[static_cast<std::size_t>(i)] * Nv[static_cast<std::size_t>(j)] * vec4(s.control_grid()[idx] * w, w);
+    }
+  CHECK(rel_err(vec3(acc) / acc.w, s.evaluate(u, v)) < 1e-14);
+}
+
+TEST_CASE("BSplineSurface: derivatives equal finite differences, normals", "[surface]") {
+  const bool rational = GENERATE(false, true);
+  const auto s = sample_surface(3, 2, rational);
+  const double h = 1e-5;
+  for (double u : {0.1, 0.3, 0.6, 0.9})
+    for (double v : {0.15, 0.5, 0.8}) {
+      const auto d = s.derivatives(u, v, 2);  // [k*3 + l]
+      const auto dup = s.derivatives(u + h, v, 1), dum = s.derivatives(u - h, v, 1);
+      const auto dvp = s.derivatives(u, v + h, 1), dvm = s.derivatives(u, v - h, 1);
+      CHECK(rel_err(d[3], (dup[0] - dum[0]) / (2 * h)) < 1e-7);   // Su
+      CHECK(rel_err(d[1], (dvp[0] - dvm[0]) / (2 * h)) < 1e-7);   // Sv
+      CHECK(rel_err(d[6], (dup[2] - dum[2]) / (2 * h)) < 1e-5);   // Suu
+      CHECK(rel_err(d[4], (dvp[2] - dvm[2]) / (2 * h)) < 1e-5);   // Suv
+      CHECK(rel_err(d[2], (dvp[1] - dvm[1]) / (2 * h)) < 1e-5);   // Svv
+      const vec3 n = s.normal(u, v);
+      CHECK(glm::length(n) == Approx(1.0).epsilon(1e-14));
+      CHECK(std::fabs(glm::dot(n, d[3])) < 1e-12 * glm::length(d[3]));
+      CHECK(std::fabs(glm::dot(n, d[1])) < 1e-12 * glm::length(d[1]));
+    }
+}
+
+TEST_CASE("BSplineSurface: knot insertion, refinement, split, elevation, Bezier patches", "[surface]") {
+  const bool rational = GENERATE(false, true);
+  const auto s = sample_surface(3, 2, rational);
+  const auto a = s.insert_knot_u(0.3, 2);
+  CHECK(a.rows() == s.rows() + 2);
+  same_shape(a, s);
+  const auto b = s.insert_knot_v(0.55);
+  CHECK(b.cols() == s.cols() + 1);
+  same_shape(b, s);
+  same_shape(s.refine_knots_u(std::vector<double>{0.1, 0.2, 0.8}).refine_knots_v(std::vector<double>{0.25, 0.75}), s);
+  const auto e = s.elevate_degree(1, 2);
+  CHECK(e.degree_u() == 4);
+  CHECK(e.degree_v() == 4);
+  same_shape(e, s, 1e-11);
+  const auto [l, r] = s.split_u(0.6);
+  for (double u : test::linspace(0, 0.6, 7))
+    for (double v : test::linspace(0, 1, 7)) CHECK(rel_err(l.evaluate(u, v), s.evaluate(u, v)) < 1e-12);
+  const auto [lo, hi] = s.split_v(0.4);
+  for (double u : test::linspace(0, 1, 7))
+    for (double v : test::linspace(0.4, 1, 7)) CHECK(rel_err(hi.evaluate(u, v), s.evaluate(u, v)) < 1e-12);
+  const auto patches = s.to_bezier();
+  const std::vector<double> bu = {0, 0.2, 0.45, 0.7, 1};
+  const std::vector<double> bv = {0, 1.0 / 3, 2.0 / 3, 1};
+  REQUIRE(patches.size() == 4);
+  REQUIRE(patches[0].size() == 3);
+  for (std::size_t i = 0; i < 4; ++i)
+    for (std::size_t j = 0; j < 3; ++j)
+      for (double x : {0.0, 0.4, 1.0})
+        for (double y : {0.0, 0.7, 1.0}) {
+          const double u = bu[i] + x * (bu[i + 1] - bu[i]), v = bv[j] + y * (bv[j + 1] - bv[j]);
+          CHECK(rel_err(patches[i][j].evaluate(x, y), s.evaluate(u, v)) < 1e-12);
+        }
+  // Iso-curves.
+  for (double t : test::linspace(0, 1, 9)) {
+    CHECK(rel_err(s.iso_curve_u(0.37).evaluate(t), s.evaluate(t, 0.37)) < 1e-13);
+    CHECK(rel_err(s.iso_curve_v(0.52).evaluate(t), s.evaluate(0.52, t)) < 1e-13);
+  }
+}
+
+TEST_CASE("BSplineSurface: periodic directions", "[surface]") {
+  const auto g = surftest::wavy_grid(6, 5);
+  BSplineSurface::Spec sp;
+  sp.degree_u = 3;
+  sp.degree_v = 2;
+  sp.periodic_u = true;
+  const BSplineSurface s(g, 6, 5, sp);
+  CHECK(s.is_periodic_u());
+  CHECK(s.rows() == 9);
+  for (double v : test::linspace(0, 1, 7)) {
+    const auto d0 = s.derivatives(0.0, v, 2), d1 = s.derivatives(1.0, v, 2);
+    for (std::size_t k = 0; k < d0.size(); ++k) CHECK(rel_err(d0[k], d1[k]) < 1e-12);
+    test::require_near(s.evaluate(1.25, v), s.evaluate(0.25, v), 1e-13);
+  }
+  same_shape(s.insert_knot_u(0.4), s);
+  same_shape(s.clamped(), s);
+  sp.periodic_v = true;
+  const BSplineSurface t(g, 6, 5, sp);
+  CHECK(t.cols() == 7);
+  test::require_near(t.evaluate(0.3, 0.0), t.evaluate(0.3, 1.0), 1e-13);
+}
+
+TEST_CASE("BSplineSurface: closest point", "[surface]") {
+  const auto s = sample_surface(3, 3, true);
+  for (const vec3 q : {vec3(2, 1, 3), vec3(0.5, 0.5, -1), vec3(4, 3, 0.5)}) {
+    const auto cp = s.closest_point(q);
+    double best = 1e9;
+    const auto us = test::linspace(0, 1, 301);
+    std::vector<vec3> g(us.size() * us.size());
+    s.evaluate_grid(us, us, g);
+    for (const vec3& p : g) best = std::min(best, glm::length(p - q));
+    CHECK(cp.distance <= best + 1e-12);
+    CHECK(cp.distance >= best - 1e-3);
+    test::require_near(cp.point, s.evaluate(cp.u, cp.v), 1e-14);
+  }
+}
+
+TEST_CASE("BSplineSurface: invalid input", "[surface]") {
+  const auto g = surftest::wavy_grid(4, 4);
+  CHECK_GEOM_ERROR(BSplineSurface(g, 4, 3, 2, 2), InvalidArgument,
+                   "BSplineSurface: the grid must have rows_u*cols_v points (rows_u=4, cols_v=3, points=16)");
+  CHECK_GEOM_ERROR(BSplineSurface(g, 4, 4, 0, 2), InvalidArgument, "BSplineSurface: degree_u must be >= 1 (degree_u=0)");
+  CHECK_GEOM_ERROR(BSplineSurface(g, 4, 4, 2, 4), InvalidArgument,
+                   "need at least degree_v+1 control points along v (degree_v=4, points=4)");
+  BSplineSurface::Spec s;
+  s.degree_u = 2;
+  s.degree_v = 2;
+  s.knots_u = {0, 0, 0, 1, 1, 1};
+  CHECK_GEOM_ERROR(BSplineSurface(g, 4, 4, s), InvalidArgument,
+                   "knots_u count must equal points along u + degree_u + 1 (expected 7, got 6)");
+  s.knots_u = {0, 0, 0, 0.7, 0.5, 1, 1};
+  CHECK_GEOM_ERROR(BSplineSurface(g, 4, 4, s), InvalidArgument,
+                   "knots_u must be non-decreasing (knots_u[3]=0.7 > knots_u[4]=0.5)");
+  s.knots_u = {};
+  s.knots_v = {0, 0, 0, 0, 1, 1, 1};
+  CHECK_GEOM_ERROR(BSplineSurface(g, 4, 4, s), InvalidArgument,
+                   "knots_v multiplicity must not exceed degree_v+1 (knot 0 has multiplicity 4, degree_v=2)");
+  s.knots_v = {0, 0, 0, NAN, 1, 1, 1};
+  CHECK_GEOM_ERROR(BSplineSurface(g, 4, 4, s), InvalidArgument, "knots_v must be finite (knots_v[3]=nan)");
+  s.knots_v = {0, 0, 1, 1, 1, 2, 2};
+  CHECK_GEOM_ERROR(BSplineSurface(g, 4, 4, s), InvalidArgument, "the v domain [1, 1] must not be empty");
+  s.knots_v = {};
+  s.weights = std::vector<double>(16, 1.0);
+  s.weights[5] = -1;
+  CHECK_GEOM_ERROR(BSplineSurface(g, 4, 4, s), InvalidArgument, "weights must be positive and finite (weights[5]=-1)");
+  s.weights = {};
+  s.periodic_u = true;
+  s.knots_u = {0, 1, 2};
+  CHECK_GEOM_ERROR(BSplineSurface(g, 4, 4, s), InvalidArgument,
+                   "periodic knots_u are the breakpoints of one period: need points along u + 1 values (expected 5, got 3)");
+  s.knots_u = {0, 1, 1, 2, 3};
+  CHECK_GEOM_ERROR(BSplineSurface(g, 4, 4, s), InvalidArgument, "periodic knots_u must be strictly increasing");
+  const BSplineSurface ok(g, 4, 4, 3, 3);
+  CHECK_GEOM_ERROR(ok.evaluate(0.5, 1.5), DomainError, "BSplineSurface::evaluate: v=1.5 outside the domain [0, 1]");
+  CHECK_GEOM_ERROR(ok.derivatives(-1, 0.5, 1), DomainError, "BSplineSurface::derivatives: u=-1 outside the domain [0, 1]");
+  CHECK_GEOM_ERROR(ok.derivatives(0.5, 0.5, -1), InvalidArgument, "order must be >= 0 (order=-1)");
+  std::vector<double> a = {0.1, 0.2}, b = {0.1};
+  std::vector<vec3> out(2);
+  CHECK_GEOM_ERROR(ok.evaluate(a, b, out), InvalidArgument, "us, vs and out must have the same size (us=2, vs=1, out=2)");
+  std::vector<vec3> out3(3);
+  CHECK_GEOM_ERROR(ok.evaluate_grid(a, a, out3), InvalidArgument,
+                   "evaluate_grid: out.size() must equal us.size()*vs.size() (us=2, vs=2, out=3)");
+  CHECK_GEOM_ERROR(ok.normals(a, b, out), InvalidArgument, "normals: us, vs and out must have the same size");
+  CHECK_GEOM_ERROR(ok.insert_knot_u(0.5, 4), InvalidArgument, "multiplicity of t=0.5 would exceed the degree (0 + 4 > 3)");
+  CHECK_GEOM_ERROR(ok.elevate_degree(0, -1), InvalidArgument, "times must be >= 0 (times_u=0, times_v=-1)");
+  CHECK_GEOM_ERROR(ok.split_v(0.0), DomainError, "split: t must lie inside the domain (0, 1) (t=0)");
+  CHECK_GEOM_ERROR(ok.iso_curve_u(2.0), DomainError, "iso_curve_u: v=2 outside the domain [0, 1]");
+}
