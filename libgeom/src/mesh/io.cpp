@@ -188,6 +188,41 @@ bool is_text_stl(const std::string& data) {
          data.find_first_of(std::string_view("\0", 1)) == std::string::npos;
 }
 
+// Format from the first bytes, for files without a known extension.
+MeshFormat sniff_format(const std::string& data) {
+  std::string_view s(data);
+  if (s.size() >= 4 && s.compare(0, 4, "glTF") == 0) return MeshFormat::Glb;
+  if (s.size() >= 4 && s.compare(0, 4, "PK\x03\x04") == 0) return MeshFormat::ThreeMF;
+  if (s.size() >= 4 && (s.compare(0, 4, "ply\n") == 0 || s.compare(0, 4, "ply\r") == 0))
+    return MeshFormat::PlyBinary;
+  if (s.size() >= 84) {
+    std::uint32_t n;
+    std::memcpy(&n, data.data() + 80, 4);
+    if (84 + 50ull * n <= data.size() && 84 + 50ull * n + 64 > data.size() && !is_text_stl(data))
+      return MeshFormat::StlBinary;
+  }
+  std::size_t i = 0;
+  while (i < s.size() && i < 4096 && detail::is_space(s[i])) ++i;
+  s.remove_prefix(i);
+  if (detail::starts_with_ci(s, "solid")) return MeshFormat::StlAscii;
+  if (s.starts_with("{")) return MeshFormat::Gltf;
+  std::string_view first = s.substr(0, s.find_first_of(" \t\r\n"));
+  if (first.size() >= 3 && first.substr(first.size() - 3) == "OFF" && first.size() <= 6) return MeshFormat::Off;
+  // OBJ: the first statement (after comments) is a known keyword.
+  detail::LineCursor cur{s};
+  std::string_view line;
+  while (cur.next(line) && cur.line < 1000) {
+    std::string_view rest = line;
+    const std::string_view kw = detail::next_token(rest);
+    if (kw.empty() || kw[0] == '#') continue;
+    if (kw == "v" || kw == "vn" || kw == "vt" || kw == "f" || kw == "o" || kw == "g" ||
+        kw == "mtllib" || kw == "usemtl" || kw == "s")
+      return MeshFormat::Obj;
+    break;
+  }
+  return MeshFormat::Auto;
+}
+
 }  // namespace
 
 std::string_view to_string(MeshFormat format) noexcept {
@@ -259,11 +294,19 @@ Mesh load_mesh(const std::string& path, MeshFormat format) {
 
 Mesh load_mesh(const std::string& path, const LoadOptions& options) {
   MeshFormat f = options.format;
-  if (f == MeshFormat::Auto) {
-    f = mesh_format_from_path(path);
-  }
   const std::string data = detail::read_file(path, "load_mesh");
   if (data.empty()) detail::io_fail("load_mesh", path, "", "the file is empty");
+  if (f == MeshFormat::Auto) {
+    try {
+      f = mesh_format_from_path(path);
+    } catch (const Error&) {
+      f = sniff_format(data);
+      if (f == MeshFormat::Auto)
+        detail::io_fail("load_mesh", path, "",
+                        "unknown format: the extension is not one of .stl, .obj, .ply, .off, "
+                        ".3mf, .gltf, .glb and the content is not recognised");
+    }
+  }
   switch (f) {
     case MeshFormat::StlBinary:
     case MeshFormat::StlAscii: return detail::read_stl(path, data, options);

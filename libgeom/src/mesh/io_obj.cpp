@@ -19,7 +19,7 @@ struct Corner {
 // Resolve a 1-based (or negative, relative) OBJ index against `count`
 // elements read so far.
 std::int64_t resolve(const std::string& path, std::size_t line, std::string_view tok,
-                     std::string_view what, std::size_t count) {
+                     std::string_view what, std::string_view whats, std::size_t count) {
   std::int64_t i;
   if (!parse_int(tok, i))
     fail_line(kReader, path, line, "expected an integer " + std::string(what) + " index, got " + quote(tok));
@@ -28,7 +28,7 @@ std::int64_t resolve(const std::string& path, std::size_t line, std::string_view
   if (i == 0 || r < 0 || r >= n)
     fail_line(kReader, path, line,
               std::string(what) + " index " + std::to_string(i) + " out of range (" +
-                  std::to_string(n) + " " + std::string(what) + "s defined so far)");
+                  std::to_string(n) + " " + std::string(whats) + " defined so far)");
   return r;
 }
 
@@ -96,15 +96,15 @@ PolygonMesh read_obj(const std::string& path, const std::string& data) {
         if (tok.empty() || tok[0] == '#') break;
         Corner c{kAbsent, kAbsent, kAbsent};
         const std::size_t s1 = tok.find('/');
-        c.v = resolve(path, cur.line, tok.substr(0, s1), "vertex", v.size());
+        c.v = resolve(path, cur.line, tok.substr(0, s1), "vertex", "vertices", v.size());
         if (s1 != std::string_view::npos) {
           const std::string_view after = tok.substr(s1 + 1);
           const std::size_t s2 = after.find('/');
           const std::string_view t = after.substr(0, s2);
-          if (!t.empty()) c.vt = resolve(path, cur.line, t, "texture coordinate", vt.size());
+          if (!t.empty()) c.vt = resolve(path, cur.line, t, "texture coordinate", "texture coordinates", vt.size());
           if (s2 != std::string_view::npos) {
             const std::string_view nn = after.substr(s2 + 1);
-            if (!nn.empty()) c.vn = resolve(path, cur.line, nn, "normal", vn.size());
+            if (!nn.empty()) c.vn = resolve(path, cur.line, nn, "normal", "normals", vn.size());
           }
         }
         corners.push_back(c);

@@ -267,7 +267,7 @@ TEST_CASE("io: malformed files give errors with file and position", "[mesh]") {
                    "line 5: expected a number, got 'x'");
   // OBJ.
   CHECK_GEOM_ERROR((void)load_mesh(f("o1.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 4\n")), Io,
-                   "OBJ reader: " + (dir / "o1.obj").string() + ": line 4: vertex index 4 out of range (3 vertexs defined so far)");
+                   "OBJ reader: " + (dir / "o1.obj").string() + ": line 4: vertex index 4 out of range (3 vertices defined so far)");
   CHECK_GEOM_ERROR((void)load_mesh(f("o2.obj", "v 0 0\n")), Io, "line 1: 'v' needs at least 3 numbers, got 2");
   CHECK_GEOM_ERROR((void)load_mesh(f("o3.obj", "v 0 0 inf\n")), Io, "line 1: v coordinate 'inf' is not finite");
   CHECK_GEOM_ERROR((void)load_mesh(f("o4.obj", "v 0 0 0\nv 1 0 0\nf 1 2\n")), Io, "line 3: a face needs at least 3 vertices, got 2");
@@ -428,4 +428,19 @@ TEST_CASE("io: truncated and corrupted files fail cleanly in every reader", "[me
     CHECK(errors > 0);
     CHECK(loads + errors == 60 + (bytes.size() + step - 1) / step);
   }
+}
+
+TEST_CASE("io: files without a known extension are recognised by content", "[mesh]") {
+  const auto dir = fixture::temp_dir("sniff");
+  const Mesh m = fixture::cube();
+  for (const char* name : {"stl", "stl_ascii", "obj", "ply", "ply_ascii", "off", "3mf", "gltf", "glb"}) {
+    INFO(name);
+    const std::string p = (dir / (std::string("mesh_") + name + ".dat")).string();
+    save_mesh(m, p, mesh_format_from_string(name));
+    const Mesh r = load_mesh(p);
+    CHECK(r.num_triangles() == 12);
+    CHECK(signed_volume(r) == Approx(1.0).epsilon(1e-6));
+  }
+  CHECK_GEOM_ERROR((void)load_mesh(fixture::write_file(dir / "junk.dat", "hello world\n")), Io,
+                   "junk.dat: unknown format: the extension is not one of .stl");
 }

@@ -17,8 +17,8 @@
 namespace geom {
 
 /// File formats. Auto picks the format from the file extension when saving
-/// (.stl → StlBinary, .obj, .ply → PlyBinary, .off, .3mf, .gltf, .glb) and
-/// from the content and extension when loading.
+/// (.stl → StlBinary, .obj, .ply → PlyBinary, .off, .3mf, .gltf, .glb) and,
+/// when loading, from the extension or, for other extensions, the content.
 enum class MeshFormat {
   Auto,
   StlBinary,
