@@ -63,6 +63,11 @@ std::string describe(const json& j) {
   return s;
 }
 
+// The loader's own (already located) errors, told apart from the library's.
+struct SceneError : Error {
+  using Error::Error;
+};
+
 class Loader {
  public:
   Loader(std::string_view text, const json& root, std::string source, fs::path base)
@@ -110,16 +115,18 @@ class Loader {
     return fmt::format("{}:{}:{}: {}", source_, pos.line, pos.column, pointer.empty() ? "/" : pointer);
   }
   [[noreturn]] void fail(const std::string& pointer, const std::string& message) const {
-    throw Error(ErrorCode::InvalidArgument, where(index_.value_offset(pointer), pointer) + ": " + message);
+    throw SceneError(ErrorCode::InvalidArgument, where(index_.value_offset(pointer), pointer) + ": " + message);
   }
   [[noreturn]] void fail_key(const std::string& pointer, const std::string& message) const {
-    throw Error(ErrorCode::InvalidArgument, where(index_.key_offset(pointer), pointer) + ": " + message);
+    throw SceneError(ErrorCode::InvalidArgument, where(index_.key_offset(pointer), pointer) + ": " + message);
   }
   // Re-throw a library error (e.g. a primitive's own check) at a node.
   template <class F>
   auto located(const std::string& pointer, F&& f) const -> decltype(f()) {
     try {
       return f();
+    } catch (const SceneError&) {
+      throw;
     } catch (const Error& e) {
       if (e.code() == ErrorCode::Internal) throw;
       throw Error(e.code(), where(index_.value_offset(pointer), pointer) + ": " + e.what());
@@ -277,6 +284,7 @@ class Loader {
       keys(j, p, "a " + kind + " node", {kind});
     if (kind == "ref") return reference(string(v, pk), pk);
     if (contains(operator_kinds(), kind)) return boolean_op(kind, j, v, p, pk);
+    if (kind == "expression") return expression(v, pk);  // locates its own errors
     return located(pk, [&] { return primitive(kind, v, pk); });
   }
 
@@ -553,7 +561,7 @@ class Loader {
       const bool plain = at + 1 + text.size() < text_.size() && text_.substr(at + 1, text.size()) == text &&
                          text.find('\n') == std::string::npos;
       const std::size_t offset = plain ? at + e.column : at;
-      throw Error(ErrorCode::InvalidArgument,
+      throw SceneError(ErrorCode::InvalidArgument,
                   fmt::format("{}: expression syntax error at column {} of \"{}\": {}", where(offset, pt), e.column,
                               text.size() > 80 ? text.substr(0, 77) + "..." : text, e.message));
     }
@@ -764,7 +772,7 @@ class Loader {
       path = path.lexically_normal();
       std::error_code ec;
       if (!fs::is_regular_file(path, ec))
-        throw Error(ErrorCode::Io, fmt::format("{}: cage file not found: {}", where(index_.value_offset(pc), pc),
+        throw SceneError(ErrorCode::Io, fmt::format("{}: cage file not found: {}", where(index_.value_offset(pc), pc),
                                                path.string()));
       cage = located(pc, [&] { return load_cage(path.string()); });
       cage_pointers_.push_back(pc);

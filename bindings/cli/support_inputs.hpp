@@ -1,0 +1,35 @@
+#pragma once
+// Inputs of geom info / check: mesh files, or scene files meshed on the fly.
+#include <string>
+#include <vector>
+
+#include <geom/core/progress.hpp>
+#include <geom/mesh/mesh.hpp>
+
+#include "support.hpp"
+
+namespace cli {
+
+struct NamedMesh {
+  std::string name;  ///< the file for a mesh file, the object for a scene
+  std::string kind;  ///< "mesh", or the scene object's kind
+  geom::Mesh mesh;
+};
+
+struct InputOptions {
+  std::string object;  ///< only this scene object
+  double cell = 0.0;
+  int resolution = 0;
+  int threads = 0;
+  geom::CancelToken cancel;
+  ProgressBar* bar = nullptr;
+};
+
+/// True for scene files (.json).
+[[nodiscard]] bool is_scene_path(const std::string& path);
+
+/// The mesh of a mesh file, or the meshes of a scene's objects.
+/// @throws geom::Error as load_mesh / Scene::load / mesh_object.
+[[nodiscard]] std::vector<NamedMesh> read_meshes(const std::string& path, const InputOptions& options);
+
+}  // namespace cli
