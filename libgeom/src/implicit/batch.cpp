@@ -35,7 +35,9 @@ void run_chunks(std::size_t n, int threads, F&& body) {
                       [&](const tbb::blocked_range<std::size_t>& r) { body(r.begin(), r.end()); },
                       tbb::simple_partitioner());
   };
-  if (threads == 0) {
+  // More threads than TBB's default concurrency are not available (TBB
+  // would only warn on stderr): use the default arena then.
+  if (threads == 0 || threads >= tbb::this_task_arena::max_concurrency()) {
     loop();
   } else {
     tbb::task_arena arena(threads);

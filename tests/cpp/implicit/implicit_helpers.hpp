@@ -1,6 +1,7 @@
 #pragma once
 // Helpers shared by the implicit tests: one check that runs every evaluator
-// (point single/batch/SoA, interval at a point box, gradient value, DAG walker)
+// (point single/batch/SoA/parallel, interval at a point box, gradient value,
+// DAG walker)
 // on the same points, finite differences, and dense box sampling.
 
 #include <cmath>
@@ -86,6 +87,8 @@ inline EvaluatorReport check_evaluators(const geom::Expr& field,
   }
   pe.eval(xs.data(), ys.data(), zs.data(), soa.data(), n);
   ge.eval(points, gvals, grads);
+  std::vector<double> par(n);
+  evaluate_parallel(tape, points, par, 0);
   EvaluatorReport rep;
   for (std::size_t i = 0; i < n; ++i) {
     const vec3& p = points[i];
@@ -93,6 +96,7 @@ inline EvaluatorReport check_evaluators(const geom::Expr& field,
     const double v = pe.eval(p);
     REQUIRE(same(v, batch[i]));
     REQUIRE(same(v, soa[i]));
+    REQUIRE(same(v, par[i]));
     const double walk = field.evaluate(p);
     REQUIRE((same(v, walk) || std::fabs(v - walk) <= 1e-12 * (1 + std::fabs(v))));
     REQUIRE((same(v, gvals[i]) || std::fabs(v - gvals[i]) <= 1e-12 * (1 + std::fabs(v))));
