@@ -16,6 +16,10 @@ import argparse
 import os
 import time
 
+# numpy's formula is element-wise (one thread); idle BLAS threads spinning
+# would only steal the cores libgeom's threads use.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
 import numpy as np
 
 import libgeom as lg
@@ -34,13 +38,15 @@ def numpy_part(p):
     """The part's field with numpy: the same exact distances as libgeom."""
     x, y, z = p[:, 0], p[:, 1], p[:, 2]
     qx, qy, qz = np.abs(x) - 1.0, np.abs(y) - 1.0, np.abs(z) - 1.0
-    box = np.sqrt(np.maximum(qx, 0) ** 2 + np.maximum(qy, 0) ** 2 + np.maximum(qz, 0) ** 2) + np.minimum(
-        np.maximum(qx, np.maximum(qy, qz)), 0
-    )
+    box = np.sqrt(
+        np.maximum(qx, 0) ** 2 + np.maximum(qy, 0) ** 2 + np.maximum(qz, 0) ** 2
+    ) + np.minimum(np.maximum(qx, np.maximum(qy, qz)), 0)
     sphere = np.sqrt(x * x + y * y + z * z) - 1.3
     rho = np.sqrt(x * x + y * y)
     dr, dz = rho - 0.4, np.abs(z) - 1.5
-    cyl = np.minimum(np.maximum(dr, dz), 0) + np.sqrt(np.maximum(dr, 0) ** 2 + np.maximum(dz, 0) ** 2)
+    cyl = np.minimum(np.maximum(dr, dz), 0) + np.sqrt(
+        np.maximum(dr, 0) ** 2 + np.maximum(dz, 0) ** 2
+    )
     return np.minimum(np.maximum(box, -sphere), cyl)
 
 
@@ -56,7 +62,10 @@ def bench_part(n, repeat):
     err = max(np.max(np.abs(v1 - ref)), np.max(np.abs(vn - ref)), np.max(np.abs(vs - ref)))
     assert err < 1e-12, err
     threads = os.cpu_count()
-    print(f"(a) part, {n:,} points, tape of {len(tape)} instructions; max |libgeom - numpy| = {err:.1e}")
+    print(
+        f"(a) part, {n:,} points, tape of {len(tape)} instructions; "
+        f"max |libgeom - numpy| = {err:.1e}"
+    )
     print(f"    {'':28s} {'seconds':>9s} {'ns/point':>9s} {'vs numpy':>9s}")
     for name, t in (
         ("numpy (same formula)", t_np),
@@ -83,22 +92,28 @@ def bench_simplify(n, repeat):
     t_small, b = best_of(lambda: small.evaluate(p, threads=1), repeat)
     assert np.array_equal(a, b)
     print(f"(b) union of 200 spheres, {n:,} points in a box of side 0.1 on a surface (1 thread)")
-    print(f"    full tape:       {len(full):5d} instructions  {t_full:8.4f} s  {t_full / n * 1e9:8.2f} ns/point")
-    print(f"    simplified tape: {len(small):5d} instructions  {t_small:8.4f} s  {t_small / n * 1e9:8.2f} ns/point")
-    print(f"    interval evaluation + simplify: {t_simp * 1e6:.0f} us; point evaluation {t_full / t_small:.0f}x cheaper, "
-          f"results bit-identical")
+    for name, tp, t in (("full tape:", full, t_full), ("simplified tape:", small, t_small)):
+        print(f"    {name:16s} {len(tp):5d} instructions  {t:8.4f} s  {t / n * 1e9:8.2f} ns/point")
+    print(
+        f"    interval evaluation + simplify: {t_simp * 1e6:.0f} us; "
+        f"point evaluation {t_full / t_small:.0f}x cheaper, results bit-identical"
+    )
     return t_full / t_small
 
 
 def main():
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     ap.add_argument("--points", type=int, default=10_000_000)
     ap.add_argument("--repeat", type=int, default=3)
     args = ap.parse_args()
     ra = bench_part(args.points, args.repeat)
     rb = bench_simplify(min(args.points, 1_000_000), args.repeat)
-    print(f"targets: (a) >= 5x numpy: {'met' if ra >= 5 else 'MISSED'} ({ra:.1f}x); "
-          f"(b) >= 20x cheaper: {'met' if rb >= 20 else 'MISSED'} ({rb:.0f}x)")
+    print(
+        f"targets: (a) >= 5x numpy: {'met' if ra >= 5 else 'MISSED'} ({ra:.1f}x); "
+        f"(b) >= 20x cheaper: {'met' if rb >= 20 else 'MISSED'} ({rb:.0f}x)"
+    )
 
 
 if __name__ == "__main__":

@@ -356,7 +356,6 @@ void bind_implicit(py::module_& m) {
       .def("__str__", &Expr::to_string)
       .def("__repr__", &expr_repr);
   expr.attr("__array_ufunc__") = py::none();  // numpy defers to our reflected operators
-  expr.attr("__hash__") = py::none();
 
   m.attr("x") = x();
   m.attr("y") = y();
@@ -542,7 +541,6 @@ void bind_implicit(py::module_& m) {
         return "Solid(" + clip(s.field().to_string()) + ", hint " + box_repr(s.bounds_hint()) + ")";
       });
   solid.attr("__array_ufunc__") = py::none();
-  solid.attr("__hash__") = py::none();
 
   m.def("solid", [](const py::object& e) { return Solid(to_expr(e, "solid")); }, py::arg("field"),
         "The solid where `field` (an Expr) is negative.");

@@ -46,7 +46,9 @@ def sample_parts():
     x, y, z = lg.x, lg.y, lg.z
     c, s = lg.cos(0.8 * z), lg.sin(0.8 * z)
     u, v = c * x - s * y, s * x + c * y
-    twisted = lg.solid(lg.pow(lg.abs(u), 4) + lg.pow(lg.abs(v / 0.6), 4) + lg.pow(lg.abs(z / 1.2), 4) - 1) & lg.box(2.6)
+    twisted = lg.solid(
+        lg.pow(lg.abs(u), 4) + lg.pow(lg.abs(v / 0.6), 4) + lg.pow(lg.abs(z / 1.2), 4) - 1
+    ) & lg.box(2.6)
     return {
         "part": part,
         "bracket": bracket,
@@ -85,7 +87,12 @@ def write_png(path, rgb):
     raw = b"".join(b"\x00" + data[r].tobytes() for r in range(h))
 
     def chunk(kind, payload):
-        return struct.pack(">I", len(payload)) + kind + payload + struct.pack(">I", zlib.crc32(kind + payload) & 0xFFFFFFFF)
+        return (
+            struct.pack(">I", len(payload))
+            + kind
+            + payload
+            + struct.pack(">I", zlib.crc32(kind + payload) & 0xFFFFFFFF)
+        )
 
     png = b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, 2, 0, 0, 0))
     png += chunk(b"IDAT", zlib.compress(raw, 9)) + chunk(b"IEND", b"")
@@ -94,13 +101,23 @@ def write_png(path, rgb):
 
 def main(out="docs/images/implicit_parts.png", tile=240, tolerance=2e-3):
     parts = sample_parts()
-    tints = [(0.55, 0.7, 0.95), (0.95, 0.7, 0.45), (0.6, 0.9, 0.6), (0.9, 0.6, 0.8), (0.85, 0.85, 0.5), (0.6, 0.85, 0.9)]
+    tints = [
+        (0.55, 0.7, 0.95),
+        (0.95, 0.7, 0.45),
+        (0.6, 0.9, 0.6),
+        (0.9, 0.6, 0.8),
+        (0.85, 0.85, 0.5),
+        (0.6, 0.85, 0.9),
+    ]
     tiles, result = [], {}
     for (name, solid), tint in zip(parts.items(), tints):
         volume = solid.volume(tolerance=tolerance)
-        lo, hi, bounded = solid.bounds()
+        lo, hi, _bounded = solid.bounds()
         result[name] = (solid, volume)
-        print(f"{name:12s} volume {volume:8.4f}  bounds {np.round(lo, 3)} .. {np.round(hi, 3)}  tape {len(lg.compile(solid))} instructions")
+        print(
+            f"{name:12s} volume {volume:8.4f}  bounds {np.round(lo, 3)} .. {np.round(hi, 3)}  "
+            f"tape {len(lg.compile(solid))} instructions"
+        )
         g = render(solid, tile)
         tiles.append(np.where(g[..., None] < 1.0, g[..., None] * np.array(tint), 1.0))
     rows = [np.concatenate(tiles[i : i + 3], axis=1) for i in range(0, len(tiles), 3)]
@@ -110,4 +127,7 @@ def main(out="docs/images/implicit_parts.png", tile=240, tolerance=2e-3):
 
 
 if __name__ == "__main__":
-    main(sys.argv[1] if len(sys.argv) > 1 else "docs/images/implicit_parts.png", int(sys.argv[2]) if len(sys.argv) > 2 else 240)
+    main(
+        sys.argv[1] if len(sys.argv) > 1 else "docs/images/implicit_parts.png",
+        int(sys.argv[2]) if len(sys.argv) > 2 else 240,
+    )

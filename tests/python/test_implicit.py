@@ -28,10 +28,26 @@ def box_sdf(p, half):
 
 def test_expr_operators_with_numbers_on_either_side():
     x, y, z = lg.x, lg.y, lg.z
-    f = (2 * x + y * 3 - 1) / (1.5 + z**2) - (4 - x) / 2 + (-y) + abs(z) + 2**x + x**3 - 1 / (2 + y**2)
+    f = (
+        (2 * x + y * 3 - 1) / (1.5 + z**2)
+        - (4 - x) / 2
+        + (-y)
+        + abs(z)
+        + 2**x
+        + x**3
+        - 1 / (2 + y**2)
+    )
     p = pts()
     X, Y, Z = p.T
-    ref = (2 * X + Y * 3 - 1) / (1.5 + Z**2) - (4 - X) / 2 - Y + np.abs(Z) + 2**X + X**3 - 1 / (2 + Y**2)
+    ref = (
+        (2 * X + Y * 3 - 1) / (1.5 + Z**2)
+        - (4 - X) / 2
+        - Y
+        + np.abs(Z)
+        + 2**X
+        + X**3
+        - 1 / (2 + Y**2)
+    )
     np.testing.assert_allclose(f.evaluate(p), ref, rtol=1e-13, atol=1e-13)
     # numpy scalars on the left defer to Expr.
     g = np.float64(2.0) * x + np.int64(1)
@@ -109,11 +125,14 @@ def test_field_functions_fall_back_to_numpy_with_the_same_semantics():
     np.testing.assert_array_equal(lg.clamp(a, 0, 3), np.clip(a, 0, 3))
     np.testing.assert_array_equal(lg.select(a, 1.0, 2.0), np.where(a < 0, 1.0, 2.0))
     assert lg.atan2(1.0, 1.0) == pytest.approx(math.pi / 4)
-    assert lg.square(3.0) == 9.0 and lg.exp(0.0) == 1.0 and lg.sin(0.0) == 0.0 and lg.cos(0.0) == 1.0
+    assert (
+        lg.square(3.0) == 9.0 and lg.exp(0.0) == 1.0 and lg.sin(0.0) == 0.0 and lg.cos(0.0) == 1.0
+    )
     with pytest.raises(ValueError, match="clamp: needs lo <= hi"):
         lg.clamp(a, 2, 1)
     with pytest.raises(ValueError, match="clamp: needs lo <= hi, got lo=2"):
         lg.clamp(lg.x, 2, 1)
+
     # A user function runs on numbers and on fields with the same results.
     def f(x, y):
         return lg.sqrt(x * x + y * y) - lg.min(x, 0.3)
@@ -132,10 +151,14 @@ def test_evaluate_gradient_interval_and_shapes():
     np.testing.assert_array_equal(v, f.evaluate(p, threads=2))
     g = f.gradient(p)
     assert g.shape == (3000, 3)
-    np.testing.assert_allclose(g, np.stack([2 * X, 3 * Z, 3 * Y - np.cos(Z)], axis=1), rtol=1e-13, atol=1e-13)
+    np.testing.assert_allclose(
+        g, np.stack([2 * X, 3 * Z, 3 * Y - np.cos(Z)], axis=1), rtol=1e-13, atol=1e-13
+    )
     # Inputs are converted: lists, float32, non-contiguous views.
     np.testing.assert_array_equal(f.evaluate(p[:5].tolist()), v[:5])
-    np.testing.assert_allclose(f.evaluate(p.astype(np.float32)), f.evaluate(p.astype(np.float32).astype(float)))
+    np.testing.assert_allclose(
+        f.evaluate(p.astype(np.float32)), f.evaluate(p.astype(np.float32).astype(float))
+    )
     wide = np.zeros((3000, 6))
     wide[:, ::2] = p
     np.testing.assert_array_equal(f.evaluate(wide[:, ::2]), v)
@@ -149,7 +172,9 @@ def test_evaluate_gradient_interval_and_shapes():
             f.evaluate(bad)
     with pytest.raises(ValueError, match=r"points: expected shape \(n, 3\), got \(4, 2\)"):
         f.gradient(np.zeros((4, 2)))
-    with pytest.raises(ValueError, match="interval: needs lo <= hi on every axis, got lo\\[1\\]=2 > hi\\[1\\]=1"):
+    with pytest.raises(
+        ValueError, match="interval: needs lo <= hi on every axis, got lo\\[1\\]=2 > hi\\[1\\]=1"
+    ):
         f.interval([0, 2, 0], [1, 1, 1])
     with pytest.raises(ValueError, match="lo: expected 3 numbers"):
         f.interval([0, 0], [1, 1, 1])
@@ -172,10 +197,20 @@ def test_primitives_match_numpy_formulas():
     X, Y, Z = p.T
     rho = np.hypot(X, Y)
     w = 2 * math.pi / 1.7
-    sx, sy, sz, cx, cy, cz = (np.sin(w * X), np.sin(w * Y), np.sin(w * Z), np.cos(w * X), np.cos(w * Y), np.cos(w * Z))
+    sx, sy, sz, cx, cy, cz = (
+        np.sin(w * X),
+        np.sin(w * Y),
+        np.sin(w * Z),
+        np.cos(w * X),
+        np.cos(w * Y),
+        np.cos(w * Z),
+    )
     m = np.array([[1.0, 0.2, 0.0], [0.2, 2.0, 0.1], [0.0, 0.1, -1.0]])
     cases = {
-        "sphere": (lg.sphere(1.2, center=(0.1, 0.2, -0.3)), np.linalg.norm(p - [0.1, 0.2, -0.3], axis=1) - 1.2),
+        "sphere": (
+            lg.sphere(1.2, center=(0.1, 0.2, -0.3)),
+            np.linalg.norm(p - [0.1, 0.2, -0.3], axis=1) - 1.2,
+        ),
         "box": (lg.box([2, 1, 3]), box_sdf(p, [1, 0.5, 1.5])),
         "cube": (lg.box(2, center=[1, 0, 0]), box_sdf(p - [1, 0, 0], [1, 1, 1])),
         "rounded_box": (lg.rounded_box([2, 1, 3], 0.2), box_sdf(p, [0.8, 0.3, 1.3]) - 0.2),
@@ -185,22 +220,34 @@ def test_primitives_match_numpy_formulas():
         "capped_cone": (lg.cone(1.0, 2.0), np.maximum((2 * rho + (Z - 2)) / math.sqrt(5), -Z)),
         "torus": (lg.torus(1.2, 0.4), np.hypot(rho - 1.2, Z) - 0.4),
         "ellipsoid": (lg.ellipsoid([2, 1, 0.5]), (X / 2) ** 2 + Y**2 + (Z / 0.5) ** 2 - 1),
-        "superellipsoid": (lg.superellipsoid([1, 2, 0.5], 3.0), np.abs(X) ** 3 + np.abs(Y / 2) ** 3 + np.abs(Z / 0.5) ** 3 - 1),
+        "superellipsoid": (
+            lg.superellipsoid([1, 2, 0.5], 3.0),
+            np.abs(X) ** 3 + np.abs(Y / 2) ** 3 + np.abs(Z / 0.5) ** 3 - 1,
+        ),
         "superquadric": (
             lg.superquadric([1, 2, 0.5], 0.5, 1.5),
             (np.abs(X) ** (2 / 1.5) + np.abs(Y / 2) ** (2 / 1.5)) ** 3 + np.abs(Z / 0.5) ** 4 - 1,
         ),
-        "quadric": (lg.quadric(m, b=[0.1, 0, -0.2], d=-0.5), np.einsum("ni,ij,nj->n", p, m, p) + 0.1 * X - 0.2 * Z - 0.5),
+        "quadric": (
+            lg.quadric(m, b=[0.1, 0, -0.2], d=-0.5),
+            np.einsum("ni,ij,nj->n", p, m, p) + 0.1 * X - 0.2 * Z - 0.5,
+        ),
         "plane": (lg.plane([0, 3, 4], -5), (3 * Y + 4 * Z - 5) / 5),
         "half_space": (lg.half_space([1, 0, 0]), X),
         "gyroid": (lg.gyroid(1.7, 0.2), np.abs(sx * cy + sy * cz + sz * cx) - 0.2),
         "gyroid_network": (lg.tpms("gyroid", 1.7), sx * cy + sy * cz + sz * cx),
         "schwarz_p": (lg.tpms("schwarz_p", 1.7, 0.1), np.abs(cx + cy + cz) - 0.1),
-        "diamond": (lg.tpms("diamond", 1.7), sx * sy * sz + sx * cy * cz + cx * sy * cz + cx * cy * sz),
+        "diamond": (
+            lg.tpms("diamond", 1.7),
+            sx * sy * sz + sx * cy * cz + cx * sy * cz + cx * cy * sz,
+        ),
     }
     a, b = np.minimum(rho - 0.7, 0) * 0, None
     d1, d2 = rho - 0.7, np.abs(Z) - 1.0
-    cases["capped"] = (cases["capped"][0], np.minimum(np.maximum(d1, d2), 0) + np.hypot(np.maximum(d1, 0), np.maximum(d2, 0)))
+    cases["capped"] = (
+        cases["capped"][0],
+        np.minimum(np.maximum(d1, d2), 0) + np.hypot(np.maximum(d1, 0), np.maximum(d2, 0)),
+    )
     del a, b
     for name, (s, ref) in cases.items():
         assert isinstance(s, lg.Solid), name
@@ -217,10 +264,17 @@ def test_exact_distances_against_scipy_nearest_surface_samples():
     # distance by at most the sample spacing.
     u, v = np.meshgrid(np.linspace(0, 2 * np.pi, 600), np.linspace(0, 2 * np.pi, 300))
     R, r = 1.0, 0.3
-    torus_pts = np.stack([(R + r * np.cos(v)) * np.cos(u), (R + r * np.cos(v)) * np.sin(u), r * np.sin(v)], -1).reshape(-1, 3)
+    torus_pts = np.stack(
+        [(R + r * np.cos(v)) * np.cos(u), (R + r * np.cos(v)) * np.sin(u), r * np.sin(v)], -1
+    ).reshape(-1, 3)
     th, ph = np.meshgrid(np.linspace(0, np.pi, 300), np.linspace(0, 2 * np.pi, 600))
-    sphere_pts = 0.9 * np.stack([np.sin(th) * np.cos(ph), np.sin(th) * np.sin(ph), np.cos(th)], -1).reshape(-1, 3)
-    for solid, surface, spacing in ((lg.torus(R, r), torus_pts, 0.012), (lg.sphere(0.9), sphere_pts, 0.01)):
+    sphere_pts = 0.9 * np.stack(
+        [np.sin(th) * np.cos(ph), np.sin(th) * np.sin(ph), np.cos(th)], -1
+    ).reshape(-1, 3)
+    for solid, surface, spacing in (
+        (lg.torus(R, r), torus_pts, 0.012),
+        (lg.sphere(0.9), sphere_pts, 0.01),
+    ):
         q = pts(400, -1.6, 1.6)
         d, _ = cKDTree(surface).query(q)
         f = solid.evaluate(q)
@@ -249,7 +303,9 @@ def test_blobby_from_dicts_and_tuples():
     F = -4 / 9 * s**3 + 17 / 9 * s**2 - 22 / 9 * s + 1
     np.testing.assert_allclose(single.evaluate(p), 0.25 - F, atol=1e-14)
     blinn = lg.blobby([("point", [0, 0, 0], 2.0, 1.5)], falloff="blinn", iso=0.25, blobbiness=2.0)
-    np.testing.assert_allclose(blinn.evaluate(p), 0.25 - 1.5 * np.exp(-2.0 * np.sum(p**2, axis=1) / 4), atol=1e-14)
+    np.testing.assert_allclose(
+        blinn.evaluate(p), 0.25 - 1.5 * np.exp(-2.0 * np.sum(p**2, axis=1) / 4), atol=1e-14
+    )
     t = np.linalg.norm(p, axis=1) / 2
     meta = np.where(t <= 1 / 3, 1 - 3 * t**2, np.where(t <= 1, 1.5 * (1 - t) ** 2, 0))
     mb = lg.blobby([("point", [0, 0, 0], 2.0)], falloff="metaball", iso=0.25)
@@ -258,9 +314,17 @@ def test_blobby_from_dicts_and_tuples():
     vol = single.volume(tolerance=1e-4)
     from scipy.optimize import brentq
 
-    r0 = brentq(lambda r: -4 / 9 * (r * r / 4) ** 3 + 17 / 9 * (r * r / 4) ** 2 - 22 / 9 * (r * r / 4) + 1 - 0.25, 0, 2)
+    r0 = brentq(
+        lambda r: (
+            -4 / 9 * (r * r / 4) ** 3 + 17 / 9 * (r * r / 4) ** 2 - 22 / 9 * (r * r / 4) + 1 - 0.25
+        ),
+        0,
+        2,
+    )
     assert vol == pytest.approx(4 / 3 * math.pi * r0**3, rel=1e-3)
-    with pytest.raises(ValueError, match="blobby: falloff must be 'wyvill', 'blinn' or 'metaball', got 'soft'"):
+    with pytest.raises(
+        ValueError, match="blobby: falloff must be 'wyvill', 'blinn' or 'metaball', got 'soft'"
+    ):
         lg.blobby(sk_tuple, falloff="soft")
     with pytest.raises(ValueError, match=r"blobby: skeletons\[0\]: needs a 'radius'"):
         lg.blobby([{"point": [0, 0, 0]}])
@@ -268,15 +332,25 @@ def test_blobby_from_dicts_and_tuples():
         lg.blobby([{"center": [0, 0, 0], "radius": 1}])
     with pytest.raises(ValueError, match=r"blobby: skeletons\[1\]: kind must be"):
         lg.blobby([("point", [0, 0, 0], 1.0), ("blob", [0, 0, 0], 1.0)])
-    with pytest.raises(ValueError, match=r"blobby: skeletons\[0\]: a segment takes 2 points, a radius and an optional weight, got 2 values"):
+    with pytest.raises(
+        ValueError,
+        match=r"blobby: skeletons\[0\]: a segment takes 2 points, a radius and an optional "
+        r"weight, got 2 values",
+    ):
         lg.blobby([("segment", [0, 0, 0], 1.0)])
-    with pytest.raises(ValueError, match=r"blobby: skeletons\[0\].segment: expected shape \(2, 3\), got \(3, 3\)"):
+    with pytest.raises(
+        ValueError, match=r"blobby: skeletons\[0\].segment: expected shape \(2, 3\), got \(3, 3\)"
+    ):
         lg.blobby([{"segment": np.zeros((3, 3)), "radius": 1}])
-    with pytest.raises(ValueError, match="blobby: skeleton 0: radius must be a positive number, got -1"):
+    with pytest.raises(
+        ValueError, match="blobby: skeleton 0: radius must be a positive number, got -1"
+    ):
         lg.blobby([("point", [0, 0, 0], -1.0)])
     with pytest.raises(ValueError, match="blobby: needs at least one skeleton"):
         lg.blobby([])
-    with pytest.raises(ValueError, match=r"blobby: skeletons\[0\]: expected a dict or a tuple, got int"):
+    with pytest.raises(
+        ValueError, match=r"blobby: skeletons\[0\]: expected a dict or a tuple, got int"
+    ):
         lg.blobby([3])
 
 
@@ -284,31 +358,47 @@ def test_transforms_against_scipy_rotations():
     b = lg.box([2, 1, 0.5])
     half = np.array([1, 0.5, 0.25])
     p = pts(600)
-    np.testing.assert_allclose(b.translate([1, 2, 3]).evaluate(p), box_sdf(p - [1, 2, 3], half), atol=1e-13)
+    np.testing.assert_allclose(
+        b.translate([1, 2, 3]).evaluate(p), box_sdf(p - [1, 2, 3], half), atol=1e-13
+    )
     axis, angle = np.array([1.0, -2.0, 0.5]), 0.7
     rot = Rotation.from_rotvec(axis / np.linalg.norm(axis) * angle)
-    np.testing.assert_allclose(b.rotate(axis, angle).evaluate(p), box_sdf(rot.inv().apply(p), half), atol=1e-12)
+    np.testing.assert_allclose(
+        b.rotate(axis, angle).evaluate(p), box_sdf(rot.inv().apply(p), half), atol=1e-12
+    )
     q = Rotation.from_euler("xyz", [0.3, -0.5, 1.1])  # scipy: lower case = extrinsic
-    np.testing.assert_allclose(b.rotate_euler([0.3, -0.5, 1.1]).evaluate(p), box_sdf(q.inv().apply(p), half), atol=1e-12)
+    np.testing.assert_allclose(
+        b.rotate_euler([0.3, -0.5, 1.1]).evaluate(p), box_sdf(q.inv().apply(p), half), atol=1e-12
+    )
     xyzw = rot.as_quat()
     wxyz = 2.0 * np.array([xyzw[3], xyzw[0], xyzw[1], xyzw[2]])  # normalized by rotate
-    np.testing.assert_allclose(b.rotate_quaternion(wxyz).evaluate(p), box_sdf(rot.inv().apply(p), half), atol=1e-12)
+    np.testing.assert_allclose(
+        b.rotate_quaternion(wxyz).evaluate(p), box_sdf(rot.inv().apply(p), half), atol=1e-12
+    )
     np.testing.assert_allclose(b.scale(2.5).evaluate(p), 2.5 * box_sdf(p / 2.5, half), atol=1e-12)
     np.testing.assert_allclose(b.scale([2.5]).evaluate(p), 2.5 * box_sdf(p / 2.5, half), atol=1e-12)
     s = np.array([2.0, 1.0, 0.5])
     np.testing.assert_allclose(b.scale(s).evaluate(p), 0.5 * box_sdf(p / s, half), atol=1e-12)
     np.testing.assert_allclose(
-        lg.sphere(1, center=[1, 0, 0]).mirror([1, 0, 0]).evaluate(p), np.linalg.norm(p + [1, 0, 0], axis=1) - 1, atol=1e-13
+        lg.sphere(1, center=[1, 0, 0]).mirror([1, 0, 0]).evaluate(p),
+        np.linalg.norm(p + [1, 0, 0], axis=1) - 1,
+        atol=1e-13,
     )
     np.testing.assert_allclose(
-        lg.sphere(1).mirror([0, 0, 2], d=2).evaluate(p), np.linalg.norm(p - [0, 0, 2], axis=1) - 1, atol=1e-13
+        lg.sphere(1).mirror([0, 0, 2], d=2).evaluate(p),
+        np.linalg.norm(p - [0, 0, 2], axis=1) - 1,
+        atol=1e-13,
     )
     m = np.array([[2.0, 0.5, 0, 1], [0, 1, 0, -1], [0, 0, 1, 0.5], [0, 0, 0, 1]])
     hp = np.c_[p, np.ones(len(p))]
     local = (np.linalg.inv(m) @ hp.T).T[:, :3]
     np.testing.assert_allclose(b.transform(m).evaluate(p), box_sdf(local, half), atol=1e-12)
-    np.testing.assert_allclose(lg.sphere(1).offset(0.25).evaluate(p), np.linalg.norm(p, axis=1) - 1.25, atol=1e-14)
-    np.testing.assert_allclose(lg.sphere(1).shell(0.2).evaluate(p), np.abs(np.linalg.norm(p, axis=1) - 1) - 0.1, atol=1e-14)
+    np.testing.assert_allclose(
+        lg.sphere(1).offset(0.25).evaluate(p), np.linalg.norm(p, axis=1) - 1.25, atol=1e-14
+    )
+    np.testing.assert_allclose(
+        lg.sphere(1).shell(0.2).evaluate(p), np.abs(np.linalg.norm(p, axis=1) - 1) - 0.1, atol=1e-14
+    )
     with pytest.raises(ValueError, match=r"matrix: expected shape \(4, 4\), got \(3, 3\)"):
         b.transform(np.eye(3))
     with pytest.raises(ValueError, match="Solid::transform: the last row must be"):
@@ -362,7 +452,9 @@ def test_csg_operators_truth_tables_and_de_morgan():
         lg.union(A, 1.0)
     with pytest.raises(ValueError, match="intersection: needs at least one solid"):
         lg.intersection()
-    with pytest.raises(ValueError, match="smooth_union: the blend radius must be a positive number, got 0"):
+    with pytest.raises(
+        ValueError, match="smooth_union: the blend radius must be a positive number, got 0"
+    ):
         lg.smooth_union(A, B, 0)
 
 
@@ -372,13 +464,15 @@ def test_arrays_and_solid_from_expr():
     np.testing.assert_allclose(la.evaluate(centers), -0.2, atol=1e-15)
     pa = lg.polar_array(lg.sphere(0.2, center=[1, 0, 0]), 6)
     ang = np.arange(6) * np.pi / 3
-    np.testing.assert_allclose(pa.evaluate(np.c_[np.cos(ang), np.sin(ang), 0 * ang]), -0.2, atol=1e-12)
+    np.testing.assert_allclose(
+        pa.evaluate(np.c_[np.cos(ang), np.sin(ang), 0 * ang]), -0.2, atol=1e-12
+    )
     s = lg.solid(lg.sqrt(lg.x**2 + lg.y**2) - 1)
     assert s.contains([[0.5, 0, 7], [1.5, 0, 0]]).tolist() == [True, False]
     assert isinstance(lg.Solid(lg.x - 1).field, lg.Expr)
     assert repr(lg.sphere(1)).startswith("Solid((sqrt(")
     assert "hint [-1, -1, -1] .. [1, 1, 1]" in repr(lg.sphere(1))
-    lo, hi = lg.sphere(1, center=[1, 0, 0]).bounds_hint
+    lo, _hi = lg.sphere(1, center=[1, 0, 0]).bounds_hint
     np.testing.assert_array_equal(lo, [0, -1, -1])
     with pytest.raises(TypeError, match="solid: expected an Expr or a number, got str"):
         lg.solid("x")
@@ -391,13 +485,17 @@ def test_builder_errors_are_value_errors_naming_the_condition():
         lg.sphere(1, center=[0, 0])
     with pytest.raises(ValueError, match="box: size must be positive"):
         lg.box([1, 0, 1])
-    with pytest.raises(ValueError, match="torus: the minor radius must be smaller than the major radius"):
+    with pytest.raises(
+        ValueError, match="torus: the minor radius must be smaller than the major radius"
+    ):
         lg.torus(1, 2)
     with pytest.raises(ValueError, match="cone: give either half_angle"):
         lg.cone(1, 2, half_angle=0.3)
     with pytest.raises(ValueError, match="cone: needs radius and height"):
         lg.cone(1)
-    with pytest.raises(ValueError, match="tpms: kind must be 'gyroid', 'schwarz_p' or 'diamond', got 'lidinoid'"):
+    with pytest.raises(
+        ValueError, match="tpms: kind must be 'gyroid', 'schwarz_p' or 'diamond', got 'lidinoid'"
+    ):
         lg.tpms("lidinoid", 1.0)
     with pytest.raises(ValueError, match=r"m: expected shape \(3, 3\), got \(2, 2\)"):
         lg.quadric(np.eye(2))
@@ -421,7 +519,11 @@ def test_ray_hit_against_analytic_sphere():
     assert t.shape == (n,) and hit_pts.shape == (n, 3) and normals.shape == (n, 3)
     np.testing.assert_allclose(t, t_ref, atol=1e-9)
     np.testing.assert_allclose(hit_pts, o + t[:, None] * d, atol=1e-12)
-    np.testing.assert_allclose(normals, (hit_pts - [0.5, 0, 0]) / np.linalg.norm(hit_pts - [0.5, 0, 0], axis=1)[:, None], atol=1e-8)
+    np.testing.assert_allclose(
+        normals,
+        (hit_pts - [0.5, 0, 0]) / np.linalg.norm(hit_pts - [0.5, 0, 0], axis=1)[:, None],
+        atol=1e-8,
+    )
     # Misses give inf and NaN; inside starts give the exit; tangents touch.
     t2, p2, n2 = s.ray_hit([[-5, 2, 0], [0.5, 0, 0], [-5, 1, 0]], [[1, 0, 0], [0, 1, 0], [1, 0, 0]])
     assert t2[0] == math.inf and np.all(np.isnan(p2[0])) and np.all(np.isnan(n2[0]))
@@ -429,7 +531,9 @@ def test_ray_hit_against_analytic_sphere():
     np.testing.assert_allclose(p2[2], [0.5, 1, 0], atol=1e-4)
     t3, _, _ = s.ray_hit([[-5, 0, 0]], [[1, 0, 0]], t_max=3.0)
     assert t3[0] == math.inf
-    with pytest.raises(ValueError, match=r"directions: expected shape \(3, 3\) to match origins, got \(2, 3\)"):
+    with pytest.raises(
+        ValueError, match=r"directions: expected shape \(3, 3\) to match origins, got \(2, 3\)"
+    ):
         s.ray_hit(np.zeros((3, 3)), np.ones((2, 3)))
     with pytest.raises(ValueError, match=r"origins: expected shape \(n, 3\), got \(3,\)"):
         s.ray_hit(np.zeros(3), np.ones((1, 3)))
@@ -447,7 +551,9 @@ def test_volume_mass_properties_and_bounds_against_closed_forms():
     np.testing.assert_allclose(mp["centroid"], [1, 2, 3], atol=1e-4)
     I = mp["inertia"]
     assert I.shape == (3, 3)
-    np.testing.assert_allclose(np.diag(I), [V * (3 * 0.36 + 2.25) / 12] * 2 + [V * 0.36 / 2], rtol=3e-3)
+    np.testing.assert_allclose(
+        np.diag(I), [V * (3 * 0.36 + 2.25) / 12] * 2 + [V * 0.36 / 2], rtol=3e-3
+    )
     assert abs(I[0, 1]) < 1e-3 * np.trace(I)
     lo, hi, bounded = lg.box([2, 1, 0.5]).bounds()
     assert bounded
@@ -469,7 +575,9 @@ def test_contains_and_gradient_of_solids():
     s = lg.box(2) - lg.sphere(1.3) | lg.cylinder(0.4, 3)
     p = pts(4000, -1.6, 1.6)
     X, Y, Z = p.T
-    ref = ((np.abs(p).max(axis=1) < 1) & (np.linalg.norm(p, axis=1) > 1.3)) | ((np.hypot(X, Y) < 0.4) & (np.abs(Z) < 1.5))
+    ref = ((np.abs(p).max(axis=1) < 1) & (np.linalg.norm(p, axis=1) > 1.3)) | (
+        (np.hypot(X, Y) < 0.4) & (np.abs(Z) < 1.5)
+    )
     np.testing.assert_array_equal(s.contains(p), ref)
     assert s.contains(p).dtype == np.bool_
     g = lg.sphere(1).gradient(p)
@@ -494,7 +602,7 @@ def test_compile_and_simplify():
     np.testing.assert_array_equal(small.evaluate(q), tape.evaluate(q))
     np.testing.assert_array_equal(tape.evaluate(q), part.evaluate(q))
     np.testing.assert_array_equal(small.gradient(q), tape.gradient(q))
-    ilo, ihi = small.interval(lo, hi)
+    ilo, _ihi = small.interval(lo, hi)
     assert ilo <= small.evaluate(q).min()
     assert len(lg.compile(lg.x * 2)) == 1
     with pytest.raises(ValueError, match="Tape.simplify: needs lo <= hi"):
@@ -541,10 +649,22 @@ def test_sample_parts_program(tmp_path):
     assert set(result) == {"part", "bracket", "molecule", "gyroid_ball", "ring", "twisted"}
     # The part: box minus sphere (box ∩ sphere by scipy quadrature) plus the
     # pin, which lies inside the sphere where it crosses the box.
-    inter, _ = dblquad(lambda y, x: 2 * min(1.0, math.sqrt(max(0.0, 1.69 - x * x - y * y))), -1, 1, -1, 1, epsabs=1e-10)
+    inter, _ = dblquad(
+        lambda y, x: 2 * min(1.0, math.sqrt(max(0.0, 1.69 - x * x - y * y))),
+        -1,
+        1,
+        -1,
+        1,
+        epsabs=1e-10,
+    )
     expected = 8 - inter + math.pi * 0.16 * 3
     assert result["part"][1] == pytest.approx(expected, rel=2e-2)
     for name, (solid, volume) in result.items():
         assert volume > 0.2, name
         lo, hi, bounded = solid.bounds()
         assert bounded and np.all(hi - lo < 4), name
+
+
+def test_exprs_and_solids_are_hashable_by_identity():
+    a = lg.sphere(1)
+    assert {a: 1}[a] == 1 and len({lg.x, lg.x, lg.y}) == 2

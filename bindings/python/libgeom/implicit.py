@@ -24,8 +24,19 @@ _e = _core._expr
 Expr = _core.Expr
 
 __all__ = [
-    "abs", "atan2", "clamp", "cos", "exp", "log", "max", "min", "pow", "select",
-    "sin", "sqrt", "square",
+    "abs",
+    "atan2",
+    "clamp",
+    "cos",
+    "exp",
+    "log",
+    "max",
+    "min",
+    "pow",
+    "select",
+    "sin",
+    "sqrt",
+    "square",
 ]
 
 
@@ -40,7 +51,7 @@ def _balanced(fn, terms):
     return fn(_balanced(fn, terms[:half]), _balanced(fn, terms[half:]))
 
 
-def min(a, b, *more):  # noqa: A001  (mirrors the C++ name)
+def min(a, b, *more):  # mirrors the C++ name (shadows the builtin inside libgeom only)
     """Smallest of the arguments (ties: the first)."""
     terms = (a, b, *more)
     if _any_expr(*terms):
@@ -48,7 +59,7 @@ def min(a, b, *more):  # noqa: A001  (mirrors the C++ name)
     return _balanced(np.minimum, [np.asarray(t, dtype=float) for t in terms])
 
 
-def max(a, b, *more):  # noqa: A001
+def max(a, b, *more):
     """Largest of the arguments (ties: the first)."""
     terms = (a, b, *more)
     if _any_expr(*terms):
@@ -56,7 +67,7 @@ def max(a, b, *more):  # noqa: A001
     return _balanced(np.maximum, [np.asarray(t, dtype=float) for t in terms])
 
 
-def abs(a):  # noqa: A001
+def abs(a):
     """|a|."""
     return _e.abs(a) if isinstance(a, Expr) else np.abs(a)
 
@@ -99,7 +110,7 @@ def atan2(y, x):
     return _e.atan2(y, x) if _any_expr(y, x) else np.arctan2(y, x)
 
 
-def pow(a, c):  # noqa: A001
+def pow(a, c):
     """a^c for a constant c; a non-integer c clips a at 0."""
     if isinstance(c, Expr):
         if not c.is_constant:
