@@ -150,7 +150,7 @@ MeshReport check_mesh(const Mesh& mesh, const CheckOptions& options) {
   r.volume = signed_volume(mesh);
   const Components comp = connected_components(mesh);
   r.components = comp.count;
-  const auto info = component_info(mesh);
+  const auto info = detail::component_info(mesh, comp, et);
   for (const auto& ci : info) {
     r.euler_characteristic += ci.euler_characteristic;
     r.genus += ci.genus;

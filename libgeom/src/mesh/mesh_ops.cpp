@@ -116,13 +116,19 @@ Components connected_components(const Mesh& mesh) {
 
 std::vector<ComponentInfo> component_info(const Mesh& mesh) {
   const Components comp = connected_components(mesh);
+  return detail::component_info(mesh, comp, detail::build_edges(mesh));
+}
+
+namespace detail {
+
+std::vector<ComponentInfo> component_info(const Mesh& mesh, const Components& comp,
+                                          const EdgeTable& et) {
   std::vector<ComponentInfo> info(comp.count);
   for (std::size_t ti = 0; ti < mesh.triangles.size(); ++ti)
     ++info[comp.triangle_component[ti]].triangles;
   for (const index_t c : comp.vertex_component)
     if (c != Components::kNone) ++info[c].vertices;
-  const detail::EdgeTable et = detail::build_edges(mesh);
-  detail::UnionFind loops(mesh.positions.size());
+  UnionFind loops(mesh.positions.size());
   std::vector<char> on_boundary(mesh.positions.size(), 0);
   for (std::size_t e = 0; e < et.size(); ++e) {
     auto& ci = info[comp.vertex_component[et.lo[e]]];
@@ -144,6 +150,8 @@ std::vector<ComponentInfo> component_info(const Mesh& mesh) {
   }
   return info;
 }
+
+}  // namespace detail
 
 int euler_characteristic(const Mesh& mesh) {
   int chi = 0;

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include <geom/mesh/mesh.hpp>
+#include <geom/mesh/mesh_ops.hpp>
 
 namespace geom::detail {
 
@@ -135,6 +136,10 @@ struct UnionFind {
     if (a < b) parent[b] = a; else parent[a] = b;
   }
 };
+
+/// component_info() from already computed components and edges.
+std::vector<ComponentInfo> component_info(const Mesh& mesh, const Components& comp,
+                                          const EdgeTable& et);
 
 /// Self-intersecting triangle pairs (CGAL box intersection + exact
 /// predicates; check_cgal.cpp). Triangles in `skip` (degenerate) are ignored.
