@@ -10,7 +10,8 @@ else libgeom.GeomError (cancellation: libgeom.Cancelled, a GeomError).
 
 from libgeom import _core
 from libgeom._core import *  # noqa: F401,F403  (the compiled API)
-from libgeom.implicit import *  # noqa: F401,F403,E402  (field functions on Exprs and numbers)
+if hasattr(_core, "_expr"):  # builds without the implicit module (LIBGEOM_MODULES) have no Expr
+    from libgeom.implicit import *  # noqa: F401,F403,E402  (field functions on Exprs and numbers)
 
 __version__ = _core.__version__
 
