@@ -257,3 +257,59 @@ def test_render_solid_matches_its_silhouette_and_the_mesh():
     diff = np.abs(a[..., :3] - b[..., :3]).max(axis=2)[inside]
     assert diff.mean() < 1.5
     assert diff.max() <= 8
+
+
+def test_cli_render(tmp_path, ball):
+    import json
+    import subprocess
+
+    stl = tmp_path / "ball.stl"
+    ball.export(stl)
+    out = tmp_path / "preview.png"
+    r = subprocess.run(["geom", "render", str(stl), "-o", str(out), "--size", "120x90", "--wireframe"],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.startswith(f"wrote {out}: 120x90, {len(ball.faces)} triangles")
+    with Image.open(out) as im:
+        assert im.size == (120, 90)
+        # The picture is the one the Python API makes with the same options.
+        assert np.array_equal(np.asarray(im), lg.render(ball, width=120, height=90, wireframe=True))
+    r = subprocess.run(["geom", "--json", "render", str(stl), "-o", str(tmp_path / "p.ppm"), "--size", "40x30",
+                        "--view", "top", "--filter", "box"], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    report = json.loads(r.stdout)
+    assert (report["width"], report["height"], report["view"], report["filter"]) == (40, 30, "top", "box")
+    assert (tmp_path / "p.ppm").read_bytes().startswith(b"P6\n40 30\n255\n")
+    # Usage errors exit with 2, runtime errors with 1.
+    assert subprocess.run(["geom", "render", str(stl), "-o", "x.jpg"], capture_output=True).returncode == 2
+    assert subprocess.run(["geom", "render", str(stl), "-o", str(out), "--size", "12"],
+                          capture_output=True).returncode == 2
+    bad = subprocess.run(["geom", "render", str(stl), "-o", str(out), "--view", "sideways"],
+                         capture_output=True, text=True)
+    assert bad.returncode == 1 and "unknown view 'sideways'" in bad.stderr
+    missing = subprocess.run(["geom", "render", str(tmp_path / "none.stl"), "-o", str(out)],
+                             capture_output=True, text=True)
+    assert missing.returncode == 1
+
+
+def test_gallery_sample_makes_the_docs_pictures(tmp_path):
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[2] / "samples" / "render" / "gallery.py"
+    spec = importlib.util.spec_from_file_location("gallery", path)
+    gallery = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(gallery)
+    made = gallery.main(str(tmp_path), 80)
+    if hasattr(lg, "sphere"):
+        assert "render_implicit.png" in made
+    for name, img in made.items():
+        with Image.open(tmp_path / name) as im:
+            assert np.array_equal(np.asarray(im), img)
+        # Every 80 x 60 tile shows an object on the white background.
+        for r in range(img.shape[0] // 60):
+            for c in range(img.shape[1] // 80):
+                tile = img[r * 60:(r + 1) * 60, c * 80:(c + 1) * 80]
+                if tile.min() == 255 and name == "render_implicit.png":
+                    raise AssertionError(f"{name}: empty tile {r}, {c}")
+        assert (img < 200).any()

@@ -133,22 +133,44 @@ Camera Camera::framing(const Box3& box, View view, Projection projection, double
                 "Camera::framing: margin must be >= 0 (got " + std::to_string(margin) + ")");
   const vec3 c = box.center();
   double r = 0.5 * box.diagonal();
-  if (r == 0.0) r = 1.0;  // a point: frame a unit sphere around it
-  const double rm = r * (1.0 + margin);
+  Box3 b = box;
+  if (r == 0.0) {  // a point: frame a unit cube around it
+    r = std::sqrt(3.0);
+    b = Box3(c - vec3(1.0), c + vec3(1.0));
+  }
   const vec3 dir = view_direction(view);
   const vec3 up = view_up(view);
-  if (projection == Projection::Orthographic) {
-    // The sphere of radius rm fits the smaller of the two image extents.
-    const double height = aspect >= 1.0 ? 2.0 * rm : 2.0 * rm / aspect;
-    const double dist = 3.0 * r;
-    return Camera(c + dist * dir, c, up, fov_y, projection, height, dist - 1.5 * r, dist + 1.5 * r);
+  // The camera frame for this direction (as the constructor will build it).
+  const vec3 fwd = -dir;
+  const vec3 right = glm::normalize(glm::cross(fwd, up));
+  const vec3 tup = glm::cross(right, fwd);
+  // Fit the eight corners of the box, not its bounding sphere: a tight
+  // picture for flat or long parts too.
+  double zmax = -1e300, zmin = 1e300, xmax = 0.0, ymax = 0.0;
+  for (int i = 0; i < 8; ++i) {
+    const vec3 q = b.corner(i) - c;
+    zmax = std::max(zmax, glm::dot(q, dir));
+    zmin = std::min(zmin, glm::dot(q, dir));
+    xmax = std::max(xmax, std::fabs(glm::dot(q, right)));
+    ymax = std::max(ymax, std::fabs(glm::dot(q, tup)));
   }
-  const double half_y = 0.5 * fov_y * std::numbers::pi / 180.0;
-  const double half_x = std::atan(std::tan(half_y) * aspect);
-  const double half = std::min(half_y, half_x);
-  const double dist = rm / std::sin(half);
-  const double near = std::max(dist - 1.5 * r, 1e-4 * dist);
-  return Camera(c + dist * dir, c, up, fov_y, projection, 2.0 * rm, near, dist + 1.5 * r);
+  const double keep = 1.0 / (1.0 + margin);
+  if (projection == Projection::Orthographic) {
+    const double height = 2.0 * std::max(ymax, xmax / aspect) * (1.0 + margin);
+    const double dist = zmax + r;
+    return Camera(c + dist * dir, c, up, fov_y, projection, height, dist - zmax - 0.5 * r,
+                  dist - zmin + 0.5 * r);
+  }
+  const double ty = std::tan(0.5 * fov_y * std::numbers::pi / 180.0) * keep;
+  const double tx = ty * aspect;
+  double dist = zmax + 0.05 * r;
+  for (int i = 0; i < 8; ++i) {
+    const vec3 q = b.corner(i) - c;
+    const double z = glm::dot(q, dir);
+    dist = std::max({dist, z + std::fabs(glm::dot(q, right)) / tx, z + std::fabs(glm::dot(q, tup)) / ty});
+  }
+  const double near = std::max(0.5 * (dist - zmax), 1e-4 * dist);
+  return Camera(c + dist * dir, c, up, fov_y, projection, 2.0 * r, near, dist - zmin + 0.5 * r);
 }
 
 mat4 Camera::view_matrix() const noexcept { return glm::lookAt(eye_, center_, up_); }

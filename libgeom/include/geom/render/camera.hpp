@@ -61,9 +61,10 @@ class Camera {
          Projection projection = Projection::Perspective, double ortho_height = 2.0,
          double near = 0.01, double far = 1000.0);
 
-  /// Camera looking at `box` from `view`, placed so that the box's bounding
-  /// sphere fits the image of the given aspect ratio (width / height) with a
-  /// margin of `margin` (fraction of the radius), near/far hugging the sphere.
+  /// Camera looking at the centre of `box` from `view`, placed so that the
+  /// eight corners of the box fit the image of the given aspect ratio
+  /// (width / height) with a margin of `margin` (fraction of the half
+  /// extent), near and far bracketing the box.
   /// @throws Error(InvalidArgument) for an empty or infinite box, aspect <= 0.
   [[nodiscard]] static Camera framing(const Box3& box, View view = View::ThreeQuarter,
                                       Projection projection = Projection::Perspective,
