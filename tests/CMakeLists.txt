@@ -20,7 +20,8 @@ foreach(module IN LISTS LIBGEOM_MODULES)
   libgeom_use_flags(test_${module})
   if(module STREQUAL "mesh")
     # geom/mesh/openmesh.hpp exposes OpenMesh types: its users link OpenMesh.
-    target_link_libraries(test_${module} PRIVATE OpenMeshCore)
+    # test_check_reference.cpp compares check_mesh with CGAL's PMP.
+    target_link_libraries(test_${module} PRIVATE OpenMeshCore CGAL::CGAL)
   endif()
   catch_discover_tests(test_${module} TEST_PREFIX "${module}: "
                        PROPERTIES LABELS ${module})
