@@ -259,3 +259,15 @@ def test_polygon_cage(tmp_path):
     assert cage.face_indices.tolist() == [0, 1, 2, 3, 1, 4, 5, 2]
     assert cage.triangulate().area == pytest.approx(2.0)
     assert "PolygonMesh(vertices=6, faces=2)" == repr(cage)
+
+
+def test_gltf_with_external_buffers(tmp_path):
+    t = trimesh.creation.torus(major_radius=1.5, minor_radius=0.4)
+    files = trimesh.exchange.gltf.export_gltf(t)
+    assert any(name.endswith(".bin") for name in files)
+    for name, data in files.items():
+        (tmp_path / name).write_bytes(data)
+    m = lg.load(str(tmp_path / "model.gltf"))
+    assert m.num_faces == len(t.faces)
+    assert m.volume == pytest.approx(t.volume, rel=1e-6)
+    assert m.genus == 1
