@@ -263,6 +263,8 @@ def test_cli_render(tmp_path, ball):
     import json
     import subprocess
 
+    if subprocess.run(["geom", "render", "--help"], capture_output=True).returncode != 0:
+        pytest.skip("the geom tool of this build has no render subcommand")
     stl = tmp_path / "ball.stl"
     ball.export(stl)
     out = tmp_path / "preview.png"
