@@ -13,6 +13,7 @@ APT_PACKAGES=(
   catch2 libtbb-dev nlohmann-json3-dev libcli11-dev libfmt-dev
   libstb-dev libpng-dev lib3mf-dev libtinygltf-dev
   libbenchmark-dev libabsl-dev libpcg-cpp-dev
+  clang libclang-rt-14-dev
 )
 PY_PACKAGES=(numpy pytest "pybind11>=3" scikit-build-core trimesh scipy pillow)
 # The libraries the benchmarks compare against (scripts/setup.sh --bench).

@@ -129,3 +129,17 @@ def test_parse_expression_matches_numpy():
         np.testing.assert_allclose(got, ref, rtol=1e-12, atol=1e-12, err_msg=text)
     with pytest.raises(ValueError, match=r"expression: column 5: the exponent of '\^' must be a constant"):
         lg.parse_expression("x ^ y")
+
+
+def test_schema_lists_exactly_the_loader_node_kinds():
+    schema = json.loads((ROOT / "docs" / "scene.schema.json").read_text())
+    kinds = {k[len("node_"):] for k in schema["$defs"] if k.startswith("node_")}
+    with pytest.raises(ValueError) as e:
+        lg.Scene.parse('{"libgeom": 1, "objects": [{"name": "a", "solid": {"nothing": 1}}]}')
+    listed = str(e.value).split("expected one of ", 1)[1]
+    assert {k.strip() for k in listed.split(",")} == kinds
+    assert set(schema["properties"]) == {"libgeom", "units", "description", "definitions", "objects"}
+    # every node kind has an example in docs/scene-format.md
+    doc = (ROOT / "docs" / "scene-format.md").read_text()
+    for k in kinds:
+        assert f'{{"{k}":' in doc, k
