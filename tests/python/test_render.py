@@ -263,7 +263,8 @@ def test_cli_render(tmp_path, ball):
     import json
     import subprocess
 
-    if subprocess.run(["geom", "render", "--help"], capture_output=True).returncode != 0:
+    listing = subprocess.run(["geom", "--help"], capture_output=True, text=True).stdout
+    if not any(line.split()[:1] == ["render"] for line in listing.splitlines()):
         pytest.skip("the geom tool of this build has no render subcommand")
     stl = tmp_path / "ball.stl"
     ball.export(stl)
