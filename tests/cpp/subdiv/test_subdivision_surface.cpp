@@ -595,3 +595,39 @@ TEST_CASE("SubdivisionSurface: out-of-range queries are rejected", "[subdiv]") {
   CHECK_GEOM_ERROR((void)s.tessellate(0), InvalidArgument,
                    "SubdivisionSurface: tessellate: per_face must be >= 1 (got 0)");
 }
+
+#ifdef LIBGEOM_HAS_surface
+TEST_CASE("SubdivisionSurface: regular faces export as bicubic B-spline patches", "[subdiv]") {
+  auto z = [](int i, int j) { return std::sin(1.3 * i) * std::cos(0.7 * j) + 0.1 * i * j; };
+  const SubdivisionSurface s(test::grid_cage(5, z));
+  const auto patches = s.regular_patches();
+  // faces (i, j) with 1 <= i, j <= 3 have four interior valence-4 vertices
+  REQUIRE(patches.size() == 9);
+  std::set<index_t> faces;
+  for (const auto& p : patches) {
+    faces.insert(p.face);
+    const index_t i = p.face % 5, j = p.face / 5;
+    CHECK((i >= 1 && i <= 3 && j >= 1 && j <= 3));
+    CHECK(p.surface.degree_u() == 3);
+    CHECK(p.surface.degree_v() == 3);
+    CHECK(p.surface.rows() == 4);
+    CHECK(p.surface.cols() == 4);
+    CHECK(p.surface.domain_u().lo == 0.0);
+    CHECK(p.surface.domain_u().hi == 1.0);
+    for (double u : test::linspace(0.0, 1.0, 5))
+      for (double v : test::linspace(0.0, 1.0, 5)) {
+        const LimitSample ls = s.evaluate_limit(p.face, u, v);
+        test::require_near(p.surface.evaluate(u, v), ls.position, 1e-12);
+        test::require_near(p.surface.normal(u, v), ls.normal, 1e-10);
+      }
+  }
+  CHECK(faces.size() == 9);
+  // The cube has no regular face (every face touches a valence-3 vertex);
+  // a creased edge or a triangle neighbour removes the faces next to it.
+  CHECK(SubdivisionSurface(test::cube_cage()).regular_patches().empty());
+  SubdivCage creased = test::grid_cage(5, z);
+  creased.creases = {{14, 15, 2.0}};  // vertex (2, 2) - (3, 2), inside
+  CHECK(SubdivisionSurface(creased).regular_patches().size() < 9);
+  CHECK(SubdivisionSurface(test::icosahedron_cage(), scheme(SubdivScheme::Loop)).regular_patches().empty());
+}
+#endif

@@ -12,6 +12,9 @@
 #include <geom/core/types.hpp>
 #include <geom/mesh/mesh.hpp>
 #include <geom/mesh/polygon_mesh.hpp>
+#ifdef LIBGEOM_HAS_surface
+#include <geom/surface/bspline_surface.hpp>
+#endif
 
 namespace geom {
 
@@ -148,6 +151,18 @@ struct LimitOutput {
   std::span<vec3> normals{};
 };
 
+#ifdef LIBGEOM_HAS_surface
+/// A face of the cage whose limit surface is exactly one bicubic B-spline
+/// patch: `surface` has degree 3 × 3, a 4 × 4 control grid (the face's
+/// one-ring of cage vertices, point(i, j) with i along the face's u) and
+/// uniform knots -3..4 in both directions, so its domain [0, 1]^2 is the
+/// face's (u, v): surface.evaluate(u, v) == evaluate_limit(face, u, v).
+struct RegularPatch {
+  index_t face;
+  BSplineSurface surface;
+};
+#endif
+
 /// A subdivision surface over a polygon cage. Immutable; copies share the
 /// cached topology and limit patches, and every method is safe to call from
 /// several threads.
@@ -223,6 +238,16 @@ class SubdivisionSurface {
   /// cracks. Normals are limit normals.
   /// @throws Error(InvalidArgument) if per_face < 1, or odd with non-native faces.
   [[nodiscard]] Mesh tessellate(int per_face) const;
+
+#ifdef LIBGEOM_HAS_surface
+  /// The regular faces as bicubic B-spline patches (Catmull-Clark only; an
+  /// empty list for Loop and bilinear): quads whose four vertices are
+  /// interior, smooth and of valence 4, with every neighbouring face a quad,
+  /// no sharp tag in the one-ring and no hole. Other faces (near
+  /// extraordinary vertices, creases or boundaries) are left out. Adjacent
+  /// patches join with C2 continuity. Builds the limit patches on first use.
+  [[nodiscard]] std::vector<RegularPatch> regular_patches() const;
+#endif
 
   struct Impl;
 
