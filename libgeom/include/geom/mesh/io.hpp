@@ -95,7 +95,8 @@ struct LoadOptions {
 /// Polygon faces from OFF or PLY as well as OBJ (chosen by extension).
 [[nodiscard]] PolygonMesh load_polygons(const std::string& path);
 
-/// Write a polygon mesh as OBJ (or OFF/PLY ASCII by extension), atomically.
+/// Write a polygon mesh as OBJ, OFF or binary PLY (by extension), atomically.
+/// @throws Error(Unsupported) for the triangle-only formats (STL, 3MF, glTF).
 void save_polygons(const PolygonMesh& mesh, const std::string& path);
 
 }  // namespace geom

@@ -19,7 +19,9 @@ namespace geom {
 /// plane. No vertex is added.
 /// @throws Error(InvalidArgument) if a loop has fewer than 3 vertices, a
 /// coordinate is not finite, two vertices coincide, or loops (self-)intersect
-/// (the message names the loops and edges).
+/// (for up to 4000 vertices the message names the loops and edges, found by
+/// an O(n²) exact test; beyond, the triangulation reports the crossing).
+/// Cost O(n log n) for n vertices.
 [[nodiscard]] std::vector<Mesh::Triangle> triangulate_polygon(
     const std::vector<std::vector<vec2>>& loops);
 
