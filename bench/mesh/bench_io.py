@@ -32,7 +32,7 @@ def sphere(rings=501, segments=1000):
     T, P = np.meshgrid(th, ph, indexing="ij")
     ring = np.c_[(np.sin(T) * np.cos(P)).ravel(), (np.sin(T) * np.sin(P)).ravel(), np.cos(T).ravel()]
     v = np.vstack([[0, 0, 1], ring, [0, 0, -1]])
-    idx = lambda i, j: 1 + (i - 1) * segments + (j % segments)  # noqa: E731
+    idx = lambda i, j: 1 + (i - 1) * segments + (j % segments)
     j = np.arange(segments)
     faces = [np.c_[np.zeros(segments, int), idx(1, j), idx(1, j + 1)]]
     for i in range(1, rings - 1):
@@ -57,7 +57,7 @@ def main():
     print("| case | libgeom s | reference s | ratio |")
     print("|---|---|---|---|")
     with tempfile.TemporaryDirectory() as d:
-        p = lambda name: os.path.join(d, name)  # noqa: E731
+        p = lambda name: os.path.join(d, name)
         # Binary STL.
         t_lg = best(lambda: m.save(p("lg.stl")))
         t_tm = best(lambda: tm.export(p("tm.stl")))

@@ -122,8 +122,7 @@ def test_check_reports_defects():
                                      ("ply", "ply_ascii"), ("ply", "ply_be"), ("off", None), ("glb", None),
                                      ("gltf", None), ("3mf", None)])
 def test_round_trip_and_trimesh_reads_our_files(tmp_path, ext, fmt):
-    m, t = icosphere(2, 1.25)
-    m = m.with_normals()
+    m = icosphere(2, 1.25)[0].with_normals()
     path = str(tmp_path / f"sphere.{ext}")
     m.save(path, format=fmt)
     back = lg.load(path)
@@ -162,7 +161,7 @@ def test_real_world_stl_files():
             m = lg.load(path)
             try:
                 ref = trimesh.load(path, force="mesh")
-            except Exception:
+            except (ImportError, ValueError, trimesh.exchange.stl.HeaderError):
                 # trimesh rejects two of the quirks: the non-UTF-8 header of
                 # CubeInvalidUnicode.stl (without charset_normalizer) and the
                 # byte after HalfDonut.stl's last triangle. The same shapes
