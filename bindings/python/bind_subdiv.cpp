@@ -378,5 +378,30 @@ void bind_subdiv(py::module_& m) {
           py::arg("per_face") = 8,
           "Crack-free triangle Mesh of the limit surface, per_face segments along every cage edge, with limit "
           "normals.")
+#ifdef LIBGEOM_HAS_surface
+      .def(
+          "regular_patches",
+          [](const SubdivisionSurface& s) {
+            std::vector<geom::RegularPatch> patches;
+            {
+              py::gil_scoped_release release;
+              patches = s.regular_patches();
+            }
+            const bool bound = py::detail::get_type_info(typeid(geom::BSplineSurface)) != nullptr;
+            py::list out;
+            for (auto& p : patches) {
+              if (bound) {
+                out.append(py::make_tuple(p.face, py::cast(std::move(p.surface))));
+              } else {
+                std::vector<double> g;
+                for (const auto& q : p.surface.control_grid()) g.insert(g.end(), {q.x, q.y, q.z});
+                out.append(py::make_tuple(p.face, pygeom::adopt(std::move(g), {4, 4, 3})));
+              }
+            }
+            return out;
+          },
+          "The regular faces (Catmull-Clark) as bicubic B-spline patches: a list of (face, BSplineSurface) with "
+          "a 4x4 control grid and uniform knots -3..4, so that the domain [0, 1]^2 is the face's (u, v).")
+#endif
       .def("__repr__", [](const SubdivisionSurface& s) { return repr(s); });
 }

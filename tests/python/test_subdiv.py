@@ -257,3 +257,32 @@ def test_levels_picture_sample(tmp_path):
     assert texts == ["cage", "level 1", "level 2", "level 3", "limit surface"]
     # the visible half of each level: 3 cage faces, then about half of 24, 96, 384 quads
     assert 3 + 12 + 48 + 192 < len(polys) < 3 + 24 + 96 + 384 + 6 * 16 * 16 * 2
+
+
+@pytest.mark.skipif(not hasattr(lg.SubdivisionSurface, "regular_patches"), reason="built without the surface module")
+def test_regular_patches_are_the_limit_surface():
+    n = 5
+    ii, jj = np.meshgrid(np.arange(n + 1), np.arange(n + 1))
+    z = np.cos(0.9 * ii) * np.sin(0.6 * jj)
+    verts = np.stack([ii.ravel(), jj.ravel(), z.ravel()], axis=1).astype(float)
+    idx = lambda i, j: j * (n + 1) + i  # noqa: E731
+    faces = [[idx(i, j), idx(i + 1, j), idx(i + 1, j + 1), idx(i, j + 1)] for j in range(n) for i in range(n)]
+    s = lg.SubdivisionSurface(verts, faces)
+    patches = s.regular_patches()
+    assert sorted(f for f, _ in patches) == [i + 5 * j for j in (1, 2, 3) for i in (1, 2, 3)]
+    knots = np.arange(-3.0, 5.0)
+    uv = np.linspace(0, 1, 6)
+    for face, patch in patches:
+        grid = patch if isinstance(patch, np.ndarray) else np.asarray(patch.control_grid)
+        assert grid.shape == (4, 4, 3)
+        for u in uv:
+            for v in uv:
+                bu = np.nan_to_num([scipy.interpolate.BSpline.basis_element(knots[i:i + 5], extrapolate=False)(u)
+                                    for i in range(4)])
+                bv = np.nan_to_num([scipy.interpolate.BSpline.basis_element(knots[j:j + 5], extrapolate=False)(v)
+                                    for j in range(4)])
+                want = np.einsum("i,j,ijc->c", bu, bv, grid)
+                got, _ = s.limit_points([face], [u], [v])
+                np.testing.assert_allclose(got[0], want, atol=1e-12)
+    cube = lg.SubdivisionSurface(CUBE_V, CUBE_F)
+    assert cube.regular_patches() == []
