@@ -22,10 +22,6 @@
 #include <geom/mesh/io.hpp>
 #include <geom/scene/scene.hpp>
 #include <geom/tessellate/tessellate.hpp>
-#ifdef LIBGEOM_HAS_render
-#include <geom/render/image.hpp>
-#include <geom/render/render.hpp>
-#endif
 
 #include "support.hpp"
 
@@ -41,12 +37,14 @@ struct MeshArgs {
   double max_memory_gib = 0.0;
 };
 
-// Bytes per output triangle while tessellating (mesh buffers, the brick
-// merge, the check): measured on spheres and gyroids, rounded up.
-constexpr double kBytesPerTriangle = 220.0;
+// Peak memory per output triangle of a run (tessellation, mesh buffers,
+// check): 280-320 bytes measured (peak RSS) on samples/scenes/gyroid_part.json
+// at cells 0.1 and 0.06 (5.6 and 15.7 million triangles).
+constexpr double kBytesPerTriangle = 320.0;
 
 // Expected triangle count at `cell` from a coarse tessellation over the
-// same bounds: marching cubes makes about 2.5 triangles per h² of surface.
+// same bounds: the tessellator makes 2.76 triangles per h² of surface (same
+// measurement).
 double estimate_triangles(const geom::SceneObject& o, const geom::SceneLattice& lattice,
                           const geom::SceneMeshOptions& base) {
   geom::SceneMeshOptions coarse;
@@ -60,7 +58,7 @@ double estimate_triangles(const geom::SceneObject& o, const geom::SceneLattice& 
     const geom::vec3 a = m.positions[t[0]], b = m.positions[t[1]], c = m.positions[t[2]];
     area += 0.5 * glm::length(glm::cross(b - a, c - a));
   }
-  return 2.5 * area / (lattice.cell * lattice.cell);
+  return 2.8 * area / (lattice.cell * lattice.cell);
 }
 
 struct Result {
@@ -178,11 +176,7 @@ int run(const MeshArgs& a, const cli::Context& ctx) {
       all.positions.insert(all.positions.end(), r.mesh.positions.begin(), r.mesh.positions.end());
       for (auto t : r.mesh.triangles) all.triangles.push_back({t[0] + base, t[1] + base, t[2] + base});
     }
-    geom::RenderSettings rs;
-    rs.width = 640;
-    rs.height = 480;
-    rs.threads = a.threads;
-    geom::write_png(geom::render(all, rs), a.preview);
+    cli::write_preview(all, a.preview, a.threads);
   }
 #endif
   bar.clear();

@@ -80,6 +80,11 @@ void check_output_path(const std::string& path);
 /// Add --json and -q/--quiet to a subcommand too, so that they may follow it.
 void add_common_flags(CLI::App* sub, Context& ctx);
 
+#ifdef LIBGEOM_HAS_render
+/// Render `mesh` (640×480, three-quarter view) to a PNG file (support_preview.cpp).
+void write_preview(const geom::Mesh& mesh, const std::string& path, int threads);
+#endif
+
 /// Seconds since `start`.
 [[nodiscard]] double seconds_since(std::chrono::steady_clock::time_point start);
 

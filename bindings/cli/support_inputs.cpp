@@ -4,9 +4,6 @@
 
 #include <geom/core/error.hpp>
 #include <geom/mesh/io.hpp>
-#ifdef LIBGEOM_HAS_scene
-#include <geom/scene/scene.hpp>
-#endif
 
 #include "support_inputs.hpp"
 
@@ -25,23 +22,7 @@ std::vector<NamedMesh> read_meshes(const std::string& path, const InputOptions& 
     return out;
   }
 #ifdef LIBGEOM_HAS_scene
-  const geom::Scene scene = geom::Scene::load(path);
-  geom::SceneMeshOptions mo;
-  mo.cell = options.cell;
-  mo.resolution = options.resolution;
-  mo.threads = options.threads;
-  mo.cancel = options.cancel;
-  for (const auto& o : scene.objects()) {
-    if (!options.object.empty() && o.name != options.object) continue;
-    NamedMesh m;
-    m.name = o.name;
-    m.kind = std::string(geom::to_string(o.kind));
-    if (options.bar) mo.progress = options.bar->callback(o.name);
-    m.mesh = geom::mesh_object(o, mo);
-    out.push_back(std::move(m));
-  }
-  if (out.empty()) (void)scene.object(options.object);  // throws naming the known objects
-  return out;
+  return read_scene_meshes(path, options);
 #else
   throw geom::Error(geom::ErrorCode::Unsupported,
                     fmt::format("'{}' is a scene file, but this geom was built without the scene module", path));

@@ -32,4 +32,9 @@ struct InputOptions {
 /// @throws geom::Error as load_mesh / Scene::load / mesh_object.
 [[nodiscard]] std::vector<NamedMesh> read_meshes(const std::string& path, const InputOptions& options);
 
+#ifdef LIBGEOM_HAS_scene
+/// The scene part of read_meshes (support_scene_inputs.cpp).
+[[nodiscard]] std::vector<NamedMesh> read_scene_meshes(const std::string& path, const InputOptions& options);
+#endif
+
 }  // namespace cli

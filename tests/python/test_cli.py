@@ -135,6 +135,11 @@ def test_mesh_several_objects_go_to_several_files(tmp_path):
     assert not out.exists()
     r = geom("mesh", SCENES / "superellipsoids.json", "-o", tmp_path / "k4.obj", "--object", "k4", "--resolution", 24)
     assert r.returncode == 0 and (tmp_path / "k4.obj").is_file()
+    r = geom("mesh", SCENES / "superellipsoids.json", "-o", tmp_path / "x.obj", "--object", "k5")
+    assert r.returncode == 1
+    assert 'no object named "k5" (objects: k1_5, k2, k4, k8, superquadric)' in r.stderr
+    j = json.loads(geom("info", SCENES / "superellipsoids.json", "--object", "k2", "--resolution", 24, "--json").stdout)
+    assert [o["name"] for o in j["objects"]] == ["k2"]
 
 
 def test_mesh_formats_bounds_decimate_check(tmp_path):
@@ -394,7 +399,7 @@ SAMPLES = sorted(SCENES.glob("*.json"))
 
 
 def test_every_sample_is_tested():
-    assert {p.name for p in SAMPLES} >= {"drill.json", "csg.json", "molecule.json", "superellipsoids.json",
+    assert {p.name for p in SAMPLES} >= {"drill.json", "csg_part.json", "molecule.json", "superellipsoids.json",
                                          "blade.json", "cage.json", "gyroid_part.json"}
 
 

@@ -18,6 +18,9 @@ namespace detail {
 namespace {
 
 constexpr int kMaxDepth = 200;
+// Operators in one chain (a + b + c ...): chains are built as balanced trees
+// where exact (sums), but a long chain of divisions is a deep DAG.
+constexpr int kMaxChain = 1000;
 constexpr double kPi = 3.141592653589793;
 
 class Parser {
@@ -65,22 +68,26 @@ class Parser {
     Parser& p_;
   };
 
+  // a - b is a + (-b), bit for bit, so a chain of sums is balanced.
   Expr sum() {
     Depth guard(*this);
-    Expr e = product();
+    std::vector<Expr> terms{product()};
     for (;;) {
       if (accept('+'))
-        e = e + product();
+        terms.push_back(product());
       else if (accept('-'))
-        e = e - product();
+        terms.push_back(-product());
       else
-        return e;
+        break;
+      if (terms.size() > kMaxChain) fail(fmt::format("more than {} terms in one sum", kMaxChain));
     }
+    return terms.size() == 1 ? terms[0] : geom::sum(std::span<const Expr>(terms));
   }
 
   Expr product() {
     Expr e = unary();
-    for (;;) {
+    for (int n = 0;; ++n) {
+      if (n > kMaxChain) fail(fmt::format("more than {} factors in one product", kMaxChain));
       if (accept('*'))
         e = e * unary();
       else if (accept('/'))

@@ -5,6 +5,7 @@
 #include <fstream>
 #include <map>
 #include <set>
+#include <unordered_set>
 #include <sstream>
 
 #include <fmt/format.h>
@@ -24,6 +25,14 @@ using json = nlohmann::json;
 
 constexpr double kDegree = 3.141592653589793 / 180.0;
 constexpr int kMaxArrayCount = 10000;
+// Distinct expression nodes a scene may build (about 100 bytes each): a
+// guard against documents that multiply copies (arrays of transformed
+// definitions of arrays ...) until memory runs out.
+constexpr std::size_t kMaxExprNodes = 500000;
+constexpr std::size_t kMaxSmoothOperands = 1000;
+constexpr std::size_t kMaxSkeletons = 10000;
+constexpr std::size_t kMaxExpressionText = 100000;
+constexpr std::size_t kMaxDagDepth = 4000;
 
 const std::vector<std::string>& primitive_kinds() {
   static const std::vector<std::string> k = {
@@ -245,6 +254,37 @@ class Loader {
   }
 
   Solid solid(const json& j, const std::string& p) {
+    Solid s = solid_node(j, p);
+    count_nodes(s.field(), p);
+    return s;
+  }
+
+  // Adds the nodes of `e` not seen before to the scene's total (linear
+  // overall: every node is visited once).
+  void count_nodes(const Expr& e, const std::string& p) {
+    std::vector<Expr> stack{e};
+    while (!stack.empty()) {
+      const Expr n = stack.back();
+      stack.pop_back();
+      if (!seen_.insert(n.id()).second) continue;
+      keep_.push_back(n);  // keeps the ids unique while loading
+      if (seen_.size() > kMaxExprNodes)
+        fail(p, fmt::format("the scene's solids need more than {} expression nodes (too large: arrays of arrays "
+                            "or many transformed copies?)",
+                            kMaxExprNodes));
+      for (int k = 0; k < arity(n.op()); ++k) stack.push_back(n.operand(k));
+    }
+  }
+
+  // Refuse an array whose copies would exceed the node budget before building it.
+  void check_copies(const Solid& s, int count, const std::string& p) const {
+    const double nodes = static_cast<double>(s.field().node_count()) * count;
+    if (nodes + static_cast<double>(seen_.size()) > static_cast<double>(kMaxExprNodes))
+      fail(p, fmt::format("{} copies of a solid of {} expression nodes exceed the scene's limit of {} nodes", count,
+                          s.field().node_count(), kMaxExprNodes));
+  }
+
+  Solid solid_node(const json& j, const std::string& p) {
     if (++depth_ > JsonIndex::kMaxJsonDepth) fail(p, "solid nodes nested too deeply");
     struct Guard {
       int& d;
@@ -306,6 +346,8 @@ class Loader {
       return difference(s[0], rest);
     }
     const double r = positive(member(j, p, "radius"), p + "/radius");
+    if (v.is_array() && v.size() > kMaxSmoothOperands)
+      fail(pk, fmt::format("at most {} operands in a blend, got {}", kMaxSmoothOperands, v.size()));
     const std::vector<Solid> s = operands(v, pk, 2);
     Solid acc = s[0];
     for (std::size_t i = 1; i < s.size(); ++i) {
@@ -370,14 +412,17 @@ class Loader {
     }
     if (kind == "linear_array") {
       keys(v, pk, "linear_array", {"count", "step"});
-      return linear_array(s, integer(member(v, pk, "count"), pk + "/count", 1, kMaxArrayCount),
-                          vector3(member(v, pk, "step"), pk + "/step"));
+      const int count = integer(member(v, pk, "count"), pk + "/count", 1, kMaxArrayCount);
+      check_copies(s, count, pk + "/count");
+      return linear_array(s, count, vector3(member(v, pk, "step"), pk + "/step"));
     }
     // polar_array
     keys(v, pk, "polar_array", {"count", "axis", "angle"});
     const json* axis = optional(v, "axis");
     const json* angle = optional(v, "angle");
-    return polar_array(s, integer(member(v, pk, "count"), pk + "/count", 1, kMaxArrayCount),
+    const int count = integer(member(v, pk, "count"), pk + "/count", 1, kMaxArrayCount);
+    check_copies(s, count, pk + "/count");
+    return polar_array(s, count,
                        axis ? direction(*axis, pk + "/axis") : vec3(0, 0, 1),
                        angle ? number(*angle, pk + "/angle") * kDegree : 2.0 * 3.141592653589793);
   }
@@ -496,6 +541,7 @@ class Loader {
     keys(v, pk, "blobby", {"skeletons", "falloff", "iso", "blobbiness"});
     const std::string ps = pk + "/skeletons";
     const json& sk = array_at(member(v, pk, "skeletons"), ps, 1, "skeletons");
+    if (sk.size() > kMaxSkeletons) fail(ps, fmt::format("at most {} skeletons, got {}", kMaxSkeletons, sk.size()));
     std::vector<Skeleton> skeletons;
     for (std::size_t i = 0; i < sk.size(); ++i) {
       const std::string pi = ps + "/" + std::to_string(i);
@@ -553,6 +599,8 @@ class Loader {
       fail(pk, "expected an expression string such as \"x^2 + y^2 + z^2 - 1\" or {\"text\": ..., \"bounds\": [...]}, got " +
                    describe(v));
     }
+    if (text.size() > kMaxExpressionText)
+      fail(pt, fmt::format("an expression of at most {} characters, got {}", kMaxExpressionText, text.size()));
     try {
       return Solid(parse_expression_at(text), hint);
     } catch (const ExpressionError& e) {
@@ -577,7 +625,9 @@ class Loader {
       for (int k = 0; k <= static_cast<int>(Op::Select); ++k) m.emplace(op_name(static_cast<Op>(k)), static_cast<Op>(k));
       return m;
     }();
+    if (nodes.size() > kMaxExprNodes) fail(pn, fmt::format("at most {} nodes, got {}", kMaxExprNodes, nodes.size()));
     std::vector<Expr> built;
+    std::vector<std::size_t> depth;
     built.reserve(nodes.size());
     for (std::size_t i = 0; i < nodes.size(); ++i) {
       const std::string pi = pn + "/" + std::to_string(i);
@@ -596,12 +646,17 @@ class Loader {
       if (n.size() != want)
         fail(pi, fmt::format("operator \"{}\" takes {} entries, got {}", op->first, want, n.size()));
       std::vector<Expr> args;
+      std::size_t d = 1;
       for (int k = 0; k < ar; ++k) {
+        if (i == 0) fail(pi, "the first node has no earlier node to refer to: expected x, y, z or const");
         const std::size_t idx = static_cast<std::size_t>(
             integer(n[1 + static_cast<std::size_t>(k)], pi + "/" + std::to_string(1 + k), 0,
                     static_cast<int>(std::min<std::size_t>(i, 1u << 30)) - 1));
         args.push_back(built[idx]);
+        d = std::max(d, depth[idx] + 1);
       }
+      if (d > kMaxDagDepth) fail(pi, fmt::format("the DAG is deeper than {} levels", kMaxDagDepth));
+      depth.push_back(d);
       const double c = has_constant ? number(n[want - 1], pi + "/" + std::to_string(want - 1)) : 0.0;
       switch (op->second) {
         case Op::X: built.push_back(geom::x()); break;
@@ -845,6 +900,8 @@ class Loader {
   std::vector<std::string> stack_;
   std::vector<std::string> cage_pointers_, cage_paths_;
   int depth_ = 0;
+  std::unordered_set<const void*> seen_;
+  std::vector<Expr> keep_;
 };
 
 }  // namespace

@@ -283,7 +283,7 @@ TEST_CASE("Scene: an unbounded solid without bounds is refused when meshing", "[
 
 TEST_CASE("Scene: saved scenes load back to the same geometry", "[scene]") {
   const fs::path dir = temp_dir("roundtrip");
-  for (const char* name : {"csg.json", "drill.json", "molecule.json", "gyroid_part.json", "superellipsoids.json",
+  for (const char* name : {"csg_part.json", "drill.json", "molecule.json", "gyroid_part.json", "superellipsoids.json",
                            "blade.json", "cage.json"}) {
     INFO(name);
     const Scene a = Scene::load(sample(name));
@@ -327,29 +327,50 @@ TEST_CASE("Scene: add() writes a solid as its DAG and it loads back bit for bit"
   CHECK(m1.positions == m2.positions);
 }
 
-TEST_CASE("Scene: every sample meshes closed and manifold with the expected volume", "[scene]") {
-  // Solids: the coarse mesh volume against the adaptive octree integration of
-  // the field (an independent method).
-  for (const char* name : {"csg.json", "drill.json", "molecule.json", "gyroid_part.json", "superellipsoids.json"}) {
-    const Scene s = Scene::load(sample(name));
-    for (const SceneObject& o : s.objects()) {
-      INFO(name << " " << o.name);
-      SceneMeshOptions mo;
-      mo.resolution = std::string(name) == "gyroid_part.json" ? 100 : 64;
-      const Mesh m = mesh_object(o, mo);
-      const MeshReport r = check_mesh(m, {.self_intersections = false});
-      CHECK(r.closed);
-      CHECK(r.edge_manifold);
-      CHECK(r.vertex_manifold);
-      CHECK(r.oriented);
-      MassSettings ms;
-      ms.tolerance = 2e-3;
-      ms.max_depth = 8;
-      ms.bounds = solid_lattice(o, mo).bounds;
-      const double v = mass_properties(*o.solid, ms).volume;
-      CHECK(r.volume == Approx(v).epsilon(std::string(name) == "gyroid_part.json" ? 0.04 : 0.02));
-    }
+namespace {
+
+// Solids: the coarse mesh volume against the adaptive octree integration of
+// the field (an independent method).
+void check_solid_sample(const std::string& name, int resolution, double tolerance) {
+  const Scene s = Scene::load(sample(name));
+  for (const SceneObject& o : s.objects()) {
+    INFO(name << " " << o.name);
+    SceneMeshOptions mo;
+    mo.resolution = resolution;
+    const Mesh m = mesh_object(o, mo);
+    const MeshReport r = check_mesh(m, {.self_intersections = false});
+    CHECK(r.closed);
+    CHECK(r.edge_manifold);
+    CHECK(r.vertex_manifold);
+    CHECK(r.oriented);
+    MassSettings ms;
+    ms.tolerance = 2e-3;
+    ms.max_depth = 8;
+    ms.bounds = solid_lattice(o, mo).bounds;
+    const double v = mass_properties(*o.solid, ms).volume;
+    CHECK(r.volume == Approx(v).epsilon(tolerance));
   }
+}
+
+}  // namespace
+
+TEST_CASE("Scene: sample csg_part.json meshes closed with the expected volume", "[scene]") {
+  check_solid_sample("csg_part.json", 64, 0.02);
+}
+TEST_CASE("Scene: sample drill.json meshes closed with the expected volume", "[scene]") {
+  check_solid_sample("drill.json", 64, 0.02);
+}
+TEST_CASE("Scene: sample molecule.json meshes closed with the expected volume", "[scene]") {
+  check_solid_sample("molecule.json", 64, 0.02);
+}
+TEST_CASE("Scene: sample gyroid_part.json meshes closed with the expected volume", "[scene]") {
+  check_solid_sample("gyroid_part.json", 100, 0.04);
+}
+TEST_CASE("Scene: sample superellipsoids.json meshes closed with the expected volume", "[scene]") {
+  check_solid_sample("superellipsoids.json", 48, 0.02);
+}
+
+TEST_CASE("Scene: samples blade.json and cage.json mesh closed with the expected volume", "[scene]") {
   // The blade: closed and its volume converges (adaptive against a fine uniform tessellation).
   {
     const Scene s = Scene::load(sample("blade.json"));
@@ -385,7 +406,7 @@ TEST_CASE("Scene: every sample meshes closed and manifold with the expected volu
 TEST_CASE("Scene: corrupted documents throw Error and never crash", "[scene]") {
   std::mt19937_64 rng(12345);
   std::vector<std::string> texts;
-  for (const char* name : {"csg.json", "drill.json", "molecule.json", "cage.json", "superellipsoids.json"})
+  for (const char* name : {"csg_part.json", "drill.json", "molecule.json", "cage.json", "superellipsoids.json"})
     texts.push_back(read(sample(name)));
   const std::string alphabet = "{}[]\":,-0123456789.eE \nabcxyz^*/()+";
   int errors = 0, loaded = 0;
@@ -412,4 +433,38 @@ TEST_CASE("Scene: corrupted documents throw Error and never crash", "[scene]") {
   }
   CHECK(errors + loaded == 1500);
   CHECK(errors > 500);
+}
+
+TEST_CASE("Scene: documents that would exhaust memory are refused", "[scene]") {
+  // Each definition unites two differently translated copies of the previous
+  // one: 2^40 copies without the node budget.
+  std::string defs = "\"d0\": {\"sphere\": {\"radius\": 1}}";
+  for (int k = 1; k <= 40; ++k)
+    defs += ", \"d" + std::to_string(k) + "\": {\"union\": [{\"ref\": \"d" + std::to_string(k - 1) +
+            "\"}, {\"translate\": [1, 0, 0], \"solid\": {\"ref\": \"d" + std::to_string(k - 1) + "\"}}]}";
+  CHECK_GEOM_ERROR(Scene::parse("{\"libgeom\": 1, \"definitions\": {" + defs +
+                                "}, \"objects\": [{\"name\": \"a\", \"solid\": {\"ref\": \"d40\"}}]}"),
+                   InvalidArgument, "expression nodes (too large");
+  // Sharing without copies stays cheap however deep the reuse.
+  std::string shared = "\"d0\": {\"sphere\": {\"radius\": 1}}";
+  for (int k = 1; k <= 60; ++k)
+    shared += ", \"d" + std::to_string(k) + "\": {\"union\": [{\"ref\": \"d" + std::to_string(k - 1) + "\"}, {\"ref\": \"d" +
+              std::to_string(k - 1) + "\"}]}";
+  CHECK_NOTHROW(Scene::parse("{\"libgeom\": 1, \"definitions\": {" + shared +
+                             "}, \"objects\": [{\"name\": \"a\", \"solid\": {\"ref\": \"d60\"}}]}"));
+  CHECK_GEOM_ERROR(
+      Scene::parse(doc(R"({"linear_array": {"count": 10000, "step": [1, 0, 0]}, "solid": {"linear_array": {"count": 10000, "step": [0, 1, 0]}, "solid": {"sphere": {"radius": 0.4}}}})")),
+      InvalidArgument, "/objects/0/solid/linear_array/count: 10000 copies of a solid of");
+  // Long chains: sums are balanced (fine), long division chains are refused.
+  std::string sum = "x";
+  for (int k = 0; k < 900; ++k) sum += " + x";
+  const Solid s = load_solid("{\"expression\": \"" + sum + " - 1\"}");
+  CHECK(s.field().evaluate(vec3(1, 0, 0)) == 900.0);
+  std::string div = "x";
+  for (int k = 0; k < 1100; ++k) div += "/x";
+  CHECK_GEOM_ERROR(parse_expression(div), InvalidArgument, "more than 1000 factors in one product");
+  CHECK_GEOM_ERROR(Scene::parse(doc(R"({"dag": {"nodes": [["add", 0, 0]]}})")), InvalidArgument,
+                   "/objects/0/solid/dag/nodes/0: the first node has no earlier node to refer to");
+  CHECK_GEOM_ERROR(Scene::parse(doc(R"({"dag": {"nodes": [["x"], ["frob", 0]]}})")), InvalidArgument,
+                   "/objects/0/solid/dag/nodes/1/0: unknown operator a string \"frob\"");
 }
