@@ -9,7 +9,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
-#include <random>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -34,10 +34,17 @@ static Solid model(const std::string& name, Box3& bounds) {
   }
   if (name == "spheres50") {
     bounds = Box3(vec3(-1.5), vec3(1.5));
-    std::mt19937_64 rng(50);
-    std::uniform_real_distribution<double> u(-1.0, 1.0), r(0.1, 0.4);
+    // A 64-bit LCG, reproduced in bench_tessellate.py.
+    std::uint64_t state = 50;
+    const auto u = [&] {
+      state = state * 6364136223846793005ull + 1442695040888963407ull;
+      return static_cast<double>(state >> 11) / 9007199254740992.0;
+    };
     std::vector<Solid> s;
-    for (int i = 0; i < 50; ++i) s.push_back(sphere(r(rng), vec3(u(rng), u(rng), u(rng))));
+    for (int i = 0; i < 50; ++i) {
+      const double cx = u() * 2 - 1, cy = u() * 2 - 1, cz = u() * 2 - 1;
+      s.push_back(sphere(0.1 + 0.3 * u(), vec3(cx, cy, cz)));
+    }
     return unite(s);
   }
   std::fprintf(stderr, "unknown model %s\n", name.c_str());

@@ -39,6 +39,7 @@ py::dict stats_dict(const TessellateStats& s) {
   d["tape_length"] = s.tape_length;
   d["mean_leaf_tape_length"] = s.mean_leaf_tape_length;
   d["clipped"] = s.clipped;
+  d["feature_vertices"] = s.feature_vertices;
   d["time_bounds"] = s.time_bounds;
   d["time_octree"] = s.time_octree;
   d["time_cells"] = s.time_cells;
@@ -54,7 +55,8 @@ void bind_tessellate(py::module_& m) {
   m.def(
       "mesh",
       [](const Solid& solid, py::object cell, py::object resolution, py::object bounds,
-         py::object threads, py::object progress, bool polish, bool normals, bool return_stats) {
+         py::object threads, py::object progress, bool polish, bool normals, bool features,
+         double feature_angle, bool return_stats) {
         TessellateSettings s;
         if (!cell.is_none()) s.cell = cell.cast<double>();
         if (!resolution.is_none()) s.resolution = resolution.cast<int>();
@@ -62,6 +64,8 @@ void bind_tessellate(py::module_& m) {
         if (!threads.is_none()) s.threads = threads.cast<int>();
         s.polish = polish;
         s.normals = normals;
+        s.features = features;
+        s.feature_angle = feature_angle;
         if (!progress.is_none()) {
           if (!PyCallable_Check(progress.ptr()))
             throw py::type_error("progress: expected a callable(phase, fraction) or None");
@@ -105,7 +109,8 @@ void bind_tessellate(py::module_& m) {
       py::arg("solid"), py::kw_only(), py::arg("cell") = py::none(),
       py::arg("resolution") = py::none(), py::arg("bounds") = py::none(),
       py::arg("threads") = py::none(), py::arg("progress") = py::none(),
-      py::arg("polish") = true, py::arg("normals") = true, py::arg("return_stats") = false,
+      py::arg("polish") = true, py::arg("normals") = true, py::arg("features") = false,
+      py::arg("feature_angle") = 0.5235987755982988, py::arg("return_stats") = false,
       R"doc(Mesh a solid: a closed, oriented, 2-manifold triangle Mesh.
 
 cell: lattice cell size; resolution: cells along the longest axis (default 128);
@@ -114,6 +119,8 @@ bounds, padded by a cell; a solid crossing the bounds is cut and closed);
 threads: worker threads (default all; the result is identical for any number);
 progress: callable(phase, fraction) -> bool, False (or an exception) cancels;
 polish: root-find vertices onto the exact surface; normals: gradient normals;
+features: place vertices on sharp edges and corners (cells whose normals spread
+by more than feature_angle radians) and flip edges along them;
 return_stats: return (mesh, stats dict). Releases the GIL.)doc");
 
   m.def(

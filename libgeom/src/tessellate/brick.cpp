@@ -2,11 +2,13 @@
 #include <cmath>
 #include <cstddef>
 #include <limits>
+#include <unordered_map>
 
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_sort.h>
 
 #include <geom/core/error.hpp>
+#include <geom/mesh/check.hpp>
 
 #include "brick_impl.hpp"
 
@@ -27,6 +29,7 @@ void mesh_block(const Lattice& lat, const std::array<std::int64_t, 3>& base, int
   };
   double v[8];
   std::uint32_t vid[12];
+  (void)lat;
   for (int k = 0; k + 1 < cz; ++k)
     for (int j = 0; j + 1 < cy; ++j)
       for (int i = 0; i + 1 < cx; ++i) {
@@ -80,14 +83,19 @@ void mesh_block(const Lattice& lat, const std::array<std::int64_t, 3>& base, int
             }
             vid[m] = static_cast<std::uint32_t>(id);
           }
-          // Triangulate the loop (its order gives the outward normal).
-          const std::uint8_t apex = loops.apex[l];
-          if (len == 3) {
-            out.tris.push_back({vid[0], vid[1], vid[2]});
-          } else if (apex == kCenterApex) {
-            // Fan around a new vertex inside the cell, on the segment from
-            // the mean of the loop's inside edge ends to the mean of its
-            // outside ends; it starts at the loop centroid's projection.
+          // Record the loop; triangulation waits for the final positions.
+          LoopRecord rec;
+          rec.first = static_cast<std::uint32_t>(out.loop_verts.size());
+          rec.length = static_cast<std::uint8_t>(len);
+          rec.apex = loops.apex[l];
+          rec.apex_ok = loops.apex_ok[l];
+          rec.index = static_cast<std::uint8_t>(l);
+          rec.cell = {base[0] + i, base[1] + j, base[2] + k};
+          out.loop_verts.insert(out.loop_verts.end(), vid, vid + len);
+          if (rec.apex == kCenterApex) {
+            // A vertex inside the cell, on the segment from the mean of the
+            // loop's inside edge ends to the mean of its outside ends; it
+            // starts at the loop centroid's projection (polish moves it).
             vec3 ci(0.0), co(0.0), centroid(0.0);
             for (int m = 0; m < len; ++m) {
               const EdgeVertex& ev = out.verts[vid[m]];
@@ -102,35 +110,17 @@ void mesh_block(const Lattice& lat, const std::array<std::int64_t, 3>& base, int
             const vec3 d = co - ci;
             const double dd = glm::dot(d, d);
             EdgeVertex cv;
-            const std::int64_t gi = base[0] + i, gj = base[1] + j, gk = base[2] + k;
-            cv.key = edge_key(static_cast<std::uint64_t>(gi), static_cast<std::uint64_t>(gj),
-                              static_cast<std::uint64_t>(gk), kCenterAxis) |
+            cv.key = edge_key(static_cast<std::uint64_t>(rec.cell[0]), static_cast<std::uint64_t>(rec.cell[1]),
+                              static_cast<std::uint64_t>(rec.cell[2]), kCenterAxis) |
                      (static_cast<std::uint64_t>(l) << 62);
             cv.a = ci;
             cv.b = co;
             cv.va = cv.vb = std::numeric_limits<double>::quiet_NaN();
             cv.t = dd > 0.0 ? std::clamp(glm::dot(centroid - ci, d) / dd, 0.0, 1.0) : 0.5;
-            const auto c = static_cast<std::uint32_t>(out.verts.size());
+            rec.center = static_cast<std::uint32_t>(out.verts.size());
             out.verts.push_back(cv);
-            for (int m = 0; m < len; ++m) out.tris.push_back({c, vid[m], vid[(m + 1) % len]});
-          } else if (len == 4 && loops.apex_ok[l] == 0xF) {
-            // Both diagonals are valid: split along the shorter one.
-            const auto P = [&](int m) {
-              const EdgeVertex& ev = out.verts[vid[m]];
-              return ev.a + ev.t * (ev.b - ev.a);
-            };
-            const double d02 = glm::length(P(0) - P(2)), d13 = glm::length(P(1) - P(3));
-            if (d02 <= d13) {
-              out.tris.push_back({vid[0], vid[1], vid[2]});
-              out.tris.push_back({vid[0], vid[2], vid[3]});
-            } else {
-              out.tris.push_back({vid[1], vid[2], vid[3]});
-              out.tris.push_back({vid[1], vid[3], vid[0]});
-            }
-          } else {
-            for (int m = 1; m + 1 < len; ++m)
-              out.tris.push_back({vid[apex], vid[(apex + m) % len], vid[(apex + m + 1) % len]});
           }
+          out.loops.push_back(rec);
           pos += len;
         }
       }
@@ -138,8 +128,304 @@ void mesh_block(const Lattice& lat, const std::array<std::int64_t, 3>& base, int
   scratch.touched.clear();
 }
 
+namespace {
 
-Mesh merge_blocks(std::vector<BlockMesh>& blocks, bool normals) {
+// Eigen-decomposition of a symmetric 3×3 matrix by cyclic Jacobi rotations:
+// a = v diag(w) vᵀ, columns of v are the eigenvectors.
+void symmetric_eigen(double a[3][3], double w[3], double v[3][3]) {
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) v[i][j] = i == j ? 1.0 : 0.0;
+  for (int sweep = 0; sweep < 32; ++sweep) {
+    const double off = std::fabs(a[0][1]) + std::fabs(a[0][2]) + std::fabs(a[1][2]);
+    if (off < 1e-300) break;
+    for (int p = 0; p < 2; ++p)
+      for (int q = p + 1; q < 3; ++q) {
+        if (std::fabs(a[p][q]) < 1e-300) continue;
+        const double theta = (a[q][q] - a[p][p]) / (2.0 * a[p][q]);
+        const double t = (theta >= 0 ? 1.0 : -1.0) / (std::fabs(theta) + std::sqrt(theta * theta + 1.0));
+        const double c = 1.0 / std::sqrt(t * t + 1.0), s = t * c;
+        for (int k = 0; k < 3; ++k) {
+          const double akp = a[k][p], akq = a[k][q];
+          a[k][p] = c * akp - s * akq;
+          a[k][q] = s * akp + c * akq;
+        }
+        for (int k = 0; k < 3; ++k) {
+          const double apk = a[p][k], aqk = a[q][k];
+          a[p][k] = c * apk - s * aqk;
+          a[q][k] = s * apk + c * aqk;
+        }
+        for (int k = 0; k < 3; ++k) {
+          const double vkp = v[k][p], vkq = v[k][q];
+          v[k][p] = c * vkp - s * vkq;
+          v[k][q] = s * vkp + c * vkq;
+        }
+      }
+  }
+  for (int i = 0; i < 3; ++i) w[i] = a[i][i];
+}
+
+// Feature point of a loop, or false when the loop is smooth or the point is
+// not usable (outside the cell, or the fan around it would fold).
+bool feature_point(const BlockMesh& m, const LoopRecord& r, const Lattice& lat,
+                   const FeatureOptions& f, vec3& out) {
+  const std::uint32_t* ids = m.loop_verts.data() + r.first;
+  const int len = r.length;
+  double min_dot = 1.0;
+  for (int i = 0; i < len; ++i)
+    for (int j = i + 1; j < len; ++j)
+      min_dot = std::min(min_dot, glm::dot(m.normals[ids[i]], m.normals[ids[j]]));
+  if (min_dot >= f.cos_angle) return false;
+  vec3 c(0.0);
+  for (int i = 0; i < len; ++i) c += m.positions[ids[i]];
+  c /= double(len);
+  double ata[3][3] = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}};
+  vec3 atb(0.0);
+  for (int i = 0; i < len; ++i) {
+    const vec3& n = m.normals[ids[i]];
+    const double d = glm::dot(n, m.positions[ids[i]] - c);
+    for (int a = 0; a < 3; ++a) {
+      for (int b = 0; b < 3; ++b) ata[a][b] += n[a] * n[b];
+      atb[a] += n[a] * d;
+    }
+  }
+  double w[3], v[3][3];
+  symmetric_eigen(ata, w, v);
+  const double wmax = std::max({std::fabs(w[0]), std::fabs(w[1]), std::fabs(w[2])});
+  if (!(wmax > 0.0)) return false;
+  vec3 y(0.0);
+  int rank = 0, null_axis = -1;
+  for (int e = 0; e < 3; ++e) {
+    if (std::fabs(w[e]) < f.rank_threshold * wmax) {  // rank-revealing truncation
+      null_axis = e;
+      continue;
+    }
+    ++rank;
+    double proj = 0.0;
+    for (int a = 0; a < 3; ++a) proj += v[a][e] * atb[a];
+    for (int a = 0; a < 3; ++a) y[a] += v[a][e] * proj / w[e];
+  }
+  vec3 p = c + y;
+  vec3 lo, hi;
+  for (int a = 0; a < 3; ++a) {
+    lo[a] = lat.coord(a, r.cell[static_cast<std::size_t>(a)]);
+    hi[a] = lat.coord(a, r.cell[static_cast<std::size_t>(a)] + 1);
+  }
+  if (rank == 2) {
+    // A sharp edge: the solutions form a line through p along the null
+    // direction; take its point nearest the centroid within the cell.
+    const vec3 d(v[0][null_axis], v[1][null_axis], v[2][null_axis]);
+    double smin = -1e300, smax = 1e300;
+    for (int a = 0; a < 3; ++a) {
+      if (std::fabs(d[a]) < 1e-300) {
+        if (p[a] < lo[a] || p[a] > hi[a]) return false;
+        continue;
+      }
+      double s0 = (lo[a] - p[a]) / d[a], s1 = (hi[a] - p[a]) / d[a];
+      if (s0 > s1) std::swap(s0, s1);
+      smin = std::max(smin, s0);
+      smax = std::min(smax, s1);
+    }
+    if (!(smin <= smax)) return false;
+    p += std::clamp(0.0, smin, smax) * d;
+  }
+  // The fan around p must not fold: each triangle faces the way its loop
+  // edge's normals do, and has a non-vanishing area.
+  const double h2 = lat.h.x * lat.h.x;
+  for (int i = 0; i < len; ++i) {
+    const vec3& a = m.positions[ids[i]];
+    const vec3& b = m.positions[ids[(i + 1) % len]];
+    const vec3 tn = glm::cross(a - p, b - p);
+    const double area2 = glm::length(tn);
+    if (!(area2 > 1e-12 * h2)) return false;
+    if (!(glm::dot(tn, m.normals[ids[i]] + m.normals[ids[(i + 1) % len]]) > 0.0)) return false;
+  }
+  out = p;
+  return true;
+}
+
+}  // namespace
+
+void triangulate_block(BlockMesh& m, const Lattice& lat, const FeatureOptions* features) {
+  if (m.base_vertices == static_cast<std::size_t>(-1)) {
+    m.base_vertices = m.verts.size();
+    if (features) {  // centre vertices may be moved to feature points: remember them
+      m.saved_centers.clear();
+      for (const auto& r : m.loops)
+        if (r.center != 0xffffffffu) m.saved_centers.push_back(m.positions[r.center]);
+    }
+  } else {  // again: drop the feature vertices and triangles of the last run
+    m.verts.resize(m.base_vertices);
+    m.positions.resize(m.base_vertices);
+    if (!m.normals.empty()) m.normals.resize(m.base_vertices);
+    m.tris.clear();
+    std::size_t q = 0;
+    for (const auto& r : m.loops)
+      if (r.center != 0xffffffffu) m.positions[r.center] = m.saved_centers[q++];
+  }
+  m.feature.assign(m.verts.size(), 0);
+  for (std::size_t li = 0; li < m.loops.size(); ++li) {
+    LoopRecord& r = m.loops[li];
+    const std::uint32_t* vid = m.loop_verts.data() + r.first;
+    const int len = r.length;
+    vec3 fp;
+    const bool allowed =
+        features && (!features->disabled ||
+                     !std::binary_search(features->disabled->begin(), features->disabled->end(),
+                                         center_key(r.cell, r.index)));
+    if (allowed && len >= 3 && feature_point(m, r, lat, *features, fp)) {
+      std::uint32_t c = r.center;
+      if (c == 0xffffffffu) {
+        // A new vertex inside the cell; its key follows the centre scheme.
+        EdgeVertex cv;
+        cv.key = center_key(r.cell, r.index);
+        cv.a = cv.b = fp;
+        cv.va = cv.vb = 0.0;
+        cv.t = 0.0;
+        c = static_cast<std::uint32_t>(m.verts.size());
+        m.verts.push_back(cv);
+        m.positions.push_back(fp);
+        vec3 n(0.0);
+        for (int i = 0; i < len; ++i) n += m.normals[vid[i]];
+        const double nl = glm::length(n);
+        m.normals.push_back(nl > 0 ? n / nl : vec3(0.0));
+        m.feature.push_back(1);
+
+      } else {
+        m.positions[c] = fp;
+        m.feature[c] = 1;
+      }
+      for (int i = 0; i < len; ++i) m.tris.push_back({c, vid[i], vid[(i + 1) % len]});
+      continue;
+    }
+    if (len == 3) {
+      m.tris.push_back({vid[0], vid[1], vid[2]});
+    } else if (r.apex == kCenterApex) {
+      const std::uint32_t c = r.center;
+      for (int i = 0; i < len; ++i) m.tris.push_back({c, vid[i], vid[(i + 1) % len]});
+    } else if (len == 4 && r.apex_ok == 0xF) {
+      // Both diagonals are valid: split along the shorter one.
+      const auto& P = m.positions;
+      const double d02 = glm::length(P[vid[0]] - P[vid[2]]), d13 = glm::length(P[vid[1]] - P[vid[3]]);
+      if (d02 <= d13) {
+        m.tris.push_back({vid[0], vid[1], vid[2]});
+        m.tris.push_back({vid[0], vid[2], vid[3]});
+      } else {
+        m.tris.push_back({vid[1], vid[2], vid[3]});
+        m.tris.push_back({vid[1], vid[3], vid[0]});
+      }
+    } else {
+      const int apex = r.apex;
+      for (int i = 1; i + 1 < len; ++i)
+        m.tris.push_back({vid[apex], vid[(apex + i) % len], vid[(apex + i + 1) % len]});
+    }
+  }
+}
+
+void flip_feature_edges(Mesh& mesh, const std::vector<std::uint8_t>& feature) {
+  // Fan triangles around feature vertices are (F, A, B) with F first. Map
+  // each fan's outer edge A→B to its triangle; the triangle across is the
+  // one holding B→A.
+  struct EdgeHash {
+    std::size_t operator()(std::uint64_t k) const noexcept { return std::hash<std::uint64_t>()(k * 0x9E3779B97F4A7C15ull); }
+  };
+  const auto key = [](index_t a, index_t b) { return (std::uint64_t(a) << 32) | b; };
+  std::unordered_map<std::uint64_t, std::uint32_t, EdgeHash> outer;
+  auto& T = mesh.triangles;
+  for (std::uint32_t t = 0; t < T.size(); ++t)
+    if (feature[T[t][0]]) outer.emplace(key(T[t][1], T[t][2]), t);
+  std::vector<std::uint8_t> used(T.size(), 0);
+  std::unordered_map<std::uint64_t, char, EdgeHash> joined;  // feature pairs already linked
+  const auto& P = mesh.positions;
+  for (std::uint32_t t1 = 0; t1 < T.size(); ++t1) {
+    if (used[t1] || !feature[T[t1][0]]) continue;
+    const index_t F = T[t1][0], A = T[t1][1], B = T[t1][2];
+    const auto it = outer.find(key(B, A));
+    if (it == outer.end()) continue;
+    const std::uint32_t t2 = it->second;
+    if (used[t2]) continue;
+    const index_t G = T[t2][0];
+    if (G == F) continue;
+    const std::uint64_t pair = key(std::min(F, G), std::max(F, G));
+    if (joined.count(pair)) continue;
+    const vec3 n1 = glm::cross(P[A] - P[F], P[B] - P[F]);
+    const vec3 n2 = glm::cross(P[B] - P[G], P[A] - P[G]);
+    const vec3 m1 = glm::cross(P[A] - P[F], P[G] - P[F]);  // (F, A, G)
+    const vec3 m2 = glm::cross(P[B] - P[G], P[F] - P[G]);  // (G, B, F)
+    const vec3 ref = n1 + n2;
+    const double scale = glm::dot(P[A] - P[B], P[A] - P[B]);
+    if (!(glm::length(m1) > 1e-12 * scale && glm::length(m2) > 1e-12 * scale)) continue;
+    if (!(glm::dot(m1, ref) > 0.0 && glm::dot(m2, ref) > 0.0)) continue;
+    // No fold at the new edge (a sharp edge bends by less than ~155°).
+    if (!(glm::dot(m1, m2) > -0.9 * glm::length(m1) * glm::length(m2))) continue;
+    T[t1] = {F, A, G};
+    T[t2] = {G, B, F};
+    used[t1] = used[t2] = 1;
+    joined.emplace(pair, 1);
+  }
+}
+
+std::vector<std::array<index_t, 2>> feature_intersections(const Mesh& mesh,
+                                                         const std::vector<std::uint8_t>& feature,
+                                                         double h) {
+  const auto& T = mesh.triangles;
+  const auto& P = mesh.positions;
+  // Seeds: triangles with a feature vertex. Grid cells they touch (cell h).
+  struct CellHash {
+    std::size_t operator()(std::uint64_t k) const noexcept { return std::hash<std::uint64_t>()(k * 0x9E3779B97F4A7C15ull); }
+  };
+  const auto cell_of = [h](double v) { return static_cast<std::int64_t>(std::floor(v / h)); };
+  const auto pack = [](std::int64_t i, std::int64_t j, std::int64_t k) {
+    return (static_cast<std::uint64_t>(i & 0x1FFFFF) << 42) | (static_cast<std::uint64_t>(j & 0x1FFFFF) << 21) |
+           static_cast<std::uint64_t>(k & 0x1FFFFF);
+  };
+  std::unordered_map<std::uint64_t, char, CellHash> cells;
+  std::vector<char> take(T.size(), 0);
+  const auto for_cells = [&](std::size_t t, auto&& fn) {
+    vec3 lo = P[T[t][0]], hi = lo;
+    for (int k = 1; k < 3; ++k) {
+      lo = glm::min(lo, P[T[t][k]]);
+      hi = glm::max(hi, P[T[t][k]]);
+    }
+    for (std::int64_t i = cell_of(lo.x); i <= cell_of(hi.x); ++i)
+      for (std::int64_t j = cell_of(lo.y); j <= cell_of(hi.y); ++j)
+        for (std::int64_t k = cell_of(lo.z); k <= cell_of(hi.z); ++k) fn(pack(i, j, k));
+  };
+  bool any = false;
+  for (std::size_t t = 0; t < T.size(); ++t)
+    if (feature[T[t][0]] || feature[T[t][1]] || feature[T[t][2]]) {
+      take[t] = 1;
+      any = true;
+      for_cells(t, [&](std::uint64_t c) { cells.emplace(c, 1); });
+    }
+  if (!any) return {};
+  for (std::size_t t = 0; t < T.size(); ++t)
+    if (!take[t]) for_cells(t, [&](std::uint64_t c) { if (cells.count(c)) take[t] = 1; });
+  // Sub-mesh of the taken triangles, checked with exact predicates.
+  Mesh sub;
+  std::vector<index_t> tri_of;
+  std::unordered_map<index_t, index_t> vmap;
+  for (std::size_t t = 0; t < T.size(); ++t) {
+    if (!take[t]) continue;
+    Mesh::Triangle nt;
+    for (int k = 0; k < 3; ++k) {
+      auto [it, fresh] = vmap.emplace(T[t][k], static_cast<index_t>(sub.positions.size()));
+      if (fresh) sub.positions.push_back(P[T[t][k]]);
+      nt[k] = it->second;
+    }
+    sub.triangles.push_back(nt);
+    tri_of.push_back(static_cast<index_t>(t));
+  }
+  CheckOptions opt;
+  opt.self_intersections = true;
+  opt.max_reported = 1u << 20;
+  const MeshReport r = check_mesh(sub, opt);
+  std::vector<std::array<index_t, 2>> out;
+  for (const auto& p : r.intersecting_pairs) out.push_back({tri_of[p[0]], tri_of[p[1]]});
+  return out;
+}
+
+Mesh merge_blocks(std::vector<BlockMesh>& blocks, bool normals,
+                  std::vector<std::uint8_t>* feature_flags, std::vector<std::uint64_t>* keys) {
   Mesh mesh;
     std::vector<std::size_t> offset(blocks.size() + 1, 0);
     for (std::size_t b = 0; b < blocks.size(); ++b) offset[b + 1] = offset[b] + blocks[b].verts.size();
@@ -151,10 +437,14 @@ Mesh merge_blocks(std::vector<BlockMesh>& blocks, bool normals) {
     });
     tbb::parallel_sort(keyed.begin(), keyed.end());
     std::vector<std::uint32_t> remap(nv);
+    if (keys) keys->clear();
     std::vector<std::uint64_t> first;  // sequence number of each unique vertex
     first.reserve(nv / 2 + 1);
     for (std::size_t i = 0; i < nv; ++i) {
-      if (i == 0 || keyed[i].first != keyed[i - 1].first) first.push_back(keyed[i].second);
+      if (i == 0 || keyed[i].first != keyed[i - 1].first) {
+        first.push_back(keyed[i].second);
+        if (keys) keys->push_back(keyed[i].first);
+      }
       remap[keyed[i].second] = static_cast<std::uint32_t>(first.size() - 1);
     }
     if (first.size() > 0xffffffffull)
@@ -171,6 +461,15 @@ Mesh merge_blocks(std::vector<BlockMesh>& blocks, bool normals) {
       mesh.positions[u] = blocks[b].positions[seq - offset[b]];
       if (normals) mesh.normals[u] = blocks[b].normals[seq - offset[b]];
     });
+    if (feature_flags) {
+      feature_flags->assign(first.size(), 0);
+      for (std::size_t u = 0; u < first.size(); ++u) {
+        const std::size_t seq = first[u];
+        const std::size_t b = block_of[seq];
+        const auto& f = blocks[b].feature;
+        (*feature_flags)[u] = seq - offset[b] < f.size() ? f[seq - offset[b]] : 0;
+      }
+    }
     std::vector<std::size_t> toff(blocks.size() + 1, 0);
     for (std::size_t b = 0; b < blocks.size(); ++b) toff[b + 1] = toff[b] + blocks[b].tris.size();
     mesh.triangles.resize(toff.back());

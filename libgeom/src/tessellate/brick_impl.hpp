@@ -51,14 +51,53 @@ struct EdgeVertex {
   [[nodiscard]] bool is_center() const { return (key & 3u) == kCenterAxis; }
 };
 
-/// Output of one block: vertices keyed by lattice edge, triangles over them.
+/// A closed loop of crossings on the boundary of one cell.
+struct LoopRecord {
+  std::uint32_t first = 0;          // into BlockMesh::loop_verts
+  std::uint8_t length = 0;
+  std::uint8_t apex = 0;            // fan apex or kCenterApex
+  std::uint16_t apex_ok = 0;        // valid apexes (bit per loop position)
+  std::uint8_t index = 0;           // loop number within its cell
+  std::uint32_t center = 0xffffffffu;  // vertex inside the cell, if any
+  std::array<std::int64_t, 3> cell{};  // lattice cell (lower corner)
+};
+
+/// Output of one block: vertices keyed by lattice edge, the loops over them,
+/// and (after triangulate_block) triangles.
 struct BlockMesh {
   std::vector<EdgeVertex> verts;
   std::vector<vec3> positions;  // filled after polishing
   std::vector<vec3> normals;
+  std::vector<std::uint32_t> loop_verts;
+  std::vector<LoopRecord> loops;
   std::vector<Mesh::Triangle> tris;
+  std::vector<std::uint8_t> feature;  // per vertex: placed on a sharp feature
   std::size_t surface_cells = 0;
+  /// Vertices before triangulation (feature vertices are appended after),
+  /// so that triangulate_block can run again with other options.
+  std::size_t base_vertices = static_cast<std::size_t>(-1);
+  std::vector<vec3> saved_centers;  // centre positions before feature placement
 };
+
+/// Sharp-feature placement (Kobbelt et al.'s extended marching cubes): a loop
+/// whose vertex normals spread by more than `angle` gets a vertex at the
+/// least-squares intersection of its tangent planes (rank-revealing
+/// eigen-solve around the loop centroid), accepted only inside the cell and
+/// when the fan around it does not fold.
+struct FeatureOptions {
+  double cos_angle = 0.8660254037844387;  // cos 30°
+  double rank_threshold = 0.05;           // eigenvalues below this × the largest are dropped
+  /// Sorted keys (centre-vertex keys: cell and loop) of loops that must not
+  /// get a feature vertex (they caused self-intersections in an earlier pass).
+  const std::vector<std::uint64_t>* disabled = nullptr;
+};
+
+/// Key of the vertex inside cell `cell` for its loop number `loop`.
+inline std::uint64_t center_key(const std::array<std::int64_t, 3>& cell, unsigned loop);
+
+/// Flip edges between neighbouring feature vertices so that sharp edges run
+/// through them (only flips that keep the mesh manifold and unfolded).
+void flip_feature_edges(Mesh& mesh, const std::vector<std::uint8_t>& feature);
 
 /// Scratch for mesh_block: dense edge → vertex table of a block.
 struct BlockScratch {
@@ -71,10 +110,32 @@ struct BlockScratch {
 void mesh_block(const Lattice& lat, const std::array<std::int64_t, 3>& base, int cx, int cy,
                 int cz, const double* values, BlockScratch& scratch, BlockMesh& out);
 
+/// Triangulate the loops of a block (positions, and normals when `features`
+/// is given, must be final): fans from valid apexes, shorter quad diagonals,
+/// fans around centre vertices, and with `features` fans around feature
+/// points. `h` is the cell size.
+void triangulate_block(BlockMesh& m, const Lattice& lat, const FeatureOptions* features);
+
 /// Concatenate blocks into one mesh: vertices seen by several blocks (same
 /// edge key) are merged; vertex order is key order, so the result does not
-/// depend on how the blocks were scheduled. Uses positions/normals of blocks.
-Mesh merge_blocks(std::vector<BlockMesh>& blocks, bool normals);
+/// depend on how the blocks were scheduled. Uses positions/normals of blocks;
+/// `feature_flags`, when given, receives BlockMesh::feature per mesh vertex.
+Mesh merge_blocks(std::vector<BlockMesh>& blocks, bool normals,
+                  std::vector<std::uint8_t>* feature_flags = nullptr,
+                  std::vector<std::uint64_t>* keys = nullptr);
+
+/// Pairs of intersecting triangles among those around feature vertices and
+/// their neighbours (exact predicates, on a sub-mesh gathered with a grid of
+/// cell size h). Empty when the features introduced no intersection.
+std::vector<std::array<index_t, 2>> feature_intersections(const Mesh& mesh,
+                                                         const std::vector<std::uint8_t>& feature,
+                                                         double h);
+
+inline std::uint64_t center_key(const std::array<std::int64_t, 3>& cell, unsigned loop) {
+  return edge_key(static_cast<std::uint64_t>(cell[0]), static_cast<std::uint64_t>(cell[1]),
+                  static_cast<std::uint64_t>(cell[2]), kCenterAxis) |
+         (static_cast<std::uint64_t>(loop) << 62);
+}
 
 /// Linear-interpolation parameter of a crossing, kept away from the corners.
 inline double crossing_parameter(double va, double vb) {

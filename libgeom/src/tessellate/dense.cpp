@@ -87,6 +87,7 @@ Mesh marching_cubes(std::span<const double> values, int nx, int ny, int nz, cons
       const auto& v = bm.verts[i];
       bm.positions[i] = v.a + v.t * (v.b - v.a);
     }
+    detail::triangulate_block(bm, lat, nullptr);
   });
   return detail::merge_blocks(blocks, false);
 }

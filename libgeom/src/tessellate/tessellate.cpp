@@ -285,6 +285,11 @@ Mesh tessellate(const Solid& solid, const TessellateSettings& s, TessellateStats
   st.cell = h;
   st.bounds = region;
 
+  if (!(s.feature_angle > 0.0 && s.feature_angle < 3.14159))
+    throw Error(ErrorCode::InvalidArgument,
+                "tessellate: feature_angle must be in (0, pi) radians, got " + num(s.feature_angle));
+  detail::FeatureOptions features;
+  features.cos_angle = std::cos(s.feature_angle);
   const Tape tape = compile(max(solid.field(), bounds_field(region)));
   st.tape_length = tape.size();
 
@@ -362,7 +367,7 @@ Mesh tessellate(const Solid& solid, const TessellateSettings& s, TessellateStats
           detail::mesh_block(lat, base, dims[0], dims[1], dims[2], w.values.data(), w.scratch, bm);
           if (s.polish) polish(bm, *w.point, w);
           finish_positions(bm);
-          if (s.normals) {
+          if (s.normals || s.features) {
             bm.normals.resize(bm.positions.size());
             w.gradient->eval(bm.positions, {}, bm.normals);
             for (auto& nrm : bm.normals) {
@@ -370,7 +375,11 @@ Mesh tessellate(const Solid& solid, const TessellateSettings& s, TessellateStats
               nrm = len > 0.0 ? nrm / len : vec3(0.0);
             }
           }
-          bm.verts.shrink_to_fit();
+          detail::triangulate_block(bm, lat, s.features ? &features : nullptr);
+          if (!s.features) {  // loops are kept only for feature re-runs
+            bm.loops = {};
+            bm.loop_verts = {};
+          }
         }
       });
       progress.update(static_cast<double>(end) / static_cast<double>(order.size()));
@@ -385,7 +394,35 @@ Mesh tessellate(const Solid& solid, const TessellateSettings& s, TessellateStats
     // result does not depend on the number of threads.
     progress.phase("merge", 0.9, 1.0);
     const auto t_merge = Clock::now();
-    mesh = detail::merge_blocks(blocks, s.normals);
+    std::vector<std::uint8_t> flags;
+    std::vector<std::uint64_t> keys, disabled;
+    for (int round = 0;; ++round) {
+      if (round > 0) {
+        features.disabled = &disabled;
+        tbb::parallel_for(std::size_t(0), blocks.size(), [&](std::size_t b) {
+          detail::triangulate_block(blocks[b], lat, &features);
+        });
+      }
+      mesh = detail::merge_blocks(blocks, s.normals, s.features ? &flags : nullptr,
+                                  s.features ? &keys : nullptr);
+      if (!s.features) break;
+      detail::flip_feature_edges(mesh, flags);
+      // The guarantee: features never make the mesh self-intersect. Loops
+      // whose feature vertex takes part in an intersection are triangulated
+      // plainly in the next round.
+      if (round == 4) break;
+      const auto pairs = detail::feature_intersections(mesh, flags, h);
+      const std::size_t before = disabled.size();
+      for (const auto& pr : pairs)
+        for (index_t t : pr)
+          for (index_t v : mesh.triangles[t])
+            if (flags[v]) disabled.push_back(keys[v]);
+      std::sort(disabled.begin(), disabled.end());
+      disabled.erase(std::unique(disabled.begin(), disabled.end()), disabled.end());
+      st.feature_rounds = round + 1;
+      if (disabled.size() == before) break;
+    }
+    for (auto f : flags) st.feature_vertices += f;
     // Clipped: some vertex lies on a plane of the bounds.
     const double eps = 1e-7 * h;
     for (const vec3& p : mesh.positions) {

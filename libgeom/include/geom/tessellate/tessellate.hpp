@@ -36,6 +36,18 @@ struct TessellateSettings {
   bool polish = true;
   /// Per-vertex normals from the exact gradient of the field.
   bool normals = true;
+  /// Feature-preserving mode (extended marching cubes): a cell whose vertex
+  /// normals spread by more than `feature_angle` gets a vertex at the
+  /// least-squares intersection of its tangent planes (a box corner, a point
+  /// on an edge), its loop is fanned around it, and edges between
+  /// neighbouring feature vertices are flipped so sharp edges run through
+  /// them. The mesh stays closed and manifold (only fans inside cells and
+  /// manifold-preserving flips) and free of self-intersections: triangles
+  /// around feature vertices are checked with exact predicates, and loops
+  /// involved in an intersection fall back to the plain triangulation.
+  bool features = false;
+  /// Normal spread (radians) above which a cell holds a sharp feature.
+  double feature_angle = 0.5235987755982988;
   /// Refuse lattices with more cells than this (a guard against typos; the
   /// work grows with the surface, but the index space must fit).
   std::uint64_t max_cells = std::uint64_t(1) << 42;
@@ -56,6 +68,8 @@ struct TessellateStats {
   std::size_t tape_length = 0;      ///< instructions of the full tape
   double mean_leaf_tape_length = 0; ///< average over the bricks
   bool clipped = false;             ///< the surface was cut by the bounds
+  std::size_t feature_vertices = 0; ///< vertices placed on sharp features
+  int feature_rounds = 0;           ///< feature passes (a pass re-triangulates loops that intersected)
   double time_bounds = 0, time_octree = 0, time_cells = 0, time_merge = 0, time_total = 0;
   /// One line, e.g. "256x256x256 cells, 1234 bricks, ... 0.12 s".
   [[nodiscard]] std::string summary() const;

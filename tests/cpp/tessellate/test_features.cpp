@@ -1,0 +1,155 @@
+#include <algorithm>
+#include <cmath>
+#include <random>
+
+#include <glm/gtc/matrix_transform.hpp>
+
+#include <geom/implicit/implicit.hpp>
+#include <geom/mesh/check.hpp>
+#include <geom/mesh/mesh_ops.hpp>
+#include <geom/tessellate/tessellate.hpp>
+
+#include "support/test_support.hpp"
+
+using namespace geom;
+
+namespace {
+
+double nearest_vertex(const Mesh& m, const vec3& p) {
+  double best = 1e300;
+  for (const vec3& v : m.positions) best = std::min(best, glm::length(v - p));
+  return best;
+}
+
+// Distance from p to the nearest mesh edge (segment).
+double nearest_edge(const Mesh& m, const vec3& p) {
+  double best = 1e300;
+  for (const auto& t : m.triangles)
+    for (int k = 0; k < 3; ++k) {
+      const vec3 a = m.positions[t[k]], b = m.positions[t[(k + 1) % 3]];
+      const vec3 d = b - a;
+      const double s = std::clamp(glm::dot(p - a, d) / glm::dot(d, d), 0.0, 1.0);
+      best = std::min(best, glm::length(a + s * d - p));
+    }
+  return best;
+}
+
+void require_valid(const Mesh& m) {
+  const MeshReport r = check_mesh(m);
+  INFO(r.summary());
+  REQUIRE(r.closed);
+  REQUIRE(r.edge_manifold);
+  REQUIRE(r.vertex_manifold);
+  REQUIRE(r.oriented);
+  REQUIRE_FALSE(r.has_degenerate);
+  REQUIRE_FALSE(r.self_intersecting);
+}
+
+Solid random_primitive(std::mt19937_64& g) {
+  std::uniform_real_distribution<double> c(-0.6, 0.6), s(0.3, 0.9);
+  switch (g() % 3) {
+    case 0: return box(vec3(s(g), s(g), s(g)) * 1.5, vec3(c(g), c(g), c(g)));
+    case 1: return sphere(s(g) * 0.8, vec3(c(g), c(g), c(g)));
+    default: return cylinder(s(g) * 0.5, s(g) * 2).rotate(vec3(c(g), c(g), 1.0), c(g)).translate(vec3(c(g), c(g), c(g)));
+  }
+}
+
+Solid random_tree(std::mt19937_64& g, int depth) {
+  if (depth == 0) return random_primitive(g);
+  const Solid a = random_tree(g, depth - 1), b = random_tree(g, depth - 1);
+  switch (g() % 3) {
+    case 0: return a | b;
+    case 1: return a - b;
+    default: return (a | b) & box(vec3(2.0));
+  }
+}
+
+}  // namespace
+
+TEST_CASE("features: box corners and edges are exact at any cell size", "[tessellate]") {
+  const int res = GENERATE(7, 10, 17, 32);
+  TessellateSettings s;
+  s.resolution = res;
+  s.features = true;
+  TessellateStats st;
+  const Mesh m = tessellate(box(vec3(2.0)), s, &st);
+  INFO(st.summary());
+  require_valid(m);
+  CHECK(signed_volume(m) == Approx(8.0).epsilon(1e-12));
+  CHECK(st.feature_vertices > 0);
+  for (int c = 0; c < 8; ++c) {
+    const vec3 corner((c & 1) ? 1 : -1, (c & 2) ? 1 : -1, (c & 4) ? 1 : -1);
+    CHECK(nearest_vertex(m, corner) < 1e-9);
+  }
+  // Points along the 12 edges lie on mesh edges.
+  for (int axis = 0; axis < 3; ++axis)
+    for (int q = 0; q < 4; ++q)
+      for (double t : {-0.77, -0.31, 0.05, 0.52, 0.93}) {
+        vec3 p;
+        p[axis] = t;
+        p[(axis + 1) % 3] = (q & 1) ? 1 : -1;
+        p[(axis + 2) % 3] = (q & 2) ? 1 : -1;
+        CHECK(nearest_edge(m, p) < 1e-9);
+      }
+  // Plain marching cubes bevels the same corners by a fraction of a cell.
+  s.features = false;
+  const Mesh plain = tessellate(box(vec3(2.0)), s);
+  CHECK(nearest_vertex(plain, vec3(1.0)) > 0.1 * st.cell);
+}
+
+TEST_CASE("features: rotated box corners are exact, the mesh stays valid", "[tessellate]") {
+  TessellateSettings s;
+  s.resolution = 40;
+  s.features = true;
+  const double angle = 0.7;
+  const vec3 axis = glm::normalize(vec3(1, 2, 3));
+  const Solid b = box(vec3(2.0)).rotate(axis, angle);
+  const Mesh m = tessellate(b, s);
+  require_valid(m);
+  const mat4 R = glm::rotate(mat4(1.0), angle, axis);
+  for (int c = 0; c < 8; ++c) {
+    const vec3 corner((c & 1) ? 1 : -1, (c & 2) ? 1 : -1, (c & 4) ? 1 : -1);
+    CHECK(nearest_vertex(m, vec3(R * vec4(corner, 1.0))) < 1e-9);
+  }
+  CHECK(signed_volume(m) == Approx(8.0).epsilon(0.002));
+}
+
+TEST_CASE("features: box minus sphere keeps the box corners and stays valid", "[tessellate]") {
+  TessellateSettings s;
+  s.cell = 2.0 / 32;
+  s.features = true;
+  const Mesh m = tessellate(box(vec3(2.0)) - sphere(1.3), s);
+  require_valid(m);
+  for (int c = 0; c < 8; ++c) {
+    const vec3 corner((c & 1) ? 1 : -1, (c & 2) ? 1 : -1, (c & 4) ? 1 : -1);
+    CHECK(nearest_vertex(m, corner) < 1e-9);
+  }
+}
+
+TEST_CASE("features: random CSG trees give valid meshes in both modes", "[tessellate]") {
+  std::mt19937_64 g(20261213);
+  for (int trial = 0; trial < 24; ++trial) {
+    const Solid s = random_tree(g, 2);
+    for (bool features : {false, true}) {
+      TessellateSettings set;
+      set.bounds = Box3(vec3(-1.6), vec3(1.6));
+      set.resolution = 24;
+      set.features = features;
+      INFO("trial " << trial << " features " << features);
+      require_valid(tessellate(s, set));
+    }
+  }
+}
+
+TEST_CASE("features: smooth solids are unchanged", "[tessellate]") {
+  TessellateSettings s;
+  s.resolution = 32;
+  const Mesh a = tessellate(sphere(1.0), s);
+  s.features = true;
+  TessellateStats st;
+  const Mesh b = tessellate(sphere(1.0), s, &st);
+  CHECK(st.feature_vertices == 0);
+  CHECK(a.triangles == b.triangles);
+  s.feature_angle = 0.0;
+  CHECK_GEOM_ERROR(tessellate(sphere(1.0), s), InvalidArgument, "feature_angle");
+}
