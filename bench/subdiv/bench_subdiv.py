@@ -22,7 +22,10 @@ import numpy as np
 
 
 def run_overhead():
-    exe = pathlib.Path(os.environ.get("LIBGEOM_BENCH_BIN", "build/bench/bench")) / "bench_subdiv_overhead"
+    exe = (
+        pathlib.Path(os.environ.get("LIBGEOM_BENCH_BIN", "build/bench/bench"))
+        / "bench_subdiv_overhead"
+    )
     if not exe.exists():
         print(f"(skipped: {exe} not built; configure with -DLIBGEOM_BUILD_BENCH=ON)")
         return
@@ -53,13 +56,17 @@ def run_loop_vs_trimesh():
     sphere = trimesh.creation.icosphere(subdivisions=4)  # 5120 triangles, valence 5 and 6
     v, f = np.asarray(sphere.vertices, float), np.asarray(sphere.faces)
     print(f"\nLoop refinement from Python, cage {len(v)} vertices, {len(f)} triangles (best of 5)")
-    print(f"{'levels':>6} {'triangles':>10} {'libgeom [s]':>12} {'trimesh [s]':>12} {'ratio':>7} {'max |d|':>9}")
+    print(
+        f"{'levels':>6} {'triangles':>10} {'libgeom [s]':>12} {'trimesh [s]':>12} {'ratio':>7} {'max |d|':>9}"
+    )
     for levels in (1, 2, 3):
-        t_lg, m = best(lambda: lg.SubdivisionSurface(v, f, scheme="loop").refine(levels))
-        t_tm, (tv, tf) = best(lambda: trimesh.remesh.subdivide_loop(v, f, iterations=levels))
+        t_lg, m = best(lambda k=levels: lg.SubdivisionSurface(v, f, scheme="loop").refine(k))
+        t_tm, (tv, tf) = best(lambda k=levels: trimesh.remesh.subdivide_loop(v, f, iterations=k))
         d, _ = scipy.spatial.cKDTree(tv).query(m.vertices)
         assert len(tf) == len(m.faces)
-        print(f"{levels:>6} {len(m.faces):>10} {t_lg:>12.4f} {t_tm:>12.4f} {t_tm / t_lg:>7.1f} {d.max():>9.2e}")
+        print(
+            f"{levels:>6} {len(m.faces):>10} {t_lg:>12.4f} {t_tm:>12.4f} {t_tm / t_lg:>7.1f} {d.max():>9.2e}"
+        )
 
 
 if __name__ == "__main__":

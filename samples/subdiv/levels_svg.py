@@ -32,7 +32,7 @@ def view_matrix(azimuth=35.0, elevation=25.0):
 def polygons_of(vertices, sizes, indices):
     out, off = [], 0
     for n in sizes:
-        out.append(indices[off:off + n])
+        out.append(indices[off : off + n])
         off += n
     return out
 
@@ -61,14 +61,18 @@ def panel(vertices, faces, origin, scale, edges=True):
         pts = " ".join(f"{origin[0] + scale * x:.2f},{origin[1] - scale * z:.2f}" for x, _, z in q)
         g = int(255 * shade)
         fill = f"rgb({int(g * 0.85)},{int(g * 0.9)},{g})"
-        stroke = 'stroke="#223" stroke-width="0.6"' if edges else f'stroke="{fill}" stroke-width="0.3"'
+        stroke = (
+            'stroke="#223" stroke-width="0.6"' if edges else f'stroke="{fill}" stroke-width="0.3"'
+        )
         out.append(f'<polygon points="{pts}" fill="{fill}" {stroke}/>')
     return out
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("-o", "--output", default=str(HERE.parents[1] / "docs" / "images" / "subdiv_levels.svg"))
+    ap.add_argument(
+        "-o", "--output", default=str(HERE.parents[1] / "docs" / "images" / "subdiv_levels.svg")
+    )
     ap.add_argument("--cage", default=str(HERE / "creased_cube.obj"))
     ap.add_argument("--scheme", default="catmark")
     ap.add_argument("--levels", type=int, default=3)
@@ -90,15 +94,22 @@ def main():
     for k, (title, v, faces, edges) in enumerate(meshes):
         cx, cy = size * k + size / 2, size / 2 + 8
         body += panel(v, faces, (cx, cy), scale, edges)
-        body.append(f'<text x="{cx:.1f}" y="{size + 14}" text-anchor="middle" font-family="sans-serif" '
-                    f'font-size="13">{title}</text>')
-    svg = (f'<svg xmlns="http://www.w3.org/2000/svg" width="{width}" height="{size + 24}" '
-           f'viewBox="0 0 {width} {size + 24}">\n<rect width="100%" height="100%" fill="white"/>\n'
-           + "\n".join(body) + "\n</svg>\n")
+        body.append(
+            f'<text x="{cx:.1f}" y="{size + 14}" text-anchor="middle" font-family="sans-serif" '
+            f'font-size="13">{title}</text>'
+        )
+    svg = (
+        f'<svg xmlns="http://www.w3.org/2000/svg" width="{width}" height="{size + 24}" '
+        f'viewBox="0 0 {width} {size + 24}">\n<rect width="100%" height="100%" fill="white"/>\n'
+        + "\n".join(body)
+        + "\n</svg>\n"
+    )
     out = pathlib.Path(args.output)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(svg)
-    print(f"wrote {out}: {len(meshes)} panels, {sum(1 for line in body if line.startswith('<polygon'))} polygons")
+    print(
+        f"wrote {out}: {len(meshes)} panels, {sum(1 for line in body if line.startswith('<polygon'))} polygons"
+    )
 
 
 if __name__ == "__main__":

@@ -17,20 +17,39 @@ import libgeom as lg
 
 SAMPLES = pathlib.Path(__file__).resolve().parents[2] / "samples" / "subdiv"
 
-CUBE_V = np.array([[2 * (i & 1) - 1, 2 * ((i >> 1) & 1) - 1, 2 * ((i >> 2) & 1) - 1] for i in range(8)], float)
+CUBE_V = np.array(
+    [[2 * (i & 1) - 1, 2 * ((i >> 1) & 1) - 1, 2 * ((i >> 2) & 1) - 1] for i in range(8)], float
+)
 CUBE_F = [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]]
 CUBE_EDGES = [(a, a | (1 << b)) for a in range(8) for b in range(3) if not a & (1 << b)]
 
 
 def icosahedron():
     p = (1 + 5**0.5) / 2
-    v = np.array([[-1, p, 0], [1, p, 0], [-1, -p, 0], [1, -p, 0], [0, -1, p], [0, 1, p],
-                  [0, -1, -p], [0, 1, -p], [p, 0, -1], [p, 0, 1], [-p, 0, -1], [-p, 0, 1]], float)
+    v = np.array(
+        [
+            [-1, p, 0],
+            [1, p, 0],
+            [-1, -p, 0],
+            [1, -p, 0],
+            [0, -1, p],
+            [0, 1, p],
+            [0, -1, -p],
+            [0, 1, -p],
+            [p, 0, -1],
+            [p, 0, 1],
+            [-p, 0, -1],
+            [-p, 0, 1],
+        ],
+        float,
+    )
     hull = scipy.spatial.ConvexHull(v)
     faces = []
     for f in hull.simplices:
         a, b, c = v[f]
-        faces.append(list(f) if np.dot(np.cross(b - a, c - a), a + b + c) > 0 else [f[0], f[2], f[1]])
+        faces.append(
+            list(f) if np.dot(np.cross(b - a, c - a), a + b + c) > 0 else [f[0], f[2], f[1]]
+        )
     return v, np.array(faces)
 
 
@@ -49,7 +68,12 @@ def test_cube_counts_follow_v_plus_e_plus_f():
     m = s.refine(2)
     assert m.vertices.shape == (98, 3) and m.faces.shape == (192, 3)
     verts, sizes, idx = s.refine_polygons(2)
-    assert verts.shape == (98, 3) and sizes.shape == (96,) and np.all(sizes == 4) and idx.shape == (384,)
+    assert (
+        verts.shape == (98, 3)
+        and sizes.shape == (96,)
+        and np.all(sizes == 4)
+        and idx.shape == (384,)
+    )
     t = to_trimesh(m)
     assert t.is_watertight and t.is_winding_consistent and t.volume > 0
 
@@ -80,8 +104,12 @@ def test_regular_region_is_the_bicubic_bspline():
     ii, jj = np.meshgrid(np.arange(n + 1), np.arange(n + 1))
     z = np.sin(1.3 * ii) * np.cos(0.7 * jj) + 0.1 * ii * jj
     verts = np.stack([ii.ravel(), jj.ravel(), z.ravel()], axis=1).astype(float)
-    idx = lambda i, j: j * (n + 1) + i  # noqa: E731
-    faces = [[idx(i, j), idx(i + 1, j), idx(i + 1, j + 1), idx(i, j + 1)] for j in range(n) for i in range(n)]
+    idx = lambda i, j: j * (n + 1) + i
+    faces = [
+        [idx(i, j), idx(i + 1, j), idx(i + 1, j + 1), idx(i, j + 1)]
+        for j in range(n)
+        for i in range(n)
+    ]
     s = lg.SubdivisionSurface(verts, faces)
     # face (2, 2) = the uniform bicubic B-spline over control rows/cols 1..4:
     # with knots 0..7 on the 4 local control points, [3, 4] is the span of face (2, 2).
@@ -91,10 +119,18 @@ def test_regular_region_is_the_bicubic_bspline():
     us, vs = us.ravel(), vs.ravel()
     pos, nrm, du, dv = s.limit_points(np.full(us.size, 2 * n + 2), us, vs, derivatives=True)
     for k, (u, v) in enumerate(zip(us, vs)):
-        bu = np.array([scipy.interpolate.BSpline.basis_element(knots[i:i + 5], extrapolate=False)(3 + u)
-                       for i in range(4)])
-        bv = np.array([scipy.interpolate.BSpline.basis_element(knots[j:j + 5], extrapolate=False)(3 + v)
-                       for j in range(4)])
+        bu = np.array(
+            [
+                scipy.interpolate.BSpline.basis_element(knots[i : i + 5], extrapolate=False)(3 + u)
+                for i in range(4)
+            ]
+        )
+        bv = np.array(
+            [
+                scipy.interpolate.BSpline.basis_element(knots[j : j + 5], extrapolate=False)(3 + v)
+                for j in range(4)
+            ]
+        )
         bu, bv = np.nan_to_num(bu), np.nan_to_num(bv)
         want = np.einsum("j,i,jic->c", bv, bu, ctrl)
         np.testing.assert_allclose(pos[k], want, atol=1e-12)
@@ -104,7 +140,9 @@ def test_regular_region_is_the_bicubic_bspline():
     p0, _ = s.limit_points(np.full(1, 12), np.array([0.4 - h]), np.array([0.3]))
     _, n1, du1, dv1 = s.limit_points([12], [0.4], [0.3], derivatives=True)
     np.testing.assert_allclose((p1 - p0)[0] / (2 * h), du1[0], atol=1e-6)
-    np.testing.assert_allclose(n1[0], np.cross(du1[0], dv1[0]) / np.linalg.norm(np.cross(du1[0], dv1[0])))
+    np.testing.assert_allclose(
+        n1[0], np.cross(du1[0], dv1[0]) / np.linalg.norm(np.cross(du1[0], dv1[0]))
+    )
     assert nrm.shape == pos.shape == du.shape == dv.shape == (81, 3)
 
 
@@ -114,7 +152,9 @@ def test_sharp_cube_stays_a_cube_and_semi_sharp_is_sharp_for_s_levels():
     np.testing.assert_allclose(np.abs(t.vertices).max(axis=1), 1.0, atol=1e-12)
     assert to_trimesh(t).volume == pytest.approx(8.0, rel=1e-12)
     for s_value in (1, 2):
-        semi = lg.SubdivisionSurface(CUBE_V, CUBE_F, creases=[(a, b, s_value) for a, b in CUBE_EDGES])
+        semi = lg.SubdivisionSurface(
+            CUBE_V, CUBE_F, creases=[(a, b, s_value) for a, b in CUBE_EDGES]
+        )
         for level in range(1, s_value + 2):
             d = np.abs(semi.refine(level).vertices - sharp.refine(level).vertices).max()
             assert (d < 1e-14) if level <= s_value else (d > 1e-3)
@@ -140,9 +180,13 @@ def test_loop_icosahedron_converges_toward_a_sphere():
 
 
 def test_tessellation_of_samples_is_watertight():
-    for name, scheme, euler in (("cube.obj", "catmark", 2), ("torus.obj", "catmark", 0),
-                                ("prism.obj", "catmark", 2), ("creased_cube.obj", "catmark", 2),
-                                ("icosahedron.obj", "loop", 2)):
+    for name, scheme, euler in (
+        ("cube.obj", "catmark", 2),
+        ("torus.obj", "catmark", 0),
+        ("prism.obj", "catmark", 2),
+        ("creased_cube.obj", "catmark", 2),
+        ("icosahedron.obj", "loop", 2),
+    ):
         s = lg.SubdivisionSurface.from_file(str(SAMPLES / name), scheme=scheme)
         for mesh in (s.tessellate(per_face=4), s.refine(2, limit=True)):
             t = to_trimesh(mesh)
@@ -188,21 +232,31 @@ def test_from_mesh():
 def test_errors_name_the_argument_and_values():
     with pytest.raises(ValueError, match=r"vertices: expected shape \(n, 3\), got \(8, 2\)"):
         lg.SubdivisionSurface(CUBE_V[:, :2], CUBE_F)
-    with pytest.raises(ValueError, match="scheme: expected one of 'catmark', 'loop', 'bilinear', got 'doo'"):
+    with pytest.raises(
+        ValueError, match="scheme: expected one of 'catmark', 'loop', 'bilinear', got 'doo'"
+    ):
         lg.SubdivisionSurface(CUBE_V, CUBE_F, scheme="doo")
     with pytest.raises(ValueError, match="boundary: expected one of"):
         lg.SubdivisionSurface(CUBE_V, CUBE_F, boundary="sharp")
-    with pytest.raises(ValueError, match=r"face index out of range \(face_indices\[3\] = 9 >= 8 positions\)"):
+    with pytest.raises(
+        ValueError, match=r"face index out of range \(face_indices\[3\] = 9 >= 8 positions\)"
+    ):
         lg.SubdivisionSurface(CUBE_V, [[0, 1, 2, 9]])
-    with pytest.raises(ValueError, match=r"every face needs at least 3 vertices \(face_sizes\[0\] = 2\)"):
+    with pytest.raises(
+        ValueError, match=r"every face needs at least 3 vertices \(face_sizes\[0\] = 2\)"
+    ):
         lg.SubdivisionSurface(CUBE_V, [[0, 1]])
     with pytest.raises(ValueError, match="positions must be finite"):
         lg.SubdivisionSurface(np.full((4, 3), np.nan), [[0, 1, 2, 3]])
-    with pytest.raises(ValueError, match=r"the Loop scheme needs a triangle cage \(face 0 has 4 vertices\)"):
+    with pytest.raises(
+        ValueError, match=r"the Loop scheme needs a triangle cage \(face 0 has 4 vertices\)"
+    ):
         lg.SubdivisionSurface(CUBE_V, CUBE_F, scheme="loop")
     with pytest.raises(ValueError, match=r"creases: expected shape \(n, 3\), got \(1, 2\)"):
         lg.SubdivisionSurface(CUBE_V, CUBE_F, creases=[(0, 1)])
-    with pytest.raises(ValueError, match=r"a crease must be an edge of the cage \(creases\[0\] = \(0, 7\) is not\)"):
+    with pytest.raises(
+        ValueError, match=r"a crease must be an edge of the cage \(creases\[0\] = \(0, 7\) is not\)"
+    ):
         lg.SubdivisionSurface(CUBE_V, CUBE_F, creases=[(0, 7, 1.0)])
     with pytest.raises(ValueError, match="faces: expected a list of index lists"):
         lg.SubdivisionSurface(CUBE_V, 5)
@@ -211,7 +265,9 @@ def test_errors_name_the_argument_and_values():
     s = lg.SubdivisionSurface(CUBE_V, CUBE_F)
     with pytest.raises(ValueError, match=r"u: expected shape \(2,\) like face_ids, got \(3,\)"):
         s.limit_points([0, 1], [0.1, 0.2, 0.3], [0.1, 0.2])
-    with pytest.raises(ValueError, match=r"\(u, v\) must lie in \[0, 1\]\^2 \(point 1: u = 2, v = 0.5\)"):
+    with pytest.raises(
+        ValueError, match=r"\(u, v\) must lie in \[0, 1\]\^2 \(point 1: u = 2, v = 0.5\)"
+    ):
         s.limit_points([0, 1], [0.1, 2.0], [0.1, 0.5])
     with pytest.raises(ValueError, match=r"face_ids: indices must be in \[0, 2\^32 - 1\), got -1"):
         s.limit_points([-1], [0.1], [0.1])
@@ -225,29 +281,60 @@ def test_errors_name_the_argument_and_values():
 
 def test_cli_subdiv(tmp_path):
     out = tmp_path / "smooth.stl"
-    r = subprocess.run(["geom", "subdiv", str(SAMPLES / "cube.obj"), "-o", str(out), "--levels", "3", "--limit"],
-                       capture_output=True, text=True)
+    r = subprocess.run(
+        ["geom", "subdiv", str(SAMPLES / "cube.obj"), "-o", str(out), "--levels", "3", "--limit"],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
     assert r.returncode == 0, r.stderr
-    assert r.stdout.startswith(f"wrote {out}: 386 vertices, 768 triangles (catmark, 3 levels, limit), closed, manifold")
+    assert r.stdout.startswith(
+        f"wrote {out}: 386 vertices, 768 triangles (catmark, 3 levels, limit), closed, manifold"
+    )
     t = trimesh.load(out)
     assert t.is_watertight and len(t.faces) == 768
-    r = subprocess.run(["geom", "--json", "subdiv", str(SAMPLES / "icosahedron.obj"), "-o", str(tmp_path / "i.obj"),
-                        "--scheme", "loop", "--levels", "2"], capture_output=True, text=True)
+    r = subprocess.run(
+        [
+            "geom",
+            "--json",
+            "subdiv",
+            str(SAMPLES / "icosahedron.obj"),
+            "-o",
+            str(tmp_path / "i.obj"),
+            "--scheme",
+            "loop",
+            "--levels",
+            "2",
+        ],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
     assert r.returncode == 0, r.stderr
     rep = json.loads(r.stdout)
     assert rep["result"]["faces"] == 320 and rep["result"]["closed"] and rep["cage"]["edges"] == 30
-    r = subprocess.run(["geom", "subdiv", str(SAMPLES / "cube.obj"), "-o", str(out), "--scheme", "loop"],
-                       capture_output=True, text=True)
+    r = subprocess.run(
+        ["geom", "subdiv", str(SAMPLES / "cube.obj"), "-o", str(out), "--scheme", "loop"],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
     assert r.returncode == 1 and "the Loop scheme needs a triangle cage" in r.stderr
-    r = subprocess.run(["geom", "subdiv", str(SAMPLES / "cube.obj"), "-o", str(out), "--levels", "12"],
-                       capture_output=True, text=True)
+    r = subprocess.run(
+        ["geom", "subdiv", str(SAMPLES / "cube.obj"), "-o", str(out), "--levels", "12"],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
     assert r.returncode == 2
 
 
 def test_levels_picture_sample(tmp_path):
     out = tmp_path / "levels.svg"
     script = SAMPLES / "levels_svg.py"
-    r = subprocess.run([sys.executable, str(script), "-o", str(out)], capture_output=True, text=True)
+    r = subprocess.run(
+        [sys.executable, str(script), "-o", str(out)], capture_output=True, text=True, check=False
+    )
     assert r.returncode == 0, r.stderr
     import xml.etree.ElementTree as ET
 
@@ -259,14 +346,20 @@ def test_levels_picture_sample(tmp_path):
     assert 3 + 12 + 48 + 192 < len(polys) < 3 + 24 + 96 + 384 + 6 * 16 * 16 * 2
 
 
-@pytest.mark.skipif(not hasattr(lg.SubdivisionSurface, "regular_patches"), reason="built without the surface module")
+@pytest.mark.skipif(
+    not hasattr(lg.SubdivisionSurface, "regular_patches"), reason="built without the surface module"
+)
 def test_regular_patches_are_the_limit_surface():
     n = 5
     ii, jj = np.meshgrid(np.arange(n + 1), np.arange(n + 1))
     z = np.cos(0.9 * ii) * np.sin(0.6 * jj)
     verts = np.stack([ii.ravel(), jj.ravel(), z.ravel()], axis=1).astype(float)
-    idx = lambda i, j: j * (n + 1) + i  # noqa: E731
-    faces = [[idx(i, j), idx(i + 1, j), idx(i + 1, j + 1), idx(i, j + 1)] for j in range(n) for i in range(n)]
+    idx = lambda i, j: j * (n + 1) + i
+    faces = [
+        [idx(i, j), idx(i + 1, j), idx(i + 1, j + 1), idx(i, j + 1)]
+        for j in range(n)
+        for i in range(n)
+    ]
     s = lg.SubdivisionSurface(verts, faces)
     patches = s.regular_patches()
     assert sorted(f for f, _ in patches) == [i + 5 * j for j in (1, 2, 3) for i in (1, 2, 3)]
@@ -277,10 +370,22 @@ def test_regular_patches_are_the_limit_surface():
         assert grid.shape == (4, 4, 3)
         for u in uv:
             for v in uv:
-                bu = np.nan_to_num([scipy.interpolate.BSpline.basis_element(knots[i:i + 5], extrapolate=False)(u)
-                                    for i in range(4)])
-                bv = np.nan_to_num([scipy.interpolate.BSpline.basis_element(knots[j:j + 5], extrapolate=False)(v)
-                                    for j in range(4)])
+                bu = np.nan_to_num(
+                    [
+                        scipy.interpolate.BSpline.basis_element(
+                            knots[i : i + 5], extrapolate=False
+                        )(u)
+                        for i in range(4)
+                    ]
+                )
+                bv = np.nan_to_num(
+                    [
+                        scipy.interpolate.BSpline.basis_element(
+                            knots[j : j + 5], extrapolate=False
+                        )(v)
+                        for j in range(4)
+                    ]
+                )
                 want = np.einsum("i,j,ijc->c", bu, bv, grid)
                 got, _ = s.limit_points([face], [u], [v])
                 np.testing.assert_allclose(got[0], want, atol=1e-12)
