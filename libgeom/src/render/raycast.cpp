@@ -18,7 +18,8 @@ namespace geom {
 
 namespace {
 
-constexpr int kTile = 16;  // pixels
+constexpr int kTile = 16;   // pixels
+constexpr int kSlabs = 32;  // depth slabs per tile
 
 // Parameter range of `ray` inside `box` (slab test); false if it misses.
 bool clip_to_box(const Ray& ray, const Box3& box, double& t0, double& t1) {
@@ -98,9 +99,8 @@ class Caster {
   // Box holding every point that primary rays through the pixel rectangle
   // [x0, x1] × [y0, y1] can reach inside the bounds: the hull of the four
   // corner rays between the depth planes of the bounds, clipped to them.
-  [[nodiscard]] Box3 region(double x0, double y0, double x1, double y1) const {
+  [[nodiscard]] Box3 region(double x0, double y0, double x1, double y1, double d0, double d1) const {
     const bool persp = cam_.projection() == Projection::Perspective;
-    const double d0 = std::max(dmin_, persp ? 0.0 : cam_.near()), d1 = std::max(dmax_, d0);
     Box3 r;
     for (double x : {x0, x1})
       for (double y : {y0, y1}) {
@@ -114,9 +114,22 @@ class Caster {
     return intersection(r.padded(1e-6 * scale_), padded_);
   }
 
+  // A depth slab of a tile's frustum, with the hit function for its region.
+  struct Slab {
+    double d0, d1;
+    HitFunction hit;
+  };
+
+  // Parameter of the ray at view depth d.
+  [[nodiscard]] double t_at_depth(const Ray& ray, double d) const {
+    if (cam_.projection() == Projection::Orthographic) return d - cam_.near();
+    return d / std::max(glm::dot(ray.direction, cam_.forward()), 1e-12);
+  }
+
+  // slabs: the non-empty depth slabs of the tile, front to back;
   // shadow[i]: hit function for shadow rays towards light i from the tile's
   // surface points (empty: nothing can block it); ground: whole bounds.
-  Trace trace(const HitFunction* primary, const std::vector<HitFunction>& shadow, HitFunction& ground_hit,
+  Trace trace(const std::vector<Slab>& slabs, const std::vector<HitFunction>& shadow, HitFunction& ground_hit,
               const vec2& pos) const {
     Trace tr;
     const Ray ray = cam_.ray(pos.x, pos.y, s_.width, s_.height);
@@ -132,7 +145,17 @@ class Caster {
     const double t_max = cam_.projection() == Projection::Perspective
                              ? cam_.far() / std::max(glm::dot(ray.direction, cam_.forward()), 1e-12)
                              : cam_.far() - cam_.near();
-    if (primary && first_hit(*primary, ray, 0.0, t_max, h)) {
+    bool found = false;
+    const double overlap = 1e-7 * scale_;  // inside the regions' padding
+    for (const Slab& slab : slabs) {
+      const double ta = std::max(0.0, t_at_depth(ray, slab.d0) - overlap);
+      const double tb = std::min(t_max, t_at_depth(ray, slab.d1) + overlap);
+      if (ta <= tb && first_hit(slab.hit, ray, ta, tb, h)) {
+        found = true;
+        break;
+      }
+    }
+    if (found) {
       const vec3 p = ray.at(h.t);
       vec3 n = h.normal;
       const double l = glm::length(n);
@@ -152,6 +175,7 @@ class Caster {
       return tr;
     }
     auto ground = [&](const vec3& g) {
+      if (!ground_hit) return 0.0;
       double dist;
       const vec3 l = detail::towards_light(ctx_.lights.front(), g, dist);
       SurfaceHit sh;
@@ -169,21 +193,30 @@ class Caster {
     // which pixels need all their samples.
     const int ex0 = std::max(0, px0 - 1), ey0 = std::max(0, py0 - 1);
     const int ex1 = std::min(s_.width, px1 + 1), ey1 = std::min(s_.height, py1 + 1);
-    const Box3 reg = region(ex0, ey0, ex1, ey1);
-    HitFunction primary;
-    if (!reg.is_empty()) {
-      primary = make_hit_(reg);
-      if (!primary) throw Error(ErrorCode::InvalidArgument, "render_hits: make_hit returned an empty function");
+    // Depth slabs of the tile's frustum: each asks the factory for a hit
+    // function of its (small, nearly cubic) region, which proves most slabs
+    // empty and shortens the tape of the others.
+    const bool persp = cam_.projection() == Projection::Perspective;
+    const double dlo = std::max(dmin_, persp ? 0.0 : cam_.near()), dhi = std::max(dmax_, dlo);
+    std::vector<Slab> slabs;
+    Box3 reached;  // hull of the non-empty slab regions
+    for (int i = 0; i < kSlabs; ++i) {
+      const double d0 = dlo + (dhi - dlo) * i / kSlabs, d1 = dlo + (dhi - dlo) * (i + 1) / kSlabs;
+      const Box3 reg = region(ex0, ey0, ex1, ey1, d0, d1);
+      if (reg.is_empty()) continue;
+      HitFunction h = make_hit_(reg);
+      if (!h) continue;  // the factory proved the region empty
+      slabs.push_back({d0, d1, std::move(h)});
+      reached.expand(reg);
     }
     HitFunction& ground_hit = shadow_hits_.local();
-    if (!ground_hit) throw Error(ErrorCode::InvalidArgument, "render_hits: make_hit returned an empty function");
     // Shadow rays leave the tile's surface points towards each light: they
-    // stay in the hull of the region and its sweep towards the light.
+    // stay in the hull of the reached region and its sweep towards the light.
     std::vector<HitFunction> shadow(ctx_.lights.size());
-    if (s_.shadows && !reg.is_empty())
+    if (s_.shadows && !reached.is_empty())
       for (std::size_t i = 0; i < ctx_.lights.size(); ++i) {
         const detail::ResolvedLight& l = ctx_.lights[i];
-        const Box3 start = reg.padded(2.0 * eps_);
+        const Box3 start = reached.padded(2.0 * eps_);
         Box3 sweep = start;
         if (l.directional) {
           sweep.expand(Box3(start.min + 2.0 * scale_ * l.v, start.max + 2.0 * scale_ * l.v));
@@ -193,7 +226,7 @@ class Caster {
         const Box3 sr = intersection(sweep, padded_);
         if (!sr.is_empty()) shadow[i] = make_hit_(sr);
       }
-    const HitFunction* prim = primary ? &primary : nullptr;
+    const std::vector<Slab>& prim = slabs;
     auto put = [&](long long sx, long long sy, const vec4& c) {
       detail::put_sample(samples_, static_cast<std::size_t>(sy * sw_ + sx), c);
     };

@@ -134,7 +134,13 @@ HitFunctionFactory solid_hits(const Solid& solid, const Box3& bounds, double tol
   // typical preview.
   const double coarse = std::max(4e-3 * diag, tolerance);
   return [tape, tolerance, coarse](const Box3& region) -> HitFunction {
-    const Tape t = region.is_empty() || !region.is_finite() ? tape : simplify(tape, region);
+    Tape t = tape;
+    if (!region.is_empty() && region.is_finite()) {
+      IntervalEvaluator iv(tape);
+      const Interval v = iv.eval(region);
+      if (v.lo > 0.0) return {};  // proved empty: no surface in the region
+      t = iv.simplify();
+    }
     auto ray = std::make_shared<SolidRay>(t, tolerance, coarse);
     return [ray](const Ray& r, double t0, double t1, SurfaceHit& h) { return ray->cast(r, t0, t1, h); };
   };

@@ -136,11 +136,14 @@ struct SurfaceHit {
 /// First hit of `ray` with t in [t_min, t_max]; false if none.
 using HitFunction = std::function<bool(const Ray& ray, double t_min, double t_max, SurfaceHit& hit)>;
 /// Makes a HitFunction that answers correctly for every ray segment inside
-/// `region`. The ray caster asks for one per image tile with the region the
-/// tile's primary rays can reach (so that a factory may specialise, e.g.
-/// shorten a CSG tape to the primitives there) and one per thread for shadow
-/// rays with the whole bounds. A factory may ignore `region`; the functions
-/// it makes are used by one thread each and must answer identically.
+/// `region`, or an empty function when it can prove that no surface lies in
+/// the region. The ray caster cuts the frustum of each image tile into depth
+/// slabs and asks for one function per slab region (so that a factory may
+/// skip empty space and specialise, e.g. shorten a CSG tape to the
+/// primitives there), one per light for the tile's shadow rays, and one per
+/// thread with the whole bounds. A factory may ignore `region`; the
+/// functions it makes are used by one thread each and must answer
+/// identically.
 using HitFunctionFactory = std::function<HitFunction(const Box3& region)>;
 
 /// Ray casts the object answered by the hit functions made by `make_hit`,
