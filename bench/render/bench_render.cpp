@@ -37,16 +37,17 @@ geom::Mesh torus(int nu, int nv) {
   return m;
 }
 
-// The part of the Python example in STYLE.md, plus a few holes and a blend
-// so that the tape has some length.
-geom::Solid csg_part() {
+// The part of the Python example in STYLE.md with four more holes and a
+// torus: sharp (union) or blended (smooth union, radius 0.05).
+geom::Solid csg_part(bool blend) {
   using namespace geom;
   Solid part = (box(vec3(2, 2, 1)) | sphere(0.8, vec3(0, 0, 0.5))) - cylinder(0.3, 3);
   for (int i = 0; i < 4; ++i) {
     const double a = i * std::numbers::pi / 2 + std::numbers::pi / 4;
     part = part - cylinder(0.15, 3).translate(vec3(0.7 * std::cos(a), 0.7 * std::sin(a), 0));
   }
-  return smooth_union(part, geom::torus(0.9, 0.08).translate(vec3(0, 0, 0.5)), 0.05);
+  const Solid ring = geom::torus(0.9, 0.08).translate(vec3(0, 0, 0.5));
+  return blend ? smooth_union(part, ring, 0.05) : (part | ring);
 }
 
 double seconds_since(std::chrono::steady_clock::time_point t0) {
@@ -101,18 +102,21 @@ int main(int argc, char** argv) {
     t.ground_shadow = true;
     (void)geom::render(mesh, t);
   });
-  const geom::Solid part = csg_part();
-  run("ray cast CSG part, adaptive", "11 primitives, blend", runs, phases, [&](const geom::ProgressFn& p) {
-    geom::RenderSettings t = s;
-    t.progress = p;
-    (void)geom::render(part, t);
-  });
-  run("ray cast CSG part, all 16 rays/pixel", "11 primitives, blend", std::max(1, runs / 3), phases,
-      [&](const geom::ProgressFn& p) {
-        geom::RenderSettings t = s;
-        t.progress = p;
-        t.adaptive = false;
-        (void)geom::render(part, t);
-      });
+  for (bool blend : {false, true}) {
+    const geom::Solid part = csg_part(blend);
+    const char* input = blend ? "8 primitives, smooth union" : "8 primitives, sharp CSG";
+    run("ray cast CSG part, adaptive", input, runs, phases, [&](const geom::ProgressFn& p) {
+      geom::RenderSettings t = s;
+      t.progress = p;
+      (void)geom::render(part, t);
+    });
+    run("ray cast CSG part, all 16 rays/pixel", input, std::max(1, runs / 3), phases,
+        [&](const geom::ProgressFn& p) {
+          geom::RenderSettings t = s;
+          t.progress = p;
+          t.adaptive = false;
+          (void)geom::render(part, t);
+        });
+  }
   return 0;
 }

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <mutex>
 #include <numbers>
 
 #include <geom/implicit/solid.hpp>
@@ -169,4 +170,23 @@ TEST_CASE("render(Solid): default framing, empty and unbounded solids, errors", 
   s.hit_tolerance = 0.5;
   CHECK_GEOM_ERROR((void)geom::render(geom::sphere(1.0), s), InvalidArgument,
                    "RenderSettings: hit_tolerance must be in (0, 0.1) (got 0.5");
+}
+
+TEST_CASE("render_hits: a factory may prove regions empty", "[render]") {
+  // A factory that answers "nothing here" for every region but the whole
+  // bounds: the picture is background; the sphere factory is not.
+  const geom::Box3 box(vec3(-1), vec3(1));
+  int calls = 0;
+  std::mutex m;
+  const geom::HitFunctionFactory empty = [&](const geom::Box3&) {
+    std::lock_guard<std::mutex> lock(m);
+    ++calls;
+    return geom::HitFunction();
+  };
+  RenderSettings s = small(40, 30);
+  s.transparent_background = true;
+  const Camera cam = Camera::framing(box, View::Iso, Projection::Perspective, 40.0 / 30.0);
+  CHECK(rtest::channel_sum(geom::render_hits(empty, box, cam, s), 3) == 0.0);
+  CHECK(calls > 6);  // tiles x slabs, at least one per tile
+  CHECK(rtest::channel_sum(geom::render_hits(rtest::sphere_hits(vec3(0.0), 1.0), box, cam, s), 3) > 100.0);
 }
