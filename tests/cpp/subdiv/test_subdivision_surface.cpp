@@ -5,6 +5,7 @@
 #include <cmath>
 #include <map>
 #include <set>
+#include <thread>
 
 #include <geom/subdiv/subdivision_surface.hpp>
 #include <support/test_support.hpp>
@@ -631,3 +632,50 @@ TEST_CASE("SubdivisionSurface: regular faces export as bicubic B-spline patches"
   CHECK(SubdivisionSurface(test::icosahedron_cage(), scheme(SubdivScheme::Loop)).regular_patches().empty());
 }
 #endif
+
+TEST_CASE("SubdivisionSurface: non-manifold and open cages", "[subdiv]") {
+  SECTION("three quads on one edge (a fin) are accepted") {
+    SubdivCage c;
+    c.positions = {{0, 0, 0}, {0, 0, 1}, {1, 0, 0}, {1, 0, 1}, {-1, 0, 0}, {-1, 0, 1}, {0, 1, 0}, {0, 1, 1}};
+    c.face_sizes = {4, 4, 4};
+    c.face_indices = {0, 2, 3, 1, 1, 5, 4, 0, 0, 6, 7, 1};
+    const SubdivisionSurface s(c);
+    CHECK(s.num_edges() == 10);
+    const Mesh m = s.refine(2);
+    CHECK(m.num_triangles() == 3 * 16 * 2);
+    for (const auto& p : m.positions) CHECK(std::isfinite(p.x + p.y + p.z));
+    const Mesh t = s.tessellate(2);
+    CHECK(t.num_triangles() == 3 * 4 * 2);
+  }
+  SECTION("an open cage with an n-gon and a triangle tessellates without T-junctions") {
+    const SubdivisionSurface s(test::mixed_cage());
+    const int n = 4;
+    const Mesh t = s.tessellate(n);
+    // Every edge is used by one triangle (boundary) or two, never more; the
+    // boundary of the tessellation has n segments per boundary edge of the cage.
+    std::map<std::pair<index_t, index_t>, int> uses;
+    for (const auto& tri : t.triangles)
+      for (int k = 0; k < 3; ++k) {
+        auto a = tri[static_cast<std::size_t>(k)], b = tri[static_cast<std::size_t>((k + 1) % 3)];
+        ++uses[{std::min(a, b), std::max(a, b)}];
+      }
+    int boundary = 0;
+    for (const auto& [e, count] : uses) {
+      CHECK(count <= 2);
+      boundary += count == 1;
+    }
+    CHECK(boundary == n * 8);  // the cage has 10 edges: 2 interior, 8 on the boundary
+  }
+}
+
+TEST_CASE("SubdivisionSurface: concurrent first use builds the limit patches once", "[subdiv]") {
+  const SubdivisionSurface s(test::cube_cage());
+  std::vector<vec3> results(8);
+  std::vector<std::thread> threads;
+  for (int i = 0; i < 8; ++i)
+    threads.emplace_back([&, i] { results[static_cast<std::size_t>(i)] = s.evaluate_limit(1, 0.25, 0.75).position; });
+  for (auto& t : threads) t.join();
+  for (const auto& r : results) CHECK(r == results[0]);
+  const SubdivisionSurface copy = s;  // shares the patches
+  CHECK(copy.evaluate_limit(1, 0.25, 0.75).position == results[0]);
+}
