@@ -168,3 +168,23 @@ def test_errors():
         lg.coons(c, c, c, c)
     with pytest.raises(ValueError, match=r"points: expected shape \(nu, nv, 3\)"):
         lg.interpolate_surface(np.zeros((3, 3)))
+
+
+def test_sample_figure(tmp_path):
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[2] / "samples" / "surfaces" / "patch_figure.py"
+    spec = importlib.util.spec_from_file_location("patch_figure", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    out = tmp_path / "surfaces.svg"
+    p, subs = mod.main(str(out))
+    text = out.read_text()
+    assert text.startswith("<svg") and text.rstrip().endswith("</svg>")
+    assert len(subs) == 4
+    # The four sub-patches share the corner S(0.5, 0.5) and reproduce the patch.
+    c = p.evaluate(0.5, 0.5)
+    for sub, (u, v) in zip(subs, [(1, 1), (0, 1), (1, 0), (0, 0)]):
+        np.testing.assert_allclose(sub.evaluate(u, v), c, atol=1e-14)
+    np.testing.assert_allclose(subs[3].evaluate(0.5, 0.5), p.evaluate(0.75, 0.75), atol=1e-14)

@@ -199,6 +199,69 @@ std::vector<vec4> hom_grid(const std::vector<vec3>& g, const std::vector<double>
 inline vec3 proj(const vec3& v) { return v; }
 inline vec3 proj(const vec4& v) { return vec3(v) / v.w; }
 
+// O(1) span search for scattered parameters: buckets over the domain point
+// to the span at their start; a short forward scan finishes.
+struct SpanLookup {
+  const double* U;
+  int n, p;
+  double a, scale;
+  std::vector<int> first;
+  SpanLookup(const std::vector<double>& knots, int n_, int p_) : U(knots.data()), n(n_), p(p_) {
+    a = U[p];
+    const double b = U[n];
+    const int nb = 4 * (n - p) + 1;
+    scale = nb / (b - a);
+    first.resize(static_cast<std::size_t>(nb));
+    for (int k = 0; k < nb; ++k) first[static_cast<std::size_t>(k)] = detail::find_span_unchecked(n, p, U, a + k / scale);
+  }
+  int find(double u) const {
+    int k = static_cast<int>((u - a) * scale);
+    k = std::clamp(k, 0, static_cast<int>(first.size()) - 1);
+    int s = first[static_cast<std::size_t>(k)];
+    while (s > p && U[s] > u) --s;  // rounding in the bucket index
+    while (s < n - 1 && U[s + 1] <= u) ++s;
+    return s;
+  }
+};
+
+template <int P>
+inline void basis_fixed(int span, double u, const double* U, double* N) {
+  double left[P + 1], right[P + 1];
+  N[0] = 1.0;
+  for (int j = 1; j <= P; ++j) {
+    left[j] = u - U[span + 1 - j];
+    right[j] = U[span + j] - u;
+    double saved = 0.0;
+    for (int r = 0; r < j; ++r) {
+      const double temp = N[r] / (right[r + 1] + left[j - r]);
+      N[r] = saved + right[r + 1] * temp;
+      saved = left[j - r] * temp;
+    }
+    N[j] = saved;
+  }
+}
+
+template <int PU, int PV, class V, class Wrap>
+void scattered_fixed(const SpanLookup& lu, const SpanLookup& lv, const V* H, int nv, const double* us, const double* vs,
+                     vec3* out, std::size_t count, Wrap&& wrap) {
+  double Nu[PU + 1], Nv[PV + 1];
+  for (std::size_t k = 0; k < count; ++k) {
+    const auto [u, v] = wrap(us[k], vs[k]);
+    const int su = lu.find(u), sv = lv.find(v);
+    basis_fixed<PU>(su, u, lu.U, Nu);
+    basis_fixed<PV>(sv, v, lv.U, Nv);
+    const V* base = H + static_cast<std::ptrdiff_t>(su - PU) * nv + (sv - PV);
+    V acc(0.0);
+    for (int a = 0; a <= PU; ++a) {
+      const V* row = base + static_cast<std::ptrdiff_t>(a) * nv;
+      V r = Nv[0] * row[0];
+      for (int b = 1; b <= PV; ++b) r += Nv[b] * row[b];
+      acc += Nu[a] * r;
+    }
+    out[k] = proj(acc);
+  }
+}
+
 }  // namespace
 
 vec3 BSplineSurface::evaluate(double u, double v) const {
@@ -226,13 +289,27 @@ void BSplineSurface::evaluate(std::span<const double> us, std::span<const double
   if (us.size() != vs.size() || out.size() != us.size())
     fail(ErrorCode::InvalidArgument, "BSplineSurface::evaluate: us, vs and out must have the same size (us={}, vs={}, out={})",
          us.size(), vs.size(), out.size());
+  const SpanLookup lu(ku_, nu_, pu_), lv(kv_, nv_, pv_);
+  auto wrap = [this](double u, double v) { return std::pair{wrap_u(u), wrap_v(v)}; };
   auto run = [&](const auto& H) {
     detail::for_chunks(us.size(), threads == Threads::Auto, [&](std::size_t b0, std::size_t e) {
-      Basis1 bu(pu_), bv(pv_);
       using V = std::decay_t<decltype(H[0])>;
-      for (std::size_t k = b0; k < e; ++k) {
-        bu.at(nu_, ku_.data(), wrap_u(us[k]));
-        bv.at(nv_, kv_.data(), wrap_v(vs[k]));
+      const double* pu = us.data() + b0;
+      const double* pv = vs.data() + b0;
+      vec3* o = out.data() + b0;
+      const std::size_t cnt = e - b0;
+#define LIBGEOM_SCAT(A, B) \
+  if (pu_ == A && pv_ == B) return scattered_fixed<A, B>(lu, lv, H.data(), nv_, pu, pv, o, cnt, wrap);
+      LIBGEOM_SCAT(3, 3) LIBGEOM_SCAT(2, 2) LIBGEOM_SCAT(1, 1) LIBGEOM_SCAT(3, 2) LIBGEOM_SCAT(2, 3)
+      LIBGEOM_SCAT(3, 1) LIBGEOM_SCAT(1, 3) LIBGEOM_SCAT(2, 1) LIBGEOM_SCAT(1, 2)
+#undef LIBGEOM_SCAT
+      Basis1 bu(pu_), bv(pv_);
+      for (std::size_t k = 0; k < cnt; ++k) {
+        const auto [u, v] = wrap(pu[k], pv[k]);
+        bu.span = lu.find(u);
+        bv.span = lv.find(v);
+        detail::basis_unchecked(bu.span, u, pu_, ku_.data(), bu.N.data(), bu.left.data(), bu.right.data());
+        detail::basis_unchecked(bv.span, v, pv_, kv_.data(), bv.N.data(), bv.left.data(), bv.right.data());
         V acc(0.0);
         for (int a = 0; a <= pu_; ++a) {
           const V* row = H.data() + static_cast<std::size_t>((bu.span - pu_ + a) * nv_ + bv.span - pv_);
@@ -240,7 +317,7 @@ void BSplineSurface::evaluate(std::span<const double> us, std::span<const double
           for (int b = 1; b <= pv_; ++b) r += bv.N[static_cast<std::size_t>(b)] * row[b];
           acc += bu.N[static_cast<std::size_t>(a)] * r;
         }
-        out[k] = proj(acc);
+        o[k] = proj(acc);
       }
     });
   };

@@ -140,12 +140,16 @@ Mesh tessellate(const BSplineSurface& s, const TessellationOptions& o) {
     std::int64_t X, Y, sx, sy;
   };
   std::vector<Cell> leaves;
-  const double half_tol = 0.5 * o.tolerance;
+  const double limit = 0.85 * o.tolerance;
   constexpr int S = 5;
   std::vector<double> us(S), vs(S);
   std::vector<vec3> g(S * S);
   const std::function<void(Cell, int, int)> refine = [&](Cell c, int du, int dv) {
     bool split_u = false, split_v = false;
+    // Pieces per direction: the bilinear error shrinks with the square of the
+    // cell size, so a direction deviating by e needs about sqrt(e / target)
+    // pieces (then each piece is checked again).
+    std::int64_t ku = 2, kv = 2;
     if (du + dv == 0 && o.max_depth > 0) {
       split_u = split_v = true;  // at least one level: a span may hide detail
     } else {
@@ -169,9 +173,17 @@ Mesh tessellate(const BSplineSurface& s, const TessellationOptions& o) {
           eu = std::max(eu, glm::length(at(i, j) - ((1 - a) * at(0, j) + a * at(S - 1, j))));
           ev = std::max(ev, glm::length(at(i, j) - ((1 - b) * at(i, 0) + b * at(i, S - 1))));
         }
-      if (err > half_tol) {
-        split_u = eu >= 0.5 * ev || eu > half_tol;
-        split_v = ev >= 0.5 * eu || ev > half_tol;
+      // Triangles differ from the bilinear interpolant by at most a quarter
+      // of the twist; keep a margin for deviations between the samples.
+      const double bound = err + 0.25 * glm::length(c00 - c10 - c01 + c11);
+      if (bound > limit) {
+        split_u = eu >= 0.5 * ev || eu > 0.5 * limit;
+        split_v = ev >= 0.5 * eu || ev > 0.5 * limit;
+        const auto pieces = [&](double e) {
+          return static_cast<std::int64_t>(std::clamp(std::ceil(std::sqrt(e / (0.4 * limit))), 2.0, 256.0));
+        };
+        ku = pieces(eu);
+        kv = pieces(ev);
       } else if (o.angle) {
         const vec3 nc = s.normal(0.5 * (u0 + u1), 0.5 * (v0 + v1));
         const vec3 n10 = s.normal(u1, 0.5 * (v0 + v1)), n01 = s.normal(0.5 * (u0 + u1), v1);
@@ -187,9 +199,19 @@ Mesh tessellate(const BSplineSurface& s, const TessellationOptions& o) {
       leaves.push_back(c);
       return;
     }
-    const std::int64_t hx = split_u ? c.sx / 2 : c.sx, hy = split_v ? c.sy / 2 : c.sy;
-    for (std::int64_t y = c.Y; y < c.Y + c.sy; y += hy)
-      for (std::int64_t x = c.X; x < c.X + c.sx; x += hx) refine({x, y, hx, hy}, du + (split_u ? 1 : 0), dv + (split_v ? 1 : 0));
+    // Integer cut positions (any, not only halves: the lattice lines and the
+    // hanging-vertex fans keep neighbours conforming); cells stay >= 2 wide.
+    const std::int64_t nx = split_u ? std::min(ku, c.sx / 2) : 1, ny = split_v ? std::min(kv, c.sy / 2) : 1;
+    if (nx == 1 && ny == 1) {  // the lattice resolution is exhausted
+      leaves.push_back(c);
+      return;
+    }
+    for (std::int64_t b = 0; b < ny; ++b)
+      for (std::int64_t a = 0; a < nx; ++a) {
+        const std::int64_t x0 = c.X + c.sx * a / nx, x1 = c.X + c.sx * (a + 1) / nx;
+        const std::int64_t y0 = c.Y + c.sy * b / ny, y1 = c.Y + c.sy * (b + 1) / ny;
+        refine({x0, y0, x1 - x0, y1 - y0}, du + (nx > 1 ? 1 : 0), dv + (ny > 1 ? 1 : 0));
+      }
   };
   for (std::int64_t a = 0; a < nsu; ++a)
     for (std::int64_t b = 0; b < nsv; ++b) refine({a * R, b * R, R, R}, 0, 0);

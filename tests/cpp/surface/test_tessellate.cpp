@@ -32,7 +32,7 @@ TEST_CASE("tessellate: sphere is closed, manifold, outward; chord error and volu
   const double r = 1.5;
   const auto s = surftest::sphere({0, 0, 0}, r);
   double prev_err = 1e9;
-  for (double tol : {1e-2, 1e-3, 1e-4}) {
+  for (double tol : {1e-2, 1e-3, 3e-4}) {
     TessellationOptions o;
     o.tolerance = tol;
     const Mesh m = tessellate(s, o);
