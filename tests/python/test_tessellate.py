@@ -90,8 +90,7 @@ def test_gyroid_and_spheres():
     independent_check(g)
     s = lg.mesh(spheres50(), resolution=64)
     rs = s.check()
-    assert rs.closed and rs.edge_manifold and rs.vertex_manifold and rs.oriented
-    assert not rs.has_degenerate and not rs.self_intersecting
+    assert rs.is_valid_solid  # cavities count as correctly oriented when inward
     # The 50 overlapping spheres enclose small pockets of empty space: those
     # components are cavities, correctly oriented inward, inside the others.
     t = independent_check(s)

@@ -160,10 +160,59 @@ MeshReport check_mesh(const Mesh& mesh, const CheckOptions& options) {
     const auto& f = T[t];
     comp_volume[comp.triangle_component[t]] += glm::dot(P[f[0]], glm::cross(P[f[1]], P[f[2]]));
   }
+  // Orientation against nesting: a component inside an odd number of other
+  // components bounds a cavity and must face inward (negative volume); the
+  // others must face outward. Nesting depth by ray parity, computed only when
+  // some component has negative volume.
+  std::vector<int> depth(comp.count, 0);
+  std::vector<std::uint32_t> negative;
   for (std::size_t c = 0; c < comp.count; ++c)
-    if (comp_volume[c] < 0.0) r.inward_components.push_back(static_cast<index_t>(c));
-  r.outward = r.closed && r.oriented && r.edge_manifold && r.inward_components.empty() &&
-              std::all_of(comp_volume.begin(), comp_volume.end(), [](double v) { return v > 0.0; });
+    if (comp_volume[c] < 0.0) negative.push_back(static_cast<std::uint32_t>(c));
+  // Probing costs O(triangles × negative components): bounded.
+  if (!negative.empty() && negative.size() <= 64 && comp.count > 1 && r.closed) {
+    std::vector<vec3> probe(comp.count);
+    std::vector<char> have(comp.count, 0);
+    for (std::size_t t = 0; t < m; ++t) {
+      const auto c = comp.triangle_component[t];
+      if (have[c]) continue;
+      have[c] = 1;
+      probe[c] = (P[T[t][0]] + P[T[t][1]] + P[T[t][2]]) / 3.0;
+    }
+    // A generic direction, so that the rays miss vertices and edges.
+    const vec3 d = glm::normalize(vec3(0.8027837257372732, 0.5348224838248488, 0.2670612419124244));
+    std::vector<std::pair<std::uint32_t, std::uint32_t>> hits;  // (probe component, owner)
+    for (std::size_t t = 0; t < m; ++t) {
+      const auto owner = comp.triangle_component[t];
+      const vec3 &a = P[T[t][0]], &b = P[T[t][1]], &cc = P[T[t][2]];
+      const vec3 e1 = b - a, e2 = cc - a, pv = glm::cross(d, e2);
+      const double det = glm::dot(e1, pv);
+      if (std::fabs(det) < 1e-300) continue;
+      const double inv = 1.0 / det;
+      for (const std::uint32_t c : negative) {
+        if (c == owner) continue;
+        const vec3 sv = probe[c] - a;
+        const double u = glm::dot(sv, pv) * inv;
+        if (u < 0.0 || u > 1.0) continue;
+        const vec3 q = glm::cross(sv, e1);
+        const double v = glm::dot(d, q) * inv;
+        if (v < 0.0 || u + v > 1.0) continue;
+        if (glm::dot(e2, q) * inv > 0.0) hits.emplace_back(c, static_cast<std::uint32_t>(owner));
+      }
+    }
+    std::sort(hits.begin(), hits.end());
+    for (std::size_t i = 0; i < hits.size();) {
+      std::size_t j = i;
+      while (j < hits.size() && hits[j] == hits[i]) ++j;
+      if ((j - i) % 2 == 1) ++depth[hits[i].first];  // inside that owner
+      i = j;
+    }
+  }
+  for (std::size_t c = 0; c < comp.count; ++c) {
+    const bool cavity = depth[c] % 2 == 1;
+    if (!(cavity ? comp_volume[c] < 0.0 : comp_volume[c] > 0.0))
+      r.inward_components.push_back(static_cast<index_t>(c));
+  }
+  r.outward = r.closed && r.oriented && r.edge_manifold && r.inward_components.empty();
 
   if (options.self_intersections) {
     r.self_intersections_checked = true;

@@ -275,3 +275,18 @@ TEST_CASE("tessellate: an empty solid gives an empty mesh", "[tessellate]") {
   const Mesh m = tessellate(nothing);
   CHECK(m.empty());
 }
+
+TEST_CASE("tessellate: a hollow ball has an inward cavity and passes the check", "[tessellate]") {
+  TessellateSettings s;
+  s.resolution = 40;
+  const Mesh m = tessellate(sphere(1.0) - sphere(0.5), s);
+  const MeshReport r = check_mesh(m);
+  INFO(r.summary());
+  CHECK(r.is_valid_solid());
+  CHECK(r.components == 2);
+  CHECK(r.volume == Approx(4.0 / 3.0 * kPi * (1.0 - 0.125)).epsilon(0.02));
+  // Flipping the whole mesh makes both shells wrong.
+  const MeshReport f = check_mesh(flipped(m));
+  CHECK_FALSE(f.outward);
+  CHECK(f.inward_components.size() == 2);
+}

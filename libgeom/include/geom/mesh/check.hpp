@@ -55,7 +55,9 @@ struct MeshReport {
   std::vector<index_t> degenerate_triangles;
   /// The later triangle of each pair with the same vertex set.
   std::vector<index_t> duplicate_triangles;
-  /// Components (numbered as connected_components()) with negative volume.
+  /// Components (numbered as connected_components()) oriented against their
+  /// nesting: outer shells must have positive volume, cavities (components
+  /// inside an odd number of others, by ray parity) negative volume.
   std::vector<index_t> inward_components;
   std::vector<TrianglePair> intersecting_pairs;
   std::size_t num_boundary_edges = 0;       ///< exact counts even when lists are capped
