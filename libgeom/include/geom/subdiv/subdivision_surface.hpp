@@ -129,7 +129,9 @@ struct SubdivOptions {
 /// Options of SubdivisionSurface::refine.
 struct RefineOptions {
   /// Move the refined vertices onto the limit surface and give them limit
-  /// normals (otherwise the positions of level N and no normals).
+  /// normals (otherwise the positions of level N and no normals). Exact also
+  /// with semi-sharp tags: the limit is taken at the level where they have
+  /// decayed (uvs then stay the refined, not the limit, values).
   bool limit = false;
   /// Output per-vertex uvs when the cage has uvs. Vertices are duplicated
   /// along uv seams, so a closed cage with seams gives an open mesh there.
@@ -225,7 +227,8 @@ class SubdivisionSurface {
   /// (corners empty: all 0). Runs in parallel. O(16–32) per point after the
   /// patch table is built (once, on the first call).
   /// @throws Error(InvalidArgument) if the spans do not have equal sizes,
-  /// Error(DomainError) as evaluate_limit.
+  /// Error(DomainError) as evaluate_limit for the lowest-numbered bad point
+  /// (the outputs of the other points are then unspecified).
   void evaluate_limit(std::span<const index_t> faces, std::span<const double> u,
                       std::span<const double> v, const LimitOutput& out,
                       std::span<const index_t> corners = {}) const;
