@@ -224,32 +224,49 @@ struct SpanLookup {
   }
 };
 
+// Reciprocal knot differences of the Cox-de Boor triangle for every span
+// (they depend on the span only), so the per-point basis has no division.
 template <int P>
-inline void basis_fixed(int span, double u, const double* U, double* N) {
-  double left[P + 1], right[P + 1];
-  N[0] = 1.0;
-  for (int j = 1; j <= P; ++j) {
-    left[j] = u - U[span + 1 - j];
-    right[j] = U[span + j] - u;
-    double saved = 0.0;
-    for (int r = 0; r < j; ++r) {
-      const double temp = N[r] / (right[r + 1] + left[j - r]);
-      N[r] = saved + right[r + 1] * temp;
-      saved = left[j - r] * temp;
+struct InvTable {
+  static constexpr int T = P * (P + 1) / 2;
+  std::vector<double> inv;  // span s: inv[s*T + j(j-1)/2 + r] = 1/(U[s+r+1] - U[s+1-j+r])
+  InvTable(const double* U, int n) : inv(static_cast<std::size_t>(n) * T, 0.0) {
+    for (int s = P; s < n; ++s) {
+      if (!(U[s] < U[s + 1])) continue;  // empty span: never used
+      for (int j = 1; j <= P; ++j)
+        for (int r = 0; r < j; ++r)
+          inv[static_cast<std::size_t>(s * T + j * (j - 1) / 2 + r)] = 1.0 / (U[s + r + 1] - U[s + 1 - j + r]);
     }
-    N[j] = saved;
   }
-}
+  void basis(int span, double u, const double* U, double* N) const {
+    const double* iv = inv.data() + static_cast<std::size_t>(span) * T;
+    double left[P + 1], right[P + 1];
+    N[0] = 1.0;
+    for (int j = 1; j <= P; ++j) {
+      left[j] = u - U[span + 1 - j];
+      right[j] = U[span + j] - u;
+      double saved = 0.0;
+      for (int r = 0; r < j; ++r) {
+        const double temp = N[r] * iv[j * (j - 1) / 2 + r];
+        N[r] = saved + right[r + 1] * temp;
+        saved = left[j - r] * temp;
+      }
+      N[j] = saved;
+    }
+  }
+};
 
 template <int PU, int PV, class V, class Wrap>
 void scattered_fixed(const SpanLookup& lu, const SpanLookup& lv, const V* H, int nv, const double* us, const double* vs,
                      vec3* out, std::size_t count, Wrap&& wrap) {
+  const InvTable<PU> tu(lu.U, lu.n);
+  const InvTable<PV> tv(lv.U, lv.n);
   double Nu[PU + 1], Nv[PV + 1];
   for (std::size_t k = 0; k < count; ++k) {
     const auto [u, v] = wrap(us[k], vs[k]);
     const int su = lu.find(u), sv = lv.find(v);
-    basis_fixed<PU>(su, u, lu.U, Nu);
-    basis_fixed<PV>(sv, v, lv.U, Nv);
+    tu.basis(su, u, lu.U, Nu);
+    tv.basis(sv, v, lv.U, Nv);
     const V* base = H + static_cast<std::ptrdiff_t>(su - PU) * nv + (sv - PV);
     V acc(0.0);
     for (int a = 0; a <= PU; ++a) {
