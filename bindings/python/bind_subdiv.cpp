@@ -185,8 +185,9 @@ py::array_t<std::int64_t> index_array(const std::vector<index_t>& v) {
   return pygeom::adopt(std::move(w), {n});
 }
 
-// geom::Mesh as a Python object: the mesh module's Mesh class when it is
-// bound, otherwise a minimal class registered below.
+// geom::Mesh as a Python object: the mesh module's Mesh class (bind_mesh.cpp,
+// registered first) when it is bound, otherwise a minimal class with the same
+// vertices / faces / normals / uvs properties.
 void register_fallback_mesh(py::module_& m) {
   if (py::detail::get_type_info(typeid(geom::Mesh))) return;
   py::class_<geom::Mesh>(m, "Mesh", "Indexed triangle mesh (vertices (n, 3), faces (m, 3)).")
@@ -198,9 +199,14 @@ void register_fallback_mesh(py::module_& m) {
                                for (const auto& t : x.triangles) f.insert(f.end(), t.begin(), t.end());
                                return pygeom::adopt(std::move(f), {static_cast<py::ssize_t>(x.triangles.size()), 3});
                              })
-      .def_property_readonly("normals", [](const geom::Mesh& x) { return pygeom::from_points(std::vector<vec3>(x.normals)); })
+      .def_property_readonly("normals",
+                             [](const geom::Mesh& x) -> py::object {
+                               if (!x.has_normals()) return py::none();
+                               return pygeom::from_points(std::vector<vec3>(x.normals));
+                             })
       .def_property_readonly("uvs",
-                             [](const geom::Mesh& x) {
+                             [](const geom::Mesh& x) -> py::object {
+                               if (!x.has_uvs()) return py::none();
                                std::vector<double> u;
                                for (const auto& p : x.uvs) u.insert(u.end(), {p.x, p.y});
                                return pygeom::adopt(std::move(u), {static_cast<py::ssize_t>(x.uvs.size()), 2});
