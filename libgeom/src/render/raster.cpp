@@ -509,11 +509,12 @@ class Rasterizer {
       if (!(st.edge_mask & (1 << i))) continue;
       const std::size_t a = static_cast<std::size_t>(i), b = static_cast<std::size_t>((i + 1) % 3);
       const double dx = st.x[b] - st.x[a], dy = st.y[b] - st.y[a];
-      const double len = std::hypot(dx, dy);
-      if (len == 0.0) continue;
-      best = std::min(best, std::fabs(dx * (py - st.y[a]) - dy * (px - st.x[a])) / len);
+      const double len2 = dx * dx + dy * dy;
+      if (len2 == 0.0) continue;
+      const double c = dx * (py - st.y[a]) - dy * (px - st.x[a]);
+      best = std::min(best, c * c / len2);  // squared distance
     }
-    return best;
+    return std::sqrt(best);
   }
 
   void shade_tile(int px0, int py0, int px1, int py1, int sx0, int sy0, int tw,
