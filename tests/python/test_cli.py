@@ -45,7 +45,7 @@ def geom(*args, timeout=120, **kw):
 
 
 def write(path, text):
-    path.write_text(text)
+    path.write_text(text, encoding="utf-8")
     return path
 
 

@@ -93,7 +93,7 @@ def test_save_load_round_trip(tmp_path):
                 ma, mb = a.mesh(), b.mesh()
                 np.testing.assert_array_equal(ma.vertices, mb.vertices)
     # the cage path is rewritten relative to the new folder
-    doc = json.loads((tmp_path / "cage.json").read_text())
+    doc = json.loads((tmp_path / "cage.json").read_text(encoding="utf-8"))
     cage = Path(doc["objects"][0]["subdiv"]["cage"])
     assert not cage.is_absolute()
     assert (tmp_path / cage).resolve() == (ROOT / "samples" / "subdiv" / "torus.obj").resolve()
@@ -132,7 +132,7 @@ def test_parse_expression_matches_numpy():
 
 
 def test_schema_lists_exactly_the_loader_node_kinds():
-    schema = json.loads((ROOT / "docs" / "scene.schema.json").read_text())
+    schema = json.loads((ROOT / "docs" / "scene.schema.json").read_text(encoding="utf-8"))
     kinds = {k[len("node_"):] for k in schema["$defs"] if k.startswith("node_")}
     with pytest.raises(ValueError) as e:
         lg.Scene.parse('{"libgeom": 1, "objects": [{"name": "a", "solid": {"nothing": 1}}]}')
@@ -140,6 +140,6 @@ def test_schema_lists_exactly_the_loader_node_kinds():
     assert {k.strip() for k in listed.split(",")} == kinds
     assert set(schema["properties"]) == {"libgeom", "units", "description", "definitions", "objects"}
     # every node kind has an example in docs/scene-format.md
-    doc = (ROOT / "docs" / "scene-format.md").read_text()
+    doc = (ROOT / "docs" / "scene-format.md").read_text(encoding="utf-8")
     for k in kinds:
         assert f'{{"{k}":' in doc, k
