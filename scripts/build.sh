@@ -7,6 +7,8 @@ root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build="${LIBGEOM_BUILD_DIR:-$root/build/tree}"
 py="$root/.venv/bin/python"
 jobs="${LIBGEOM_JOBS:-$(nproc)}"
+# ccache hits across clones in other folders (CI clones afresh each run).
+export CCACHE_BASEDIR="$root" CCACHE_NOHASHDIR=1
 if [ ! -f "$build/build.ninja" ] || [ $# -gt 0 ]; then
   cmake -S "$root" -B "$build" -G Ninja \
     -DCMAKE_BUILD_TYPE="${LIBGEOM_BUILD_TYPE:-RelWithDebInfo}" \

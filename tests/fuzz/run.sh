@@ -15,9 +15,9 @@ fi
 cmake --build "$build" -j "${LIBGEOM_JOBS:-2}" --target fuzz_scene fuzz_expression
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
-mkdir -p "$build/fuzz/corpus/expression" "$build/fuzz/artifacts"
+mkdir -p "$build/fuzz/corpus/scene" "$build/fuzz/corpus/expression" "$build/fuzz/artifacts"
 cp "$root"/samples/scenes/*.json "$build/fuzz/corpus/scene/" 2>/dev/null || true
-"$build/bin/fuzz_scene" -max_total_time="$seconds" -rss_limit_mb=4096 -max_len=65536 \
+"$build/bin/fuzz_scene" -seed=1 -max_total_time="$seconds" -rss_limit_mb=4096 -max_len=65536 \
   -artifact_prefix="$build/fuzz/artifacts/" "$build/fuzz/corpus/scene"
-"$build/bin/fuzz_expression" -max_total_time="$seconds" -rss_limit_mb=4096 -max_len=4096 \
+"$build/bin/fuzz_expression" -seed=1 -max_total_time="$seconds" -rss_limit_mb=4096 -max_len=4096 \
   -artifact_prefix="$build/fuzz/artifacts/" "$build/fuzz/corpus/expression"
