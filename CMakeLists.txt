@@ -6,8 +6,11 @@ project(libgeom VERSION 0.1.0 DESCRIPTION "Geometric modeling kernel" LANGUAGES 
 # and tests/cpp/<name>/, and add <name> here.
 set(LIBGEOM_ALL_MODULES core mesh curve surface subdiv implicit tessellate scene render procedural)
 
-set(LIBGEOM_MODULES "${LIBGEOM_ALL_MODULES}" CACHE STRING
-    "Modules to build (a prefix of the layer order is always consistent)")
+set(LIBGEOM_MODULES "all" CACHE STRING
+    "Modules to build: 'all', or a list such as core;mesh;implicit (a prefix of the layer order is always consistent)")
+if(LIBGEOM_MODULES STREQUAL "all")
+  set(LIBGEOM_MODULES ${LIBGEOM_ALL_MODULES})
+endif()
 option(LIBGEOM_BUILD_TESTS "Build the C++ tests and register them with ctest" ON)
 option(LIBGEOM_BUILD_CLI "Build the geom command-line tool" ON)
 option(LIBGEOM_BUILD_PYTHON "Build the Python extension libgeom._core" OFF)

@@ -35,6 +35,8 @@ struct MeshArgs {
   double decimate = -1.0;
   int threads = 0;
   double max_memory_gib = 0.0;
+  bool features = false;
+  double feature_angle_deg = 30.0;
 };
 
 // Peak memory per output triangle of a run (tessellation, mesh buffers,
@@ -100,6 +102,8 @@ int run(const MeshArgs& a, const cli::Context& ctx) {
   options.resolution = a.resolution;
   options.bounds = bounds;
   options.threads = a.threads;
+  options.features = a.features;
+  options.feature_angle = a.feature_angle_deg * 3.141592653589793 / 180.0;
   options.cancel = interrupt.token();
 
   // Guard rail: refuse jobs whose estimated memory exceeds the machine's.
@@ -255,6 +259,12 @@ void register_mesh(CLI::App& app, cli::Context& ctx) {
                 "Run the full mesh check (with self-intersections); exit status 3 when it finds defects");
   sub->add_option("--decimate", args->decimate, "Simplify the result with this maximum geometric error (scene units)")
       ->check(CLI::NonNegativeNumber);
+  sub->add_flag("--features", args->features,
+                "Feature-preserving tessellation of solids: exact box corners and edges (see docs/tessellation.md)");
+  sub->add_option("--feature-angle", args->feature_angle_deg,
+                  "Normal spread in degrees above which a cell holds a sharp feature")
+      ->capture_default_str()
+      ->check(CLI::Range(1.0, 179.0));
   sub->add_option("--threads", args->threads, "Worker threads (0 = all cores)")
       ->capture_default_str()
       ->check(CLI::Range(0, 1024));

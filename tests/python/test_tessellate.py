@@ -157,3 +157,21 @@ def test_marching_cubes_matches_numpy_axes():
     np.testing.assert_allclose(lo, [-1.2, -1.0, -0.6], atol=step)
     assert rep.volume == pytest.approx(4 / 3 * math.pi * 1.2 * 0.6, rel=0.02)
     independent_check(m)
+
+
+def test_cli_features_flag(tmp_path):
+    import json
+    import subprocess
+
+    scene = tmp_path / "box.json"
+    scene.write_text(json.dumps({"libgeom": 1, "objects": [
+        {"name": "b", "solid": {"box": {"size": [2, 2, 2]}}, "mesh": {"resolution": 12}}]}))
+    out = tmp_path / "b.stl"
+    subprocess.run(["geom", "mesh", str(scene), "-o", str(out), "--features"], check=True,
+                   capture_output=True)
+    m = lg.load(str(out))
+    assert m.check().closed
+    assert m.volume == pytest.approx(8.0, rel=1e-5)  # exact edges (STL stores float32)
+    corners = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)])
+    d = np.linalg.norm(m.vertices[None, :, :] - corners[:, None, :], axis=2).min(axis=1)
+    assert d.max() < 1e-6

@@ -12,6 +12,27 @@
 
 namespace geom {
 
+namespace detail {
+ExprNode::~ExprNode() {
+  std::vector<std::shared_ptr<const ExprNode>> pending;
+  const auto take = [&pending](std::vector<Expr>& ops) {
+    for (auto& e : ops) {
+      auto p = e.release_node();
+      if (p && p.use_count() == 1) pending.push_back(std::move(p));
+    }
+    ops.clear();
+  };
+  take(operands);
+  while (!pending.empty()) {
+    std::shared_ptr<const ExprNode> p = std::move(pending.back());
+    pending.pop_back();
+    // Sole owner: empty its operands before it dies, so its destructor
+    // has nothing to recurse into.
+    take(const_cast<ExprNode&>(*p).operands);
+  }
+}
+}  // namespace detail
+
 int arity(Op op) noexcept {
   switch (op) {
     case Op::X: case Op::Y: case Op::Z: case Op::Const: return 0;

@@ -262,6 +262,8 @@ Mesh mesh_object(const SceneObject& object, const SceneMeshOptions& options, Sce
       ts.bounds = l.bounds;
       ts.cell = l.cell;
       ts.threads = options.threads;
+      ts.features = options.features;
+      ts.feature_angle = options.feature_angle;
       ts.progress = options.progress;
       ts.cancel = options.cancel;
       TessellateStats tstats;

@@ -190,14 +190,13 @@ TEST_CASE("check_mesh: invalid input throws", "[mesh]") {
   CHECK(e.components == 0);
 }
 
-TEST_CASE("check_mesh: linear part is fast on a large mesh", "[mesh]") {
-  const Mesh m = fixture::sphere(1.0, 500, 1000);  // ~1M triangles
+// Speed is measured in bench/mesh (no timed tests); this checks the result
+// on a large mesh.
+TEST_CASE("check_mesh: a large mesh is checked correctly", "[mesh]") {
+  const Mesh m = fixture::sphere(1.0, 250, 500);  // ~250k triangles
   CheckOptions o;
   o.self_intersections = false;
-  const auto t0 = std::chrono::steady_clock::now();
   const MeshReport r = check_mesh(m, o);
-  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   CHECK(r.is_valid_solid());
-  CHECK(r.num_triangles == 998000);
-  CHECK(s < 2.0);
+  CHECK(r.num_triangles == 249000);
 }

@@ -47,14 +47,13 @@ TEST_CASE("openmesh: non-manifold input is rejected without printing", "[mesh]")
   CHECK_GEOM_ERROR((void)to_openmesh(bad), InvalidArgument, "triangles[0][0]=100");
 }
 
-TEST_CASE("openmesh: conversion of a large mesh is fast", "[mesh]") {
-  const Mesh m = fixture::sphere(1.0, 250, 500);  // ~250k triangles
-  const auto t0 = std::chrono::steady_clock::now();
+// Conversion speed is measured in bench/mesh (no timed tests).
+TEST_CASE("openmesh: a large mesh converts both ways unchanged", "[mesh]") {
+  const Mesh m = fixture::sphere(1.0, 100, 200);
   const TriMesh om = to_openmesh(m);
   const Mesh back = from_openmesh(om);
-  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   CHECK(back.triangles == m.triangles);
-  CHECK(s < 1.0);
+  CHECK(back.positions == m.positions);
 }
 
 TEST_CASE("decimate: a fine sphere keeps its shape and stays a closed manifold", "[mesh]") {

@@ -82,6 +82,9 @@ class Expr {
 
   explicit Expr(std::shared_ptr<const detail::ExprNode> node) : node_(std::move(node)) {}
   [[nodiscard]] const detail::ExprNode& node() const noexcept { return *node_; }
+  /// Internal: give up the node (leaves this Expr empty; used by the node
+  /// destructor to free deep DAGs without recursion).
+  std::shared_ptr<const detail::ExprNode> release_node() noexcept { return std::move(node_); }
 
  private:
   std::shared_ptr<const detail::ExprNode> node_;
@@ -92,6 +95,12 @@ struct ExprNode {
   Op op;
   double constant = 0.0;  // value of Const, exponent of Pow
   std::vector<Expr> operands;
+  ExprNode() = default;
+  ExprNode(const ExprNode&) = default;
+  ExprNode& operator=(const ExprNode&) = default;
+  /// Frees operands owned only by this node iteratively, so that a chain of
+  /// a million nodes does not overflow the stack.
+  ~ExprNode();
 };
 }  // namespace detail
 

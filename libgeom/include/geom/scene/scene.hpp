@@ -65,6 +65,8 @@ struct SceneMeshOptions {
   int resolution = 0;  ///< > 0 overrides cell and resolution of the object
   Box3 bounds;         ///< non-empty overrides the object's bounds
   int threads = 0;     ///< 0 = all cores
+  bool features = false;  ///< feature-preserving tessellation of solids (TessellateSettings::features)
+  double feature_angle = 0.5235987755982988;  ///< radians
   ProgressFn progress;
   CancelToken cancel;
 };
