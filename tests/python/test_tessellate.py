@@ -82,13 +82,14 @@ def test_part_quality_bar(res):
     independent_check(m)
 
 
-def test_gyroid_and_spheres():
-    g = lg.mesh(gyroid_ball(), resolution=64)
+@pytest.mark.parametrize("res", [64, 128])
+def test_gyroid_and_spheres(res):
+    g = lg.mesh(gyroid_ball(), resolution=res)
     rg = g.check()
     assert rg.closed and rg.edge_manifold and rg.vertex_manifold and rg.outward
     assert not rg.has_degenerate
     independent_check(g)
-    s = lg.mesh(spheres50(), resolution=64)
+    s = lg.mesh(spheres50(), resolution=res)
     rs = s.check()
     assert rs.is_valid_solid  # cavities count as correctly oriented when inward
     # The 50 overlapping spheres enclose small pockets of empty space: those
