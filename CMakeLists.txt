@@ -4,7 +4,7 @@ project(libgeom VERSION 0.1.0 DESCRIPTION "Geometric modeling kernel" LANGUAGES 
 # The modules of the library, in layer order (each depends only on earlier
 # ones). Adding a module: create libgeom/include/geom/<name>/, libgeom/src/<name>/
 # and tests/cpp/<name>/, and add <name> here.
-set(LIBGEOM_ALL_MODULES core mesh curve surface subdiv implicit tessellate scene render procedural)
+set(LIBGEOM_ALL_MODULES core mesh curve surface subdiv implicit tessellate procedural scene render)
 
 set(LIBGEOM_MODULES "all" CACHE STRING
     "Modules to build: 'all', or a list such as core;mesh;implicit (a prefix of the layer order is always consistent)")

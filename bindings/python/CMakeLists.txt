@@ -1,17 +1,22 @@
-# The extension libgeom._core. Each bind_<module>.cpp defines
-# `void bind_<module>(pybind11::module_&)`; the calls are generated from the
-# file names (only for enabled modules), so a module's binding is one file.
+# The extension libgeom._core. Each bind_<module>.cpp (and each
+# bind_<module>_<part>.cpp, for a module bound in several files) defines
+# `void bind_<stem>(pybind11::module_&)` after its file name; the calls are
+# generated from the file names (only for enabled modules).
 set(PYBIND11_FINDPYTHON ON)
 find_package(pybind11 3 CONFIG REQUIRED)
 
 set(_bind_sources "")
 set(_registry "")
 foreach(module IN LISTS LIBGEOM_MODULES)
-  set(_src ${CMAKE_CURRENT_SOURCE_DIR}/bind_${module}.cpp)
-  if(EXISTS ${_src})
+  file(GLOB _srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bind_${module}.cpp
+       ${CMAKE_CURRENT_SOURCE_DIR}/bind_${module}_*.cpp)
+  list(SORT _srcs)
+  foreach(_src IN LISTS _srcs)
+    get_filename_component(_stem ${_src} NAME_WE)
+    string(REGEX REPLACE "^bind_" "" _stem ${_stem})
     list(APPEND _bind_sources ${_src})
-    string(APPEND _registry "LIBGEOM_PY_MODULE(${module})\n")
-  endif()
+    string(APPEND _registry "LIBGEOM_PY_MODULE(${_stem})\n")
+  endforeach()
 endforeach()
 file(CONFIGURE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/generated/py_modules.inc CONTENT "${_registry}")
 
