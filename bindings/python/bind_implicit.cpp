@@ -387,6 +387,68 @@ void bind_implicit(py::module_& m) {
         },
         py::arg("c"), py::arg("a"), py::arg("b"));
 
+  // Noise: expression nodes (libgeom.implicit.noise dispatches here for
+  // Exprs) and batch evaluation on points.
+  const auto kind_of = [](const std::string& k) {
+    if (k == "gradient" || k == "perlin") return NoiseKind::Gradient;
+    if (k == "value") return NoiseKind::Value;
+    throw py::value_error("noise: kind must be 'gradient' (or 'perlin') or 'value', got '" + k + "'");
+  };
+  f.def("noise",
+        [kind_of](const py::object& a, const py::object& b, const py::object& c, const std::string& kind,
+                  std::uint32_t seed) {
+          return geom::noise(to_expr(a, "noise"), to_expr(b, "noise"), to_expr(c, "noise"), kind_of(kind), seed);
+        },
+        py::arg("x"), py::arg("y"), py::arg("z"), py::arg("kind") = "gradient", py::arg("seed") = 0);
+  f.def("turbulence",
+        [kind_of](const py::object& a, const py::object& b, const py::object& c, int octaves,
+                  const std::string& kind, std::uint32_t seed) {
+          return geom::turbulence(to_expr(a, "turbulence"), to_expr(b, "turbulence"), to_expr(c, "turbulence"),
+                                  octaves, kind_of(kind), seed);
+        },
+        py::arg("x"), py::arg("y"), py::arg("z"), py::arg("octaves"), py::arg("kind") = "gradient",
+        py::arg("seed") = 0);
+  f.def("fbm",
+        [kind_of](const py::object& a, const py::object& b, const py::object& c, int octaves, double lacunarity,
+                  double gain, const std::string& kind, std::uint32_t seed) {
+          return geom::fbm(to_expr(a, "fbm"), to_expr(b, "fbm"), to_expr(c, "fbm"), octaves, lacunarity, gain,
+                           kind_of(kind), seed);
+        },
+        py::arg("x"), py::arg("y"), py::arg("z"), py::arg("octaves"), py::arg("lacunarity") = 2.0,
+        py::arg("gain") = 0.5, py::arg("kind") = "gradient", py::arg("seed") = 0);
+  // mode: 0 noise, 1 turbulence, 2 fbm. Returns values (n,) or, with
+  // gradients=True (noise only), (values, gradients (n, 3)).
+  f.def("noise_points",
+        [kind_of](const py::handle& pts, int mode, int octaves, double lacunarity, double gain,
+                  const std::string& kind, std::uint32_t seed, bool with_gradients) -> py::object {
+          const auto p = pygeom::to_points(pts, "points", false);
+          const NoiseKind k = kind_of(kind);
+          // Validate once with the GIL held (errors become Python exceptions).
+          if (mode == 1) (void)geom::turbulence(vec3(0.0), octaves, k, seed);
+          if (mode == 2) (void)geom::fbm(vec3(0.0), octaves, lacunarity, gain, k, seed);
+          py::array_t<double> values(static_cast<py::ssize_t>(p.size()));
+          std::vector<vec3> grads(with_gradients ? p.size() : 0);
+          double* v = values.mutable_data();
+          {
+            py::gil_scoped_release nogil;
+            for (std::size_t i = 0; i < p.size(); ++i) {
+              if (mode == 1) v[i] = geom::turbulence(p[i], octaves, k, seed);
+              else if (mode == 2) v[i] = geom::fbm(p[i], octaves, lacunarity, gain, k, seed);
+              else if (with_gradients) v[i] = geom::noise(p[i], grads[i], k, seed);
+              else v[i] = geom::noise(p[i], k, seed);
+            }
+          }
+          if (!with_gradients) return values;
+          return py::make_tuple(values, pygeom::from_points(std::move(grads)));
+        },
+        py::arg("points"), py::arg("mode"), py::arg("octaves") = 1, py::arg("lacunarity") = 2.0,
+        py::arg("gain") = 0.5, py::arg("kind") = "gradient", py::arg("seed") = 0,
+        py::arg("gradients") = false);
+  m.attr("NOISE_PERIOD") = kNoisePeriod;
+  m.attr("PERLIN_BOUND") = kPerlinBound;
+  m.attr("PERLIN_LIPSCHITZ") = kPerlinLipschitz;
+  m.attr("VALUE_NOISE_LIPSCHITZ") = kValueNoiseLipschitz;
+
   m.def("compile",
         [](const py::object& o) {
           if (py::isinstance<Solid>(o)) return compile(o.cast<Solid>().field());
@@ -437,6 +499,8 @@ void bind_implicit(py::module_& m) {
            py::arg("matrix"),
            "Affine map by a (4, 4) matrix (numpy row-major, last row 0 0 0 1): the field is f(M⁻¹ p).")
       .def("offset", &Solid::offset, py::arg("distance"), "Dilate (> 0) or erode (< 0): field − distance.")
+      .def("displace", [](const Solid& s, const py::object& d) { return displace(s, to_expr(d, "displace")); },
+           py::arg("d"), "Hypertexture: field + d (see libgeom.displace).")
       .def("shell", &Solid::shell, py::arg("thickness"), "Shell |f| − thickness/2 centered on the surface.")
       .def("__or__", [](const Solid& a, const Solid& b) { return a | b; }, py::is_operator())
       .def("__and__", [](const Solid& a, const Solid& b) { return a & b; }, py::is_operator())
@@ -544,6 +608,28 @@ void bind_implicit(py::module_& m) {
 
   m.def("solid", [](const py::object& e) { return Solid(to_expr(e, "solid")); }, py::arg("field"),
         "The solid where `field` (an Expr) is negative.");
+  m.def("soft_sphere",
+        [](const py::handle& c, double inner, double outer) { return soft_sphere_density(vec3_arg(c, "center"), inner, outer); },
+        py::arg("center") = py::make_tuple(0, 0, 0), py::arg("inner") = 0.5, py::arg("outer") = 1.0,
+        "Density Expr of a soft sphere: 1 within `inner` of center, falling along the C¹ cubic "
+        "1 − 3t² + 2t³ to 0 at `outer`.");
+  m.def("threshold",
+        [](const py::object& density, double level, const py::object& bounds) {
+          Box3 hint = Box3::everything();
+          if (!bounds.is_none()) {
+            const auto b = pygeom::to_points(bounds, "bounds", false);
+            if (b.size() != 2) throw py::value_error("threshold: bounds must be (lo, hi), a (2, 3) array");
+            hint = Box3(b[0], b[1]);
+          }
+          return threshold(to_expr(density, "threshold"), level, hint);
+        },
+        py::arg("density"), py::arg("level") = 0.5, py::arg("bounds") = py::none(),
+        "The solid where a density Expr exceeds `level` (field level − density); `bounds` "
+        "(lo, hi) is a box known to contain it.");
+  m.def("displace", [](const Solid& s, const py::object& d) { return displace(s, to_expr(d, "displace")); },
+        py::arg("solid"), py::arg("d"),
+        "Hypertexture: the solid with field f + d (d > 0 carves, d < 0 grows), bounds grown by "
+        "an interval bound on |d|.");
 
   // ------------------------------------------------------------ builders --
   m.def("sphere", [](double r, const py::handle& c) { return sphere(r, vec3_arg(c, "center")); },

@@ -10,6 +10,13 @@ otherwise, with the same semantics as the compiled evaluators:
 - ``min``/``max`` take two or more arguments (balanced trees for fields);
 - ``select(c, a, b)`` is ``a`` where ``c < 0``, else ``b``;
 - ``clamp(a, lo, hi)`` is ``min(max(a, lo), hi)``.
+
+Noise (``noise``, ``turbulence``, ``fbm``) takes a point in three forms:
+no argument (the coordinates x, y, z: an ``Expr``), three fields or numbers
+``noise(px, py, pz)`` (an ``Expr`` when any is one, else numpy broadcasting),
+or an ``(n, 3)`` array of points (numpy values). ``kind`` is ``"gradient"``
+(improved Perlin noise, the default) or ``"value"`` (lattice value noise);
+the lattice repeats every 64 units and ``seed`` picks the lattice.
 """
 
 from __future__ import annotations
@@ -29,6 +36,10 @@ __all__ = [
     "clamp",
     "cos",
     "exp",
+    "fbm",
+    "noise",
+    "noise_gradient",
+    "turbulence",
     "log",
     "max",
     "min",
@@ -140,3 +151,44 @@ def select(c, a, b):
     if _any_expr(c, a, b):
         return _e.select(c, a, b)
     return np.where(np.asarray(c) < 0, a, b)
+
+
+def _noise_call(name, args, mode, kind, seed, octaves=1, lacunarity=2.0, gain=0.5):
+    if len(args) == 0:
+        args = (_core.x, _core.y, _core.z)
+    if len(args) == 3:
+        if _any_expr(*args):
+            if mode == 0:
+                return _e.noise(*args, kind=kind, seed=seed)
+            if mode == 1:
+                return _e.turbulence(*args, octaves=octaves, kind=kind, seed=seed)
+            return _e.fbm(*args, octaves=octaves, lacunarity=lacunarity, gain=gain, kind=kind, seed=seed)
+        xs, ys, zs = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in args))
+        pts = np.stack([xs.ravel(), ys.ravel(), zs.ravel()], axis=1)
+        out = _e.noise_points(pts, mode, octaves, lacunarity, gain, kind, seed)
+        return out.reshape(xs.shape) if xs.shape else float(out[0])
+    if len(args) == 1:
+        return _e.noise_points(args[0], mode, octaves, lacunarity, gain, kind, seed)
+    raise TypeError(f"{name}: expects no argument, one (n, 3) array of points, or three coordinates; "
+                    f"got {len(args)} arguments")
+
+
+def noise(*p, kind: str = "gradient", seed: int = 0):
+    """Lattice noise: in [-1, 1] (value) or [-PERLIN_BOUND, PERLIN_BOUND] (gradient)."""
+    return _noise_call("noise", p, 0, kind, seed)
+
+
+def turbulence(*p, octaves: int = 4, kind: str = "gradient", seed: int = 0):
+    """Perlin's turbulence: sum over k < octaves of |noise(2^k p)| / 2^k."""
+    return _noise_call("turbulence", p, 1, kind, seed, octaves)
+
+
+def fbm(*p, octaves: int = 4, lacunarity: float = 2.0, gain: float = 0.5, kind: str = "gradient",
+        seed: int = 0):
+    """Fractional Brownian motion: sum over k < octaves of gain^k noise(lacunarity^k p)."""
+    return _noise_call("fbm", p, 2, kind, seed, octaves, lacunarity, gain)
+
+
+def noise_gradient(points, kind: str = "gradient", seed: int = 0):
+    """Noise values (n,) and exact gradients (n, 3) at an (n, 3) array of points."""
+    return _e.noise_points(points, 0, kind=kind, seed=seed, gradients=True)

@@ -151,6 +151,12 @@ void run_block(const TapeInstruction* code, std::size_t ncode, double* slots, st
 #pragma GCC ivdep
         for (std::size_t i = 0; i < n; ++i) o[i] = a[i] < 0.0 ? b[i] : c[i];
         break;
+      case TapeOp::Noise: {
+        const NoiseKind kind = detail::noise_kind(imm);
+        const std::uint32_t seed = detail::noise_seed(imm);
+        for (std::size_t i = 0; i < n; ++i) o[i] = detail::noise_at(kind, seed, a[i], b[i], c[i]);
+        break;
+      }
     }
   }
 }
@@ -294,6 +300,10 @@ Interval IntervalEvaluator::eval(const Interval& x, const Interval& y, const Int
         else r = hull(t, e);
         break;
       }
+      case TapeOp::Noise:
+        r = detail::noise_interval(detail::noise_kind(imm), detail::noise_seed(imm), a, b,
+                                   s[ins.c_slot]);
+        break;
     }
     if (ch != Choice::Both) ++decided;
     choices_[k] = ch;
@@ -410,6 +420,16 @@ void GradientEvaluator::eval_block(const vec3* pts, std::size_t n) {
         case TapeOp::MinImm: r = imm < x.v ? Dual{imm, 0, 0, 0} : x; break;
         case TapeOp::MaxImm: r = x.v < imm ? Dual{imm, 0, 0, 0} : x; break;
         case TapeOp::Select: r = x.v < 0.0 ? b[i] : c[i]; break;
+        case TapeOp::Noise: {
+          const Dual& py = b[i];
+          const Dual& pz = c[i];
+          double g[3];
+          const double v = detail::noise_at(detail::noise_kind(imm), detail::noise_seed(imm), x.v,
+                                            py.v, pz.v, g);
+          r = {v, g[0] * x.dx + g[1] * py.dx + g[2] * pz.dx, g[0] * x.dy + g[1] * py.dy + g[2] * pz.dy,
+               g[0] * x.dz + g[1] * py.dz + g[2] * pz.dz};
+          break;
+        }
       }
       o[i] = r;
     }

@@ -38,7 +38,7 @@ int arity(Op op) noexcept {
     case Op::X: case Op::Y: case Op::Z: case Op::Const: return 0;
     case Op::Neg: case Op::Abs: case Op::Square: case Op::Sqrt: case Op::Exp:
     case Op::Log: case Op::Sin: case Op::Cos: case Op::Pow: return 1;
-    case Op::Select: return 3;
+    case Op::Select: case Op::Noise: return 3;
     default: return 2;
   }
 }
@@ -66,6 +66,7 @@ const char* op_name(Op op) noexcept {
     case Op::Max: return "max";
     case Op::Atan2: return "atan2";
     case Op::Select: return "select";
+    case Op::Noise: return "noise";
   }
   return "?";
 }
@@ -114,6 +115,10 @@ Expr Expr::make(Op op, std::span<const Expr> operands, double constant) {
   if (op == Op::Y) return y();
   if (op == Op::Z) return z();
   if (op == Op::Const) return Expr(constant);
+  if (op == Op::Noise && !(constant >= 0.0 && constant < 8589934592.0 && constant == std::floor(constant)))
+    throw Error(ErrorCode::InvalidArgument,
+                "Expr::make: noise takes kind * 2^32 + seed (an integer in [0, 2^33)) as its constant, got " +
+                    std::to_string(constant));
   // Constant folding: the same scalar kernel as the evaluators, so a folded
   // constant equals what the tape would have computed.
   bool all_const = true;
@@ -223,6 +228,16 @@ void print(std::ostringstream& s, const Expr& e, int depth) {
       print(s, n.operands[0], depth + 1);
       s << ", " << n.constant << ")";
       return;
+    case Op::Noise: {
+      s << (detail::noise_kind(n.constant) == NoiseKind::Value ? "value_noise(" : "noise(");
+      for (std::size_t i = 0; i < 3; ++i) {
+        if (i) s << ", ";
+        print(s, n.operands[i], depth + 1);
+      }
+      if (const auto seed = detail::noise_seed(n.constant)) s << ", " << seed;
+      s << ")";
+      return;
+    }
     default:
       s << op_name(n.op) << "(";
       for (std::size_t i = 0; i < n.operands.size(); ++i) {

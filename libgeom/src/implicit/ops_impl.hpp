@@ -9,6 +9,8 @@
 
 #include <geom/implicit/expr.hpp>
 
+#include "noise_impl.hpp"
+
 namespace geom::detail {
 
 inline bool is_int_exponent(double c) noexcept {
@@ -44,6 +46,7 @@ inline double apply_scalar(Op op, double a, double b, double c, double k) noexce
     case Op::Max: return op_max(a, b);
     case Op::Atan2: return std::atan2(a, b);
     case Op::Select: return a < 0.0 ? b : c;  // operands (cond, then, else)
+    case Op::Noise: return noise_at(noise_kind(k), noise_seed(k), a, b, c);
   }
   return 0.0;
 }

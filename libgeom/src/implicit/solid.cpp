@@ -14,6 +14,7 @@
 #include <glm/gtc/quaternion.hpp>
 
 #include <geom/core/error.hpp>
+#include <geom/implicit/tape.hpp>
 
 namespace geom {
 
@@ -556,6 +557,41 @@ Expr blobby_density(std::span<const Skeleton> skeletons, Falloff falloff, double
     terms.push_back(s.weight == 1.0 ? F : Expr(s.weight) * F);
   }
   return sum(terms);
+}
+
+Expr soft_sphere_density(const vec3& center, double inner, double outer) {
+  require_finite("soft_sphere_density", "center", center);
+  if (!(inner >= 0.0 && inner < outer && std::isfinite(outer)))
+    throw Error(ErrorCode::InvalidArgument, "soft_sphere_density: needs 0 <= inner < outer, got inner=" +
+                                                num(inner) + ", outer=" + num(outer));
+  const Expr r = length(x() - Expr(center.x), y() - Expr(center.y), z() - Expr(center.z));
+  const Expr t = clamp((r - Expr(inner)) * Expr(1.0 / (outer - inner)), 0.0, 1.0);
+  return Expr(1.0) - square(t) * (Expr(3.0) - Expr(2.0) * t);
+}
+
+Solid threshold(const Expr& density, double level, const Box3& hint) {
+  require_finite("threshold", "level", level);
+  return Solid(Expr(level) - density, hint);
+}
+
+Solid displace(const Solid& s, const Expr& d) {
+  Box3 h = s.bounds_hint();
+  if (h.is_finite()) {
+    IntervalEvaluator ev(compile(d));
+    // Bound |d| on the hint, then on the hint grown by that bound.
+    double reach = 0.0;
+    for (int pass = 0; pass < 2; ++pass) {
+      const Interval r = ev.eval(h.padded(reach));
+      const double m = std::max(std::fabs(r.lo), std::fabs(r.hi));
+      if (!std::isfinite(m)) {
+        reach = kInf;
+        break;
+      }
+      reach = std::max(reach, m);
+    }
+    h = std::isfinite(reach) ? h.padded(reach) : Box3::everything();
+  }
+  return Solid(s.field() + d, h);
 }
 
 Solid blobby(std::span<const Skeleton> skeletons, Falloff falloff, double iso, double blobbiness) {

@@ -29,7 +29,7 @@ int tape_arity(TapeOp op) noexcept {
     case TapeOp::Const: return 0;
     case TapeOp::Add: case TapeOp::Sub: case TapeOp::Mul: case TapeOp::Div:
     case TapeOp::Min: case TapeOp::Max: case TapeOp::Atan2: return 2;
-    case TapeOp::Select: return 3;
+    case TapeOp::Select: case TapeOp::Noise: return 3;
     default: return 1;
   }
 }
@@ -183,6 +183,7 @@ class Compiler {
         return emit(TapeOp::Max, o[0], o[1]);
       case Op::Atan2: return emit(TapeOp::Atan2, o[0], o[1]);
       case Op::Select: return emit(TapeOp::Select, o[0], o[1], o[2]);
+      case Op::Noise: return emit(TapeOp::Noise, o[0], o[1], o[2], k);
     }
     LIBGEOM_ASSERT(false, "compile: unknown operator");
     return 0;

@@ -168,8 +168,10 @@ MeshReport check_mesh(const Mesh& mesh, const CheckOptions& options) {
   std::vector<std::uint32_t> negative;
   for (std::size_t c = 0; c < comp.count; ++c)
     if (comp_volume[c] < 0.0) negative.push_back(static_cast<std::uint32_t>(c));
-  // Probing costs O(triangles × negative components): bounded.
-  if (!negative.empty() && negative.size() <= 64 && comp.count > 1 && r.closed) {
+  // Probing costs O(triangles × negative components): bounded (beyond the
+  // bound negative components are reported as inward, conservatively).
+  if (!negative.empty() && static_cast<double>(negative.size()) * static_cast<double>(m) <= 4e8 &&
+      comp.count > 1 && r.closed) {
     std::vector<vec3> probe(comp.count);
     std::vector<char> have(comp.count, 0);
     for (std::size_t t = 0; t < m; ++t) {

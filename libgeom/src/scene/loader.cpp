@@ -622,7 +622,7 @@ class Loader {
     const json& nodes = array_at(member(v, pk, "nodes"), pn, 1, "nodes");
     static const std::map<std::string, Op> kOps = [] {
       std::map<std::string, Op> m;
-      for (int k = 0; k <= static_cast<int>(Op::Select); ++k) m.emplace(op_name(static_cast<Op>(k)), static_cast<Op>(k));
+      for (int k = 0; k <= static_cast<int>(Op::Noise); ++k) m.emplace(op_name(static_cast<Op>(k)), static_cast<Op>(k));
       return m;
     }();
     if (nodes.size() > kMaxExprNodes) fail(pn, fmt::format("at most {} nodes, got {}", kMaxExprNodes, nodes.size()));
@@ -641,7 +641,7 @@ class Loader {
         fail(pi + "/0", fmt::format("unknown operator {} (expected one of {})", describe(n[0]), join(names)));
       }
       const int ar = arity(op->second);
-      const bool has_constant = op->second == Op::Const || op->second == Op::Pow;
+      const bool has_constant = op->second == Op::Const || op->second == Op::Pow || op->second == Op::Noise;
       const std::size_t want = 1 + static_cast<std::size_t>(ar) + (has_constant ? 1 : 0);
       if (n.size() != want)
         fail(pi, fmt::format("operator \"{}\" takes {} entries, got {}", op->first, want, n.size()));
@@ -658,6 +658,9 @@ class Loader {
       if (d > kMaxDagDepth) fail(pi, fmt::format("the DAG is deeper than {} levels", kMaxDagDepth));
       depth.push_back(d);
       const double c = has_constant ? number(n[want - 1], pi + "/" + std::to_string(want - 1)) : 0.0;
+      if (op->second == Op::Noise && !(c >= 0.0 && c < 8589934592.0 && c == std::floor(c)))
+        fail(pi + "/" + std::to_string(want - 1),
+             fmt::format("a noise parameter kind * 2^32 + seed (an integer in [0, 2^33)), got {}", c));
       switch (op->second) {
         case Op::X: built.push_back(geom::x()); break;
         case Op::Y: built.push_back(geom::y()); break;

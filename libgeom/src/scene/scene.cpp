@@ -57,6 +57,7 @@ json expr_to_dag(const Expr& root) {
     for (int k = 0; k < n; ++k) entry.push_back(index.at(f.e.operand(k).id()));
     if (f.e.op() == Op::Const) entry.push_back(f.e.value());
     if (f.e.op() == Op::Pow) entry.push_back(f.e.exponent());
+    if (f.e.op() == Op::Noise) entry.push_back(f.e.node().constant);  // kind · 2³² + seed
     index.emplace(f.e.id(), nodes.size());
     nodes.push_back(std::move(entry));
   }

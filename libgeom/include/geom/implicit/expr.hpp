@@ -25,9 +25,10 @@ enum class Op : std::uint8_t {
   Add, Sub, Mul, Div, Min, Max, Atan2,
   // ternary
   Select,  ///< select(c, a, b) = a where c < 0, else b
+  Noise,   ///< noise(px, py, pz): lattice noise, kind and seed packed in the constant (noise.hpp)
 };
 
-/// Number of operands of an operator.
+/// Number of operands of an operator (Noise: 3, the point).
 [[nodiscard]] int arity(Op op) noexcept;
 /// Lower-case name of an operator ("add", "sqrt", ...).
 [[nodiscard]] const char* op_name(Op op) noexcept;

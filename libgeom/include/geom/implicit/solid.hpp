@@ -173,4 +173,18 @@ struct Skeleton {
 [[nodiscard]] Solid blobby(std::span<const Skeleton> skeletons, Falloff falloff = Falloff::Wyvill,
                            double iso = 0.5, double blobbiness = 1.0);
 
+// --- density fields and hypertexture ---------------------------------------
+/// Density of a soft sphere (Perlin–Hoffert): 1 within `inner` of c, falling
+/// to 0 at `outer` along the C¹ cubic 1 − 3t² + 2t³, t = (r − inner) /
+/// (outer − inner), and 0 beyond. @throws Error unless 0 <= inner < outer.
+[[nodiscard]] Expr soft_sphere_density(const vec3& center, double inner, double outer);
+/// The solid where `density` exceeds `level` (field level − density), with
+/// the bounds hint given. @throws Error if level is not finite.
+[[nodiscard]] Solid threshold(const Expr& density, double level, const Box3& hint = Box3::everything());
+/// Hypertexture: the solid with field f + d (d > 0 carves, d < 0 grows; e.g.
+/// d = a · turbulence). The hint grows by a bound on |d| from interval
+/// arithmetic (exact displacement distance when f is a distance field; for
+/// other fields the surface moves by |d| / |∇f|).
+[[nodiscard]] Solid displace(const Solid& s, const Expr& d);
+
 }  // namespace geom

@@ -29,6 +29,7 @@ enum class TapeOp : std::uint8_t {
   Add, Sub, Mul, Div, Min, Max, Atan2,
   AddImm, MulImm, ImmSub, DivImm, ImmDiv, MinImm, MaxImm,
   Select,
+  Noise,  ///< noise(a, b, c); imm packs the kind and seed
 };
 
 /// One instruction. Operands name values in SSA form (0, 1, 2 are x, y, z;
