@@ -1,0 +1,153 @@
+"""libgeom.LSystem: derivation, the turtle's segments as numpy arrays, tubes
+and the blobby solid, checked against hand-derived words, an independent
+re-implementation of the stochastic choice, closed forms and trimesh."""
+
+import math
+from collections import Counter
+
+import numpy as np
+import pytest
+import trimesh
+
+import libgeom as lg
+
+ABOP_85 = "a[+a]a[-a-a]a[+a[+a]a[-a-a]a]a[+a]a[-a-a]a[-a[+a]a[-a-a]a-a[+a]a[-a-a]a]a[+a]a[-a-a]a"
+
+
+def test_bracketed_words():
+    s = lg.LSystem("a", ["a -> a[+a]a[-a-a]a"])
+    assert s.word == "a"
+    one = s.derive(1)
+    assert one.word == "a[+a]a[-a-a]a"
+    two = s.derive(2)
+    assert len(ABOP_85) == 85
+    assert two.word == ABOP_85 and len(two) == 85 and two.steps == 2
+    # derive returns a new system; the original is unchanged.
+    assert s.word == "a" and one.derive(1).word == ABOP_85
+    assert "steps=2" in repr(two) and "length=85" in repr(two)
+
+
+def test_rules_as_text_and_pairs():
+    text = """
+    # algae
+    a -> ab
+    b -> a
+    """
+    assert lg.LSystem("a", text).derive(5).word == "abaababaabaab"
+    s = lg.LSystem("F", [("F -> A", 0.25), ("F -> B", 0.75)], seed=3)
+    assert [p["probability"] for p in s.productions] == [0.25, 0.75]
+    with pytest.raises(TypeError, match=r"rules\[1\]: expected a string or a \(string, probability\) pair, got int"):
+        lg.LSystem("F", ["F -> A", 3])
+    with pytest.raises(TypeError, match="rules: expected a string or a sequence"):
+        lg.LSystem("F", 3)
+
+
+def _splitmix64(x):
+    m = (1 << 64) - 1
+    x = (x + 0x9E3779B97F4A7C15) & m
+    x = ((x ^ (x >> 30)) * 0xBF58476D1CE4E5B9) & m
+    x = ((x ^ (x >> 27)) * 0x94D049BB133111EB) & m
+    return x ^ (x >> 31)
+
+
+def _unit(seed, step, index):
+    return (_splitmix64(_splitmix64(_splitmix64(seed) ^ step) ^ index) >> 11) * 2.0**-53
+
+
+def test_stochastic_choice_matches_independent_generator():
+    probs = {"A": 0.2, "B": 0.5, "C": 0.3}
+    rules = [f"F ->({p}) {c}" for c, p in probs.items()]
+    n = 5000
+    for seed in (0, 1, 12345):
+        w = lg.LSystem("F" * n, rules, seed=seed).derive(1).word
+        expected = []
+        for i in range(n):
+            u = _unit(seed, 0, i)
+            expected.append("A" if u < 0.2 else "B" if u < 0.7 else "C")
+        assert w == "".join(expected)
+        counts = Counter(w)
+        for c, p in probs.items():
+            assert abs(counts[c] / n - p) < 4.5 * math.sqrt(p * (1 - p) / n)
+    # Reproducible across calls, different across seeds.
+    a = lg.LSystem("F", ["F ->(0.5) F[+F]F", "F ->(0.5) F[-F]F"], seed=9).derive(4).word
+    assert a == lg.LSystem("F", ["F ->(0.5) F[+F]F", "F ->(0.5) F[-F]F"], seed=9).derive(4).word
+    assert a != lg.LSystem("F", ["F ->(0.5) F[+F]F", "F ->(0.5) F[-F]F"], seed=10).derive(4).word
+
+
+def test_context_and_parameters():
+    s = lg.LSystem("baaaaaaaa", ["b < a -> b", "b -> a"])
+    assert [s.derive(k).word for k in range(3)] == ["baaaaaaaa", "abaaaaaaa", "aabaaaaaa"]
+    assert lg.LSystem("A+B", ["A < B -> X"], ignore="+").derive(1).word == "A+X"
+    p = lg.LSystem("F(5)", ["F(t) : t > 2 -> F(t-1) H(t+7)"])
+    assert p.derive(2).word == "F(3)H(11)H(12)"
+    assert p.derive(2).modules == [("F", (3.0,)), ("H", (11.0,)), ("H", (12.0,))]
+    assert p.derive(2).symbols == "FHH"
+    c = lg.LSystem("A(1)", ["A(x) -> A(x*R)"], constants={"R": 1.5})
+    assert c.derive(3).word == "A(3.375)"
+
+
+def test_errors():
+    with pytest.raises(ValueError, match=r"rule 1 \"F\(t\) -> F\(s\)\": unknown name 's' \(parameters: t\) at column 11"):
+        lg.LSystem("F(1)", ["F(t) -> F(s)"])
+    with pytest.raises(ValueError, match="must sum to 1, got 0.9"):
+        lg.LSystem("F", ["F ->(0.5) A", "F ->(0.4) B"])
+    with pytest.raises(ValueError, match="longer than max_length 100 modules"):
+        lg.LSystem("F", ["F -> FF"], max_length=100).derive(7)
+    with pytest.raises(ValueError, match="interpret: ']' at module 0 has no matching"):
+        lg.LSystem("]F").segments()
+    with pytest.raises(ValueError, match=r"heading: expected 3 numbers"):
+        lg.LSystem("F").segments(heading=[0, 1])
+    with pytest.raises(ValueError, match="tubes: sides must be >= 3, got 2"):
+        lg.LSystem("F").tubes(sides=2)
+
+
+def test_square_segments():
+    seg = lg.LSystem("F+F+F+F").segments(angle=90, step=2.0, width=0.5)
+    assert len(seg) == 4 and seg.a.shape == (4, 3) and seg.b.shape == (4, 3)
+    assert seg.radii.shape == (4, 2) and seg.depth.shape == (4,) and seg.depth.dtype == np.int64
+    np.testing.assert_allclose(seg.b, [[0, 0, 2], [-2, 0, 2], [-2, 0, 0], [0, 0, 0]], atol=1e-14)
+    np.testing.assert_allclose(np.linalg.norm(seg.b - seg.a, axis=1), 2.0, rtol=1e-15)
+    np.testing.assert_array_equal(seg.radii, 0.25)
+    np.testing.assert_array_equal(seg.parent, [-1, 0, 1, 2])
+    # Branches: depth and the restored position.
+    br = lg.LSystem("F[+F[-F]]F").segments(angle=30)
+    np.testing.assert_array_equal(br.depth, [0, 1, 2, 0])
+    np.testing.assert_allclose(br.a[3], [0, 0, 1], atol=1e-15)
+
+
+def plant(steps=2):
+    return lg.LSystem("F", ["F -> F[+F]F[-F]F"]).derive(steps)
+
+
+def test_tubes_are_closed_and_oriented():
+    kw = dict(angle=25.7, width=0.3, width_factor=0.8)
+    m = plant(2).tubes(sides=10, **kw)
+    report = m.check()
+    assert report.closed and report.oriented and report.edge_manifold and report.vertex_manifold
+    parts = m.components()
+    assert len(parts) > 1
+    for part in parts:
+        tm = part.to_trimesh()
+        assert tm.is_watertight and tm.is_winding_consistent and tm.volume > 0
+    # A straight chain: one tube, the volume of the inscribed prism.
+    tube = lg.LSystem("FFF").tubes(sides=32, width=0.4)
+    tm = trimesh.Trimesh(tube.vertices, tube.faces)
+    assert tm.is_watertight
+    assert tm.volume == pytest.approx(0.5 * 32 * 0.04 * math.sin(2 * math.pi / 32) * 3, rel=1e-12)
+
+
+def test_solid_meshes_to_one_manifold():
+    s = plant(1).solid(angle=25.7, width=0.3)
+    m = lg.mesh(s, cell=0.04)
+    report = m.check()
+    assert report.is_valid_solid and report.components == 1 and report.genus == 0
+    tm = trimesh.Trimesh(m.vertices, m.faces)
+    assert tm.is_watertight and tm.is_winding_consistent and tm.body_count == 1
+    # A lone chain is a capsule of exactly the segment radius.
+    cap = lg.mesh(lg.LSystem("FF").solid(width=0.3), cell=0.03)
+    expected = math.pi * 0.15**2 * 2 + 4 / 3 * math.pi * 0.15**3
+    assert cap.volume == pytest.approx(expected, rel=0.02)
+    # TurtleSegments has the same geometry methods.
+    seg = plant(1).segments(angle=25.7, width=0.3)
+    assert seg.tubes(sides=6).num_faces == plant(1).tubes(sides=6, angle=25.7, width=0.3).num_faces
+    assert "TurtleSegments(n=5, max_depth=1)" == repr(seg)
