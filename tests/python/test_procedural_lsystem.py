@@ -2,7 +2,10 @@
 and the blobby solid, checked against hand-derived words, an independent
 re-implementation of the stochastic choice, closed forms and trimesh."""
 
+import json
 import math
+import shutil
+import subprocess
 from collections import Counter
 
 import numpy as np
@@ -151,3 +154,52 @@ def test_solid_meshes_to_one_manifold():
     seg = plant(1).segments(angle=25.7, width=0.3)
     assert seg.tubes(sides=6).num_faces == plant(1).tubes(sides=6, angle=25.7, width=0.3).num_faces
     assert "TurtleSegments(n=5, max_depth=1)" == repr(seg)
+
+
+# --------------------------------------------------------------- geom CLI ---
+
+GEOM = shutil.which("geom")
+needs_geom = pytest.mark.skipif(GEOM is None, reason="the geom tool is not on PATH")
+
+
+def geom(*args):
+    return subprocess.run([GEOM, *args], capture_output=True, text=True, timeout=60)
+
+
+@needs_geom
+def test_cli_word_and_errors(tmp_path):
+    r = geom("lsystem", "--axiom", "a", "--rule", "a -> a[+a]a[-a-a]a", "-n", "2", "--word")
+    assert r.returncode == 0 and r.stdout.strip() == ABOP_85
+    r = geom("--json", "lsystem", "--axiom", "F(5)", "--rule", "F(t) : t > 2 -> F(t-1) H(t+7)", "-n", "2", "--word")
+    report = json.loads(r.stdout)
+    assert report["word"] == "F(3)H(11)H(12)" and report["length"] == 3
+    r = geom("lsystem", "--axiom", "F", "--rule", "F -> F(", "-o", str(tmp_path / "x.stl"))
+    assert r.returncode == 1
+    assert 'LSystem: rule 1 "F -> F(": expected an expression, got the end at column 8' in r.stderr
+    assert not (tmp_path / "x.stl").exists()
+    r = geom("lsystem", "--axiom", "F")
+    assert r.returncode == 2 and "nothing to do" in r.stderr
+    r = geom("lsystem", "--axiom", "F", "--define", "R", "--word")
+    assert r.returncode == 1 and '--define expects NAME=NUMBER, got "R"' in r.stderr
+    r = geom("lsystem", "--axiom", "F", "--steps", "-1", "--word")
+    assert r.returncode == 2
+    r = geom("lsystem", "--axiom", "F", "-o", str(tmp_path / "x.xyz"))
+    assert r.returncode == 1 and "xyz" in r.stderr
+
+
+@needs_geom
+def test_cli_meshes(tmp_path):
+    rules = tmp_path / "plant.txt"
+    rules.write_text("# a bush\nF -> F[+F]F[-F]F\n")
+    out = tmp_path / "plant.stl"
+    r = geom("--json", "lsystem", "--axiom", "F", "--rules-file", str(rules), "-n", "2", "--angle", "25.7",
+             "--width", "0.3", "--solid", "--cell", "0.05", "-o", str(out))
+    assert r.returncode == 0, r.stderr
+    report = json.loads(r.stdout)
+    assert report["segments"] == 25 and report["geometry"] == "solid"
+    assert report["mesh"]["closed"] and report["mesh"]["components"] == 1
+    tm = trimesh.load(out)
+    assert tm.is_watertight and tm.body_count == 1
+    obj = tmp_path / "plant.obj"
+    r = geom("lsystem", "--axiom", "F", "--rule", "F -> F[+F]F[-F]F", "-n", "2", "--sides", "6", "-o", str(obj))
+    assert r.returncode == 0 and r.stdout.startswith(f"wrote {obj}:") and "closed, manifold" in r.stdout
