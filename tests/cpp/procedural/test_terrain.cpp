@@ -296,3 +296,69 @@ TEST_CASE("terrain: errors", "[procedural]") {
   bow.triangles = {{0, 1, 2}, {2, 3, 4}};
   CHECK_GEOM_ERROR(terrain_slab(bow, -1.0), InvalidTopology, "terrain_slab: boundary vertex 2 starts two boundary edges");
 }
+
+TEST_CASE("fbm_terrain: grid heights are amplitude · fbm, slab closes it", "[procedural]") {
+  FbmTerrainOptions o;
+  o.size = 4.0;
+  o.resolution = 40;
+  o.amplitude = 0.6;
+  o.frequency = 1.5;
+  o.octaves = 5;
+  o.gain = 0.45;
+  o.lacunarity = 2.1;
+  o.kind = GENERATE(NoiseKind::Gradient, NoiseKind::Value);
+  o.seed = 17;
+  o.offset = vec3(0.25, -3.5, 0.5);
+  const Mesh m = fbm_terrain(o);
+  REQUIRE(m.num_vertices() == 41 * 41);
+  REQUIRE(m.num_triangles() == 2 * 40 * 40);
+  double zmin = INFINITY, zmax = -INFINITY;
+  for (int j = 0; j <= 40; ++j)
+    for (int i = 0; i <= 40; ++i) {
+      const vec3& p = m.positions[j * 41 + i];
+      REQUIRE(p.x == Approx(-2.0 + 0.1 * i).margin(1e-14));
+      REQUIRE(p.y == Approx(-2.0 + 0.1 * j).margin(1e-14));
+      const double ref = 0.6 * fbm(vec3(p.x * 1.5 + 0.25, p.y * 1.5 - 3.5, 0.5), 5, 2.1, 0.45, o.kind, 17);
+      REQUIRE(p.z == ref);
+      zmin = std::min(zmin, p.z);
+      zmax = std::max(zmax, p.z);
+    }
+  CHECK(zmax - zmin > 0.1);  // not flat
+  CHECK(m.positions.front().x == -2.0);
+  CHECK(m.positions.back().x == 2.0);
+  CHECK(m.positions.back().y == 2.0);
+  check_slab(m, zmin - 0.3, false);
+  // Deterministic; another seed gives another terrain.
+  CHECK(fbm_terrain(o).positions == m.positions);
+  o.seed = 18;
+  CHECK(fbm_terrain(o).positions != m.positions);
+}
+
+TEST_CASE("fbm_terrain: errors", "[procedural]") {
+  auto bad = [](auto edit) {
+    FbmTerrainOptions o;
+    edit(o);
+    return fbm_terrain(o);
+  };
+  CHECK_GEOM_ERROR(bad([](FbmTerrainOptions& o) { o.size = -1; }), InvalidArgument,
+                   "fbm_terrain: size must be finite and > 0 (size = -1)");
+  CHECK_GEOM_ERROR(bad([](FbmTerrainOptions& o) { o.resolution = 0; }), InvalidArgument,
+                   "fbm_terrain: resolution must be >= 1 (resolution = 0)");
+  CHECK_GEOM_ERROR(bad([](FbmTerrainOptions& o) { o.resolution = 4000; }), InvalidArgument,
+                   "fbm_terrain: resolution = 4000 would give 32000000 triangles (2 · 4000²), more than "
+                   "max_triangles = 16777216");
+  CHECK_GEOM_ERROR(bad([](FbmTerrainOptions& o) { o.amplitude = NAN; }), InvalidArgument,
+                   "fbm_terrain: amplitude must be finite and >= 0 (amplitude = nan)");
+  CHECK_GEOM_ERROR(bad([](FbmTerrainOptions& o) { o.frequency = 0; }), InvalidArgument,
+                   "fbm_terrain: frequency must be finite and > 0 (frequency = 0)");
+  CHECK_GEOM_ERROR(bad([](FbmTerrainOptions& o) { o.octaves = 31; }), InvalidArgument,
+                   "fbm_terrain: octaves must be in [1, 30] (octaves = 31)");
+  CHECK_GEOM_ERROR(bad([](FbmTerrainOptions& o) { o.lacunarity = 0.5; }), InvalidArgument,
+                   "fbm_terrain: lacunarity must be finite and >= 1 (lacunarity = 0.5)");
+  CHECK_GEOM_ERROR(bad([](FbmTerrainOptions& o) { o.gain = 1.0; }), InvalidArgument,
+                   "fbm_terrain: gain must be in (0, 1) (gain = 1)");
+  CHECK_GEOM_ERROR(bad([](FbmTerrainOptions& o) { o.offset = vec3(0, INFINITY, 0); }), InvalidArgument,
+                   "fbm_terrain: offset must be finite (offset = (0, inf, 0))");
+  CHECK_GEOM_ERROR(bad([](FbmTerrainOptions& o) { o.kind = static_cast<NoiseKind>(5); }), InvalidArgument,
+                   "fbm_terrain: unknown noise kind 5");
+}
