@@ -1,6 +1,9 @@
 """Fractal terrain, von Koch curves and particle systems (libgeom.procedural)."""
 
+import json
 import math
+import shutil
+import subprocess
 
 import numpy as np
 import pytest
@@ -282,3 +285,51 @@ def test_particles_errors():
         ps.step(dt=0)
     with pytest.raises(ValueError, match=r"there are no live particles"):
         ps.solid()
+
+
+# --------------------------------------------------------------------- CLI --
+GEOM = shutil.which("geom")
+needs_geom = pytest.mark.skipif(GEOM is None, reason="the geom tool is not on PATH")
+
+
+def geom_run(*args):
+    return subprocess.run([GEOM, *args], capture_output=True, text=True, timeout=60)
+
+
+@needs_geom
+def test_cli_terrain_slab_json(tmp_path):
+    out = tmp_path / "t.stl"
+    r = geom_run("terrain", "-o", str(out), "--levels", "5", "--seed", "3", "--slab", "--base", "-0.5", "--json")
+    assert r.returncode == 0, r.stderr
+    j = json.loads(r.stdout)
+    assert j["closed"] and j["manifold"] and j["oriented"] and j["outward"] and not j["defects"]
+    assert j["method"] == "midpoint" and j["parameters"]["levels"] == 5 and j["base"] == -0.5
+    tm = trimesh.load(str(out))
+    assert tm.is_watertight
+    surface = lg.terrain(levels=5, seed=3)
+    assert tm.volume == pytest.approx(integral_above(surface, -0.5), rel=1e-5)  # binary STL is float32
+    # The same terrain as the Python call.
+    expected = lg.terrain(levels=5, seed=3, slab=True, base=-0.5)
+    assert j["triangles"] == len(expected.faces)
+    r = geom_run("terrain", "-o", str(tmp_path / "f.obj"), "--method", "fbm", "--resolution", "16")
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.startswith("wrote ") and "fbm terrain" in r.stdout
+    assert len(lg.load(str(tmp_path / "f.obj")).faces) == 2 * 16 * 16
+
+
+@needs_geom
+def test_cli_terrain_errors(tmp_path):
+    out = str(tmp_path / "t.stl")
+    r = geom_run("terrain", "-o", out, "--levels", "14")
+    assert r.returncode == 1 and "levels = 14 would give 536870912 triangles" in r.stderr
+    r = geom_run("terrain", "-o", out, "--method", "fbm", "--levels", "3")
+    assert r.returncode == 2 and "--levels applies to --method midpoint" in r.stderr
+    r = geom_run("terrain", "-o", out, "--base", "-1")
+    assert r.returncode == 2 and "--base needs --slab" in r.stderr
+    r = geom_run("terrain", "-o", out, "--slab", "--base", "5")
+    assert r.returncode == 1 and "base = 5 must be below the lowest terrain point" in r.stderr
+    r = geom_run("terrain", "-o", out, "--roughness", "0")
+    assert r.returncode == 1 and "roughness must be in (0, 1] (roughness = 0)" in r.stderr
+    r = geom_run("terrain", "-o", out, "--method", "spline")
+    assert r.returncode == 2
+    assert not (tmp_path / "t.stl").exists()
