@@ -1,9 +1,11 @@
 """Fractal terrain, von Koch curves and particle systems (libgeom.procedural)."""
 
+import importlib.util
 import json
 import math
 import shutil
 import subprocess
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -333,3 +335,36 @@ def test_cli_terrain_errors(tmp_path):
     r = geom_run("terrain", "-o", out, "--method", "spline")
     assert r.returncode == 2
     assert not (tmp_path / "t.stl").exists()
+
+
+# ----------------------------------------------------------------- samples --
+SAMPLES = Path(__file__).resolve().parents[2] / "samples" / "procedural"
+
+
+def load_sample(name):
+    spec = importlib.util.spec_from_file_location(f"sample_{name}", SAMPLES / f"{name}.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_sample_terrain_slabs_are_printable(tmp_path):
+    slabs = load_sample("terrain").main(tmp_path, levels=4, resolution=24, with_picture=False)
+    for name, (mesh, report) in slabs.items():
+        assert report.is_valid_solid, name
+        tm = trimesh.load(str(tmp_path / f"{name}.stl"))
+        assert tm.is_watertight and tm.volume > 0
+
+
+def test_sample_koch_svg(tmp_path):
+    flakes = load_sample("koch").main(str(tmp_path / "k.svg"))
+    assert [len(p) - 1 for p in flakes.values()] == [3 * 4**n for n in range(5)]
+    assert (tmp_path / "k.svg").read_text().count("<polygon") == 5
+
+
+def test_sample_steam_frames_and_metaballs(tmp_path):
+    ps, mesh, report = load_sample("steam").main(tmp_path, frames=12, cell=0.01, with_picture=False)
+    assert len(list(tmp_path.glob("steam_*.ply"))) == 12
+    assert report.closed and report.edge_manifold and report.vertex_manifold and report.oriented
+    assert report.outward
+    assert np.all(ps.velocities[:, 2] > -1.0)  # buoyancy and drag keep the steam rising or hovering
