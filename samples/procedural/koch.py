@@ -18,8 +18,9 @@ def snowflakes(levels=range(5), side=1.0):
 
 def svg(flakes, cell=180, margin=12):
     width = cell * len(flakes)
-    parts = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{width}" height="{cell + 28}" '
-             f'viewBox="0 0 {width} {cell + 28}">', '<rect width="100%" height="100%" fill="white"/>']
+    head = (f'<svg xmlns="http://www.w3.org/2000/svg" width="{width}" height="{cell + 28}" '
+            f'viewBox="0 0 {width} {cell + 28}">')
+    parts = [head, '<rect width="100%" height="100%" fill="white"/>']
     scale = (cell - 2 * margin) / (2 / np.sqrt(3))  # the level-1 star spans 2/sqrt(3) sides
     for k, (n, p) in enumerate(flakes.items()):
         cx, cy = k * cell + cell / 2, cell / 2 + 4

@@ -11,8 +11,6 @@ Returns (system, mesh, report) so that tests can check the result.
 import sys
 from pathlib import Path
 
-import numpy as np
-
 import libgeom as lg
 
 

@@ -176,9 +176,10 @@ def test_koch_errors():
 
 # --------------------------------------------------------------- particles --
 def fountain(seed=0, **kw):
-    args = dict(emitter="disc", radius=0.1, births=20, births_variance=5, direction_variance=0.3, speed=2.0,
-                speed_variance=0.5, size=0.05, size_variance=0.02, color=[0.5, 0.6, 0.9],
-                color_variance=[0.1, 0.1, 0.1], lifetime=0.5, lifetime_variance=0.2, gravity=[0, 0, -9.81], seed=seed)
+    args = {"emitter": "disc", "radius": 0.1, "births": 20, "births_variance": 5,
+            "direction_variance": 0.3, "speed": 2.0, "speed_variance": 0.5, "size": 0.05,
+            "size_variance": 0.02, "color": [0.5, 0.6, 0.9], "color_variance": [0.1, 0.1, 0.1],
+            "lifetime": 0.5, "lifetime_variance": 0.2, "gravity": [0, 0, -9.81], "seed": seed}
     args.update(kw)
     return lg.ParticleSystem(**args)
 
@@ -295,7 +296,7 @@ needs_geom = pytest.mark.skipif(GEOM is None, reason="the geom tool is not on PA
 
 
 def geom_run(*args):
-    return subprocess.run([GEOM, *args], capture_output=True, text=True, timeout=60)
+    return subprocess.run([GEOM, *args], check=False, capture_output=True, text=True, timeout=60)
 
 
 @needs_geom
@@ -363,7 +364,7 @@ def test_sample_koch_svg(tmp_path):
 
 
 def test_sample_steam_frames_and_metaballs(tmp_path):
-    ps, mesh, report = load_sample("steam").main(tmp_path, frames=12, cell=0.01, with_picture=False)
+    ps, _mesh, report = load_sample("steam").main(tmp_path, frames=12, cell=0.01, with_picture=False)
     assert len(list(tmp_path.glob("steam_*.ply"))) == 12
     assert report.closed and report.edge_manifold and report.vertex_manifold and report.oriented
     assert report.outward
