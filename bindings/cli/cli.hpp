@@ -11,7 +11,8 @@
 namespace cli {
 
 /// Exit statuses of the geom tool.
-enum Exit : int { kOk = 0, kFailure = 1, kUsage = 2, kDefects = 3 };
+/// kInterrupted (128 + SIGINT, the shell convention) after Ctrl-C.
+enum Exit : int { kOk = 0, kFailure = 1, kUsage = 2, kDefects = 3, kInterrupted = 130 };
 
 /// Options common to all subcommands and the action chosen.
 struct Context {

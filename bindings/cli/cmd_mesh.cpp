@@ -37,6 +37,7 @@ struct MeshArgs {
   double max_memory_gib = 0.0;
   bool features = false;
   double feature_angle_deg = 30.0;
+  bool split = false;
 };
 
 // Peak memory per output triangle of a run (tessellation, mesh buffers,
@@ -89,9 +90,14 @@ int run(const MeshArgs& a, const cli::Context& ctx) {
   else
     for (const auto& o : scene.objects()) objects.push_back(&o);
 
-  // Output paths, checked before any work.
+  // Output paths, checked before any work. Several objects go into one file
+  // as its parts when the format has parts (unless --split), else to one
+  // file per object named OUT-<object>.<ext>.
+  const geom::MeshFormat resolved = format == geom::MeshFormat::Auto ? geom::mesh_format_from_path(a.output) : format;
+  const bool one_file = objects.size() > 1 && geom::format_has_parts(resolved) && !a.split;
   std::vector<std::string> paths;
-  for (const auto* o : objects) paths.push_back(objects.size() == 1 ? a.output : cli::output_with_name(a.output, o->name));
+  for (const auto* o : objects)
+    paths.push_back(objects.size() == 1 || one_file ? a.output : cli::output_with_name(a.output, o->name));
   for (const auto& p : paths) cli::check_output_path(p);
   if (!a.preview.empty()) cli::check_output_path(a.preview);
 
@@ -159,18 +165,26 @@ int run(const MeshArgs& a, const cli::Context& ctx) {
     bar.clear();
     if (e.code() == geom::ErrorCode::Cancelled || interrupt.interrupted()) {
       std::cerr << "geom: cancelled (Ctrl-C); nothing was written and existing files are untouched\n";
-      return cli::kFailure;
+      return cli::kInterrupted;
     }
     throw;
   }
 
   // Every mesh is ready: write them (each atomically).
   if (bar.enabled()) bar.draw("write", 1.0);
-  for (const auto& r : results) {
+  if (one_file) {
+    std::vector<geom::MeshPart> parts;
+    for (const auto& r : results) parts.push_back({r.name, &r.mesh});
     geom::SaveOptions so;
     so.format = format;
-    so.name = r.name;
-    geom::save_mesh(r.mesh, r.path, so);
+    geom::save_mesh_parts(parts, a.output, so);
+  } else {
+    for (const auto& r : results) {
+      geom::SaveOptions so;
+      so.format = format;
+      so.name = r.name;
+      geom::save_mesh(r.mesh, r.path, so);
+    }
   }
 #ifdef LIBGEOM_HAS_render
   if (!a.preview.empty()) {
@@ -220,7 +234,8 @@ int run(const MeshArgs& a, const cli::Context& ctx) {
     for (const auto& r : results) {
       std::string extra;
       if (r.stats.nx > 0) extra = fmt::format(", cell {:.4g}", r.stats.cell);
-      std::cout << fmt::format("wrote {}: {} vertices, {} triangles, {}, volume {:.6g}{}, {:.2f} s\n", r.path,
+      const std::string where = one_file ? fmt::format("{} (part {})", r.path, r.name) : r.path;
+      std::cout << fmt::format("wrote {}: {} vertices, {} triangles, {}, volume {:.6g}{}, {:.2f} s\n", where,
                                r.mesh.num_vertices(), r.mesh.num_triangles(), cli::shape_words(r.report),
                                r.report.volume, extra, r.seconds);
       if (a.check) std::cout << "  check: " << r.report.summary() << "\n";
@@ -235,8 +250,9 @@ void register_mesh(CLI::App& app, cli::Context& ctx) {
   auto args = std::make_shared<MeshArgs>();
   auto* sub = app.add_subcommand(
       "mesh",
-      "Mesh the objects of a scene file (JSON, see docs/scene-format.md) and write them; several objects go to "
-      "several files named OUT-<object>.<ext>");
+      "Mesh the objects of a scene file (JSON, see docs/scene-format.md) and write them; several objects go "
+      "into one file as its parts when the format has parts (obj, stl_ascii, 3mf, gltf, glb), else (or with "
+      "--split) to several files named OUT-<object>.<ext>");
   cli::add_common_flags(sub, ctx);
   sub->add_option("scene", args->scene, "Scene file (.json)")->required();
   sub->add_option("-o,--output", args->output, "Output mesh file (format from the extension unless --format)")
@@ -265,6 +281,7 @@ void register_mesh(CLI::App& app, cli::Context& ctx) {
                   "Normal spread in degrees above which a cell holds a sharp feature")
       ->capture_default_str()
       ->check(CLI::Range(1.0, 179.0));
+  sub->add_flag("--split", args->split, "One file per object (OUT-<object>.<ext>) even when the format has parts");
   sub->add_option("--threads", args->threads, "Worker threads (0 = all cores)")
       ->capture_default_str()
       ->check(CLI::Range(0, 1024));

@@ -40,6 +40,10 @@ int main(int argc, char** argv) {
   try {
     return ctx.action();
   } catch (const geom::Error& e) {
+    if (e.code() == geom::ErrorCode::Cancelled) {
+      std::cerr << "geom: cancelled (Ctrl-C); nothing was written and existing files are untouched\n";
+      return cli::kInterrupted;
+    }
     std::cerr << "geom: error: " << e.what() << "\n";
     return cli::kFailure;
   } catch (const std::exception& e) {

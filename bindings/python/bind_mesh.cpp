@@ -386,6 +386,30 @@ void bind_mesh(py::module_& m) {
                std::to_string(p.num_faces()) + ")";
       });
 
+  m.def("save_parts",
+        [](const std::string& path, const py::object& parts, py::object format, int precision) {
+          // A dict {name: Mesh} (in insertion order) or a sequence of (name, Mesh).
+          std::vector<std::pair<std::string, Mesh>> owned;
+          const py::object items = py::isinstance<py::dict>(parts) ? parts.attr("items")() : parts;
+          for (const py::handle item : items) {
+            const auto pair = py::reinterpret_borrow<py::sequence>(item);
+            if (!py::isinstance<py::sequence>(item) || pair.size() != 2 || !py::isinstance<Mesh>(pair[1]))
+              throw py::type_error("save_parts: parts must be a dict {name: Mesh} or a sequence of (name, Mesh)");
+            owned.emplace_back(pair[0].cast<std::string>(), pair[1].cast<Mesh>());
+          }
+          std::vector<MeshPart> refs;
+          for (const auto& [name, mesh] : owned) refs.push_back({name, &mesh});
+          SaveOptions o;
+          o.format = format_arg(format);
+          o.precision = precision;
+          py::gil_scoped_release release;
+          save_mesh_parts(refs, path, o);
+        },
+        py::arg("path"), py::arg("parts"), py::arg("format") = py::none(), py::arg("precision") = 17,
+        "Write several named meshes as the parts of one file, atomically: parts is a dict "
+        "{name: Mesh} or a sequence of (name, Mesh); formats with parts: obj, stl_ascii, 3mf, "
+        "gltf, glb. Loading the file gives the union of the parts.");
+
   m.def("load",
         [](const std::string& path, py::object format, bool weld, double weld_tolerance) {
           LoadOptions o;

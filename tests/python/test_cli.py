@@ -142,6 +142,33 @@ def test_mesh_several_objects_go_to_several_files(tmp_path):
     assert [o["name"] for o in j["objects"]] == ["k2"]
 
 
+def test_mesh_several_objects_into_one_multi_part_file(tmp_path):
+    names = ["k1_5", "k2", "k4", "k8", "superquadric"]
+    singles = {}
+    for n in names:
+        r = geom("mesh", SCENES / "superellipsoids.json", "-o", tmp_path / f"{n}.ply", "--object", n,
+                 "--resolution", 24, "--json")
+        singles[n] = json.loads(r.stdout)["objects"][0]
+    for ext in ("3mf", "glb", "gltf", "obj"):
+        out = tmp_path / f"family.{ext}"
+        r = geom("mesh", SCENES / "superellipsoids.json", "-o", out, "--resolution", 24, "--json")
+        assert r.returncode == 0, r.stderr
+        objs = json.loads(r.stdout)["objects"]
+        assert [o["name"] for o in objs] == names and all(o["output"] == str(out) for o in objs)
+        assert not any(tmp_path.glob(f"family-*.{ext}"))
+        info = json.loads(geom("info", out, "--json").stdout)["objects"][0]
+        assert info["triangles"] == sum(singles[n]["triangles"] for n in names)
+        assert info["components"] == 5
+        assert info["volume"] == pytest.approx(sum(singles[n]["volume"] for n in names), rel=1e-4)
+    text = (tmp_path / "family.obj").read_text()
+    assert [line[2:] for line in text.splitlines() if line.startswith("o ")] == names
+    r = geom("mesh", SCENES / "superellipsoids.json", "-o", tmp_path / "split.3mf", "--resolution", 24, "--split")
+    assert r.returncode == 0 and sorted(p.name for p in tmp_path.glob("split-*.3mf")) == sorted(
+        f"split-{n}.3mf" for n in names)
+    r = geom("mesh", SCENES / "superellipsoids.json", "-o", tmp_path / "one.3mf", "--resolution", 24)
+    assert "(part k2)" in r.stdout
+
+
 def test_mesh_formats_bounds_decimate_check(tmp_path):
     scene = write(tmp_path / "part.json", BRACKET)
     for fmt in ["stl", "obj", "ply", "off", "3mf", "glb"]:
@@ -387,7 +414,7 @@ def test_sigint_cancels_cleanly_and_keeps_the_previous_output(tmp_path):
     p.send_signal(signal.SIGINT)
     stdout, stderr = p.communicate(timeout=60)
     assert time.monotonic() - t0 < 20
-    assert p.returncode == 1
+    assert p.returncode == 130  # 128 + SIGINT
     assert "cancelled" in stderr and "untouched" in stderr
     assert out.read_bytes() == b"previous content"
     assert sorted(x.name for x in tmp_path.iterdir()) == ["part.stl"]  # no temporary left behind

@@ -270,3 +270,32 @@ def test_gltf_with_external_buffers(tmp_path):
     assert m.num_faces == len(t.faces)
     assert m.volume == pytest.approx(t.volume, rel=1e-6)
     assert m.genus == 1
+
+
+@pytest.mark.parametrize("ext", ["obj", "glb", "gltf", "3mf"])
+def test_save_parts_one_file_several_parts(tmp_path, ext):
+    a = icosphere(2, 1.0)[0]
+    b = lg.Mesh(a.vertices + [3.0, 0, 0], a.faces)
+    path = str(tmp_path / f"parts.{ext}")
+    lg.save_parts(path, {"left": a, "right": b})
+    back = lg.load(path)
+    assert back.num_faces == 2 * a.num_faces
+    assert back.volume == pytest.approx(2 * a.volume, rel=1e-5)
+    assert back.check().components == 2
+    if ext != "3mf":  # trimesh sees two named geometries
+        scene = trimesh.load(path, process=False)
+        if hasattr(scene, "geometry"):
+            assert len(scene.geometry) == 2
+    lg.save_parts(str(tmp_path / "list.obj"), [("one", a), ("two", b)])
+    assert "o two" in (tmp_path / "list.obj").read_text()
+
+
+def test_save_parts_errors(tmp_path):
+    a = icosphere(1, 1.0)[0]
+    with pytest.raises(ValueError, match="holds one mesh per file"):
+        lg.save_parts(str(tmp_path / "x.ply"), {"a": a})
+    with pytest.raises(ValueError, match="used by an earlier part"):
+        lg.save_parts(str(tmp_path / "x.obj"), [("a", a), ("a", a)])
+    with pytest.raises(TypeError, match="dict"):
+        lg.save_parts(str(tmp_path / "x.obj"), [a])
+    assert not any(tmp_path.iterdir())

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <set>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
@@ -282,6 +283,53 @@ void save_mesh(const Mesh& mesh, const std::string& path, const SaveOptions& opt
     case MeshFormat::Gltf: detail::write_gltf(mesh, out, false, options); break;
     case MeshFormat::Glb: detail::write_gltf(mesh, out, true, options); break;
     case MeshFormat::Auto: break;
+  }
+  out.commit();
+}
+
+bool format_has_parts(MeshFormat format) noexcept {
+  switch (format) {
+    case MeshFormat::Obj: case MeshFormat::StlAscii: case MeshFormat::ThreeMF:
+    case MeshFormat::Gltf: case MeshFormat::Glb: return true;
+    default: return false;
+  }
+}
+
+void save_mesh_parts(std::span<const MeshPart> parts, const std::string& path, const SaveOptions& options) {
+  if (parts.empty()) throw Error(ErrorCode::InvalidArgument, "save_mesh_parts: needs at least one part");
+  if (options.precision < 1 || options.precision > 17)
+    throw Error(ErrorCode::InvalidArgument, "save_mesh_parts: precision must be in [1, 17] (precision=" +
+                                                std::to_string(options.precision) + ")");
+  std::set<std::string> names;
+  for (std::size_t i = 0; i < parts.size(); ++i) {
+    const MeshPart& p = parts[i];
+    const std::string which = "save_mesh_parts: part " + std::to_string(i);
+    if (!p.mesh) throw Error(ErrorCode::InvalidArgument, which + " has no mesh");
+    if (p.name.empty()) throw Error(ErrorCode::InvalidArgument, which + " has an empty name");
+    if (!names.insert(p.name).second)
+      throw Error(ErrorCode::InvalidArgument, which + ": the name '" + p.name + "' is used by an earlier part");
+    p.mesh->validate();
+  }
+  const MeshFormat f = options.format == MeshFormat::Auto ? mesh_format_from_path(path) : options.format;
+  if (!format_has_parts(f))
+    throw Error(ErrorCode::InvalidArgument,
+                "save_mesh_parts: the " + std::string(to_string(f)) +
+                    " format holds one mesh per file (formats with parts: obj, stl_ascii, 3mf, gltf, glb)");
+  const std::string who = "save_mesh_parts (" + std::string(to_string(f)) + ")";
+  detail::AtomicWriter out(path, who);
+  switch (f) {
+    case MeshFormat::Obj: detail::write_obj_parts(parts, out, options); break;
+    case MeshFormat::StlAscii:
+      for (const MeshPart& p : parts) {
+        SaveOptions o = options;
+        o.name = p.name;
+        detail::write_stl(*p.mesh, out, false, o);
+      }
+      break;
+    case MeshFormat::ThreeMF: detail::write_3mf_parts(parts, out); break;
+    case MeshFormat::Gltf: detail::write_gltf_parts(parts, out, false, options); break;
+    case MeshFormat::Glb: detail::write_gltf_parts(parts, out, true, options); break;
+    default: break;
   }
   out.commit();
 }

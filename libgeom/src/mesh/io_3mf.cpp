@@ -139,32 +139,35 @@ Mesh read_3mf(const std::string& path, const std::string& data) {
   return concatenate(parts);
 }
 
-void write_3mf(const Mesh& mesh, AtomicWriter& out, const SaveOptions& options) {
-  if (mesh.positions.size() > std::numeric_limits<DWORD>::max() ||
-      mesh.triangles.size() > std::numeric_limits<DWORD>::max())
-    throw Error(ErrorCode::Unsupported, "save_mesh (3mf): the mesh is too large for lib3mf");
+void write_3mf_parts(std::span<const MeshPart> parts, AtomicWriter& out) {
   const auto fail = [](void* inst) {
     throw Error(ErrorCode::Io, "save_mesh (3mf): " + last_error(inst));
   };
   PLib3MFModel* model_p = nullptr;
   if (lib3mf_createmodel(&model_p) != LIB3MF_OK) fail(nullptr);
   Handle model(model_p);
-  PLib3MFModelMeshObject* obj_p = nullptr;
-  if (lib3mf_model_addmeshobject(model_p, &obj_p) != LIB3MF_OK) fail(model_p);
-  Handle obj(obj_p);
-  lib3mf_object_setnameutf8(obj_p, options.name.c_str());
-  std::vector<MODELMESHVERTEX> v(mesh.positions.size());
-  for (std::size_t i = 0; i < v.size(); ++i)
-    for (int k = 0; k < 3; ++k) v[i].m_fPosition[k] = static_cast<float>(mesh.positions[i][k]);
-  std::vector<MODELMESHTRIANGLE> t(mesh.triangles.size());
-  for (std::size_t i = 0; i < t.size(); ++i)
-    for (std::size_t k = 0; k < 3; ++k) t[i].m_nIndices[k] = mesh.triangles[i][k];
-  if (lib3mf_meshobject_setgeometry(obj_p, v.data(), static_cast<DWORD>(v.size()), t.data(),
-                                    static_cast<DWORD>(t.size())) != LIB3MF_OK)
-    fail(obj_p);
-  PLib3MFModelBuildItem* item_p = nullptr;
-  if (lib3mf_model_addbuilditem(model_p, obj_p, nullptr, &item_p) != LIB3MF_OK) fail(model_p);
-  Handle item(item_p);
+  for (const MeshPart& part : parts) {
+    const Mesh& mesh = *part.mesh;
+    if (mesh.positions.size() > std::numeric_limits<DWORD>::max() ||
+        mesh.triangles.size() > std::numeric_limits<DWORD>::max())
+      throw Error(ErrorCode::Unsupported, "save_mesh (3mf): part '" + part.name + "' is too large for lib3mf");
+    PLib3MFModelMeshObject* obj_p = nullptr;
+    if (lib3mf_model_addmeshobject(model_p, &obj_p) != LIB3MF_OK) fail(model_p);
+    Handle obj(obj_p);
+    lib3mf_object_setnameutf8(obj_p, part.name.c_str());
+    std::vector<MODELMESHVERTEX> v(mesh.positions.size());
+    for (std::size_t i = 0; i < v.size(); ++i)
+      for (int k = 0; k < 3; ++k) v[i].m_fPosition[k] = static_cast<float>(mesh.positions[i][k]);
+    std::vector<MODELMESHTRIANGLE> t(mesh.triangles.size());
+    for (std::size_t i = 0; i < t.size(); ++i)
+      for (std::size_t k = 0; k < 3; ++k) t[i].m_nIndices[k] = mesh.triangles[i][k];
+    if (lib3mf_meshobject_setgeometry(obj_p, v.data(), static_cast<DWORD>(v.size()), t.data(),
+                                      static_cast<DWORD>(t.size())) != LIB3MF_OK)
+      fail(obj_p);
+    PLib3MFModelBuildItem* item_p = nullptr;
+    if (lib3mf_model_addbuilditem(model_p, obj_p, nullptr, &item_p) != LIB3MF_OK) fail(model_p);
+    Handle item(item_p);
+  }
   PLib3MFModelWriter* writer_p = nullptr;
   if (lib3mf_model_querywriter(model_p, "3mf", &writer_p) != LIB3MF_OK) fail(model_p);
   Handle writer(writer_p);
@@ -173,6 +176,11 @@ void write_3mf(const Mesh& mesh, AtomicWriter& out, const SaveOptions& options) 
   std::vector<BYTE> buf(size);
   if (lib3mf_writer_writetobuffer(writer_p, buf.data(), size) != LIB3MF_OK) fail(writer_p);
   out.write(buf.data(), buf.size());
+}
+
+void write_3mf(const Mesh& mesh, AtomicWriter& out, const SaveOptions& options) {
+  const MeshPart part{options.name, &mesh};
+  write_3mf_parts(std::span<const MeshPart>(&part, 1), out);
 }
 
 }  // namespace geom::detail

@@ -213,10 +213,8 @@ Mesh read_gltf(const std::string& path, const std::string& data, bool binary) {
   return concatenate(parts);
 }
 
-void write_gltf(const Mesh& mesh, AtomicWriter& out, bool binary, const SaveOptions& options) {
-  if (mesh.positions.size() > std::numeric_limits<std::uint32_t>::max() ||
-      3 * mesh.triangles.size() > std::numeric_limits<std::uint32_t>::max())
-    throw Error(ErrorCode::Unsupported, "save_mesh (gltf): the mesh is too large for 32-bit accessors");
+void write_gltf_parts(std::span<const MeshPart> parts, AtomicWriter& out, bool binary,
+                      const SaveOptions& options) {
   tinygltf::Model model;
   model.asset.version = "2.0";
   model.asset.generator = "libgeom";
@@ -247,66 +245,72 @@ void write_gltf(const Mesh& mesh, AtomicWriter& out, bool binary, const SaveOpti
     model.accessors.push_back(a);
     return static_cast<int>(model.accessors.size() - 1);
   };
-  tinygltf::Primitive prim;
-  prim.mode = TINYGLTF_MODE_TRIANGLES;
-  {
-    std::vector<float> f;
-    f.reserve(3 * mesh.positions.size());
-    std::vector<double> mn(3, std::numeric_limits<double>::infinity()), mx(3, -std::numeric_limits<double>::infinity());
-    for (const auto& p : mesh.positions)
-      for (int k = 0; k < 3; ++k) {
-        const float v = static_cast<float>(p[k]);
-        f.push_back(v);
-        mn[static_cast<std::size_t>(k)] = std::min(mn[static_cast<std::size_t>(k)], static_cast<double>(v));
-        mx[static_cast<std::size_t>(k)] = std::max(mx[static_cast<std::size_t>(k)], static_cast<double>(v));
-      }
-    if (mesh.positions.empty()) mn = mx = {0, 0, 0};
-    const std::size_t off = buffer.data.size();
-    append(f.data(), f.size() * sizeof(float));
-    prim.attributes["POSITION"] = add_accessor(add_view(off, f.size() * sizeof(float), TINYGLTF_TARGET_ARRAY_BUFFER),
-                                               TINYGLTF_COMPONENT_TYPE_FLOAT, mesh.positions.size(),
-                                               TINYGLTF_TYPE_VEC3, mn, mx);
-  }
-  if (options.write_normals && mesh.has_normals()) {
-    std::vector<float> f;
-    for (const auto& n : mesh.normals)
-      for (int k = 0; k < 3; ++k) f.push_back(static_cast<float>(n[k]));
-    const std::size_t off = buffer.data.size();
-    append(f.data(), f.size() * sizeof(float));
-    prim.attributes["NORMAL"] = add_accessor(add_view(off, f.size() * sizeof(float), TINYGLTF_TARGET_ARRAY_BUFFER),
-                                             TINYGLTF_COMPONENT_TYPE_FLOAT, mesh.normals.size(), TINYGLTF_TYPE_VEC3);
-  }
-  if (options.write_uvs && mesh.has_uvs()) {
-    std::vector<float> f;
-    for (const auto& t : mesh.uvs) {
-      f.push_back(static_cast<float>(t.x));
-      f.push_back(static_cast<float>(t.y));
+  tinygltf::Scene scene;
+  for (const MeshPart& part : parts) {
+    const Mesh& mesh = *part.mesh;
+    if (mesh.positions.size() > std::numeric_limits<std::uint32_t>::max() ||
+        3 * mesh.triangles.size() > std::numeric_limits<std::uint32_t>::max())
+      throw Error(ErrorCode::Unsupported, "save_mesh (gltf): part '" + part.name + "' is too large for 32-bit accessors");
+    tinygltf::Primitive prim;
+    prim.mode = TINYGLTF_MODE_TRIANGLES;
+    {
+      std::vector<float> f;
+      f.reserve(3 * mesh.positions.size());
+      std::vector<double> mn(3, std::numeric_limits<double>::infinity()), mx(3, -std::numeric_limits<double>::infinity());
+      for (const auto& p : mesh.positions)
+        for (int k = 0; k < 3; ++k) {
+          const float v = static_cast<float>(p[k]);
+          f.push_back(v);
+          mn[static_cast<std::size_t>(k)] = std::min(mn[static_cast<std::size_t>(k)], static_cast<double>(v));
+          mx[static_cast<std::size_t>(k)] = std::max(mx[static_cast<std::size_t>(k)], static_cast<double>(v));
+        }
+      if (mesh.positions.empty()) mn = mx = {0, 0, 0};
+      const std::size_t off = buffer.data.size();
+      append(f.data(), f.size() * sizeof(float));
+      prim.attributes["POSITION"] = add_accessor(add_view(off, f.size() * sizeof(float), TINYGLTF_TARGET_ARRAY_BUFFER),
+                                                 TINYGLTF_COMPONENT_TYPE_FLOAT, mesh.positions.size(),
+                                                 TINYGLTF_TYPE_VEC3, mn, mx);
     }
-    const std::size_t off = buffer.data.size();
-    append(f.data(), f.size() * sizeof(float));
-    prim.attributes["TEXCOORD_0"] = add_accessor(add_view(off, f.size() * sizeof(float), TINYGLTF_TARGET_ARRAY_BUFFER),
-                                                 TINYGLTF_COMPONENT_TYPE_FLOAT, mesh.uvs.size(), TINYGLTF_TYPE_VEC2);
-  }
-  {
-    std::vector<std::uint32_t> idx;
-    idx.reserve(3 * mesh.triangles.size());
-    for (const auto& t : mesh.triangles) idx.insert(idx.end(), t.begin(), t.end());
-    const std::size_t off = buffer.data.size();
-    append(idx.data(), idx.size() * sizeof(std::uint32_t));
-    prim.indices = add_accessor(add_view(off, idx.size() * sizeof(std::uint32_t), TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER),
-                                TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT, idx.size(), TINYGLTF_TYPE_SCALAR);
+    if (options.write_normals && mesh.has_normals()) {
+      std::vector<float> f;
+      for (const auto& n : mesh.normals)
+        for (int k = 0; k < 3; ++k) f.push_back(static_cast<float>(n[k]));
+      const std::size_t off = buffer.data.size();
+      append(f.data(), f.size() * sizeof(float));
+      prim.attributes["NORMAL"] = add_accessor(add_view(off, f.size() * sizeof(float), TINYGLTF_TARGET_ARRAY_BUFFER),
+                                               TINYGLTF_COMPONENT_TYPE_FLOAT, mesh.normals.size(), TINYGLTF_TYPE_VEC3);
+    }
+    if (options.write_uvs && mesh.has_uvs()) {
+      std::vector<float> f;
+      for (const auto& t : mesh.uvs) {
+        f.push_back(static_cast<float>(t.x));
+        f.push_back(static_cast<float>(t.y));
+      }
+      const std::size_t off = buffer.data.size();
+      append(f.data(), f.size() * sizeof(float));
+      prim.attributes["TEXCOORD_0"] = add_accessor(add_view(off, f.size() * sizeof(float), TINYGLTF_TARGET_ARRAY_BUFFER),
+                                                   TINYGLTF_COMPONENT_TYPE_FLOAT, mesh.uvs.size(), TINYGLTF_TYPE_VEC2);
+    }
+    {
+      std::vector<std::uint32_t> idx;
+      idx.reserve(3 * mesh.triangles.size());
+      for (const auto& t : mesh.triangles) idx.insert(idx.end(), t.begin(), t.end());
+      const std::size_t off = buffer.data.size();
+      append(idx.data(), idx.size() * sizeof(std::uint32_t));
+      prim.indices = add_accessor(add_view(off, idx.size() * sizeof(std::uint32_t), TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER),
+                                  TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT, idx.size(), TINYGLTF_TYPE_SCALAR);
+    }
+    tinygltf::Mesh gm;
+    gm.name = part.name;
+    gm.primitives.push_back(prim);
+    model.meshes.push_back(gm);
+    tinygltf::Node node;
+    node.mesh = static_cast<int>(model.meshes.size() - 1);
+    node.name = part.name;
+    model.nodes.push_back(node);
+    scene.nodes.push_back(static_cast<int>(model.nodes.size() - 1));
   }
   model.buffers.push_back(std::move(buffer));
-  tinygltf::Mesh gm;
-  gm.name = options.name;
-  gm.primitives.push_back(prim);
-  model.meshes.push_back(gm);
-  tinygltf::Node node;
-  node.mesh = 0;
-  node.name = options.name;
-  model.nodes.push_back(node);
-  tinygltf::Scene scene;
-  scene.nodes.push_back(0);
   model.scenes.push_back(scene);
   model.defaultScene = 0;
   std::ostringstream s;
@@ -314,6 +318,11 @@ void write_gltf(const Mesh& mesh, AtomicWriter& out, bool binary, const SaveOpti
   if (!writer.WriteGltfSceneToStream(&model, s, !binary, binary))
     throw Error(ErrorCode::Io, "save_mesh (gltf): tinygltf failed to serialise the mesh");
   out.put(s.str());
+}
+
+void write_gltf(const Mesh& mesh, AtomicWriter& out, bool binary, const SaveOptions& options) {
+  const MeshPart part{options.name, &mesh};
+  write_gltf_parts(std::span<const MeshPart>(&part, 1), out, binary, options);
 }
 
 }  // namespace geom::detail

@@ -162,6 +162,7 @@ void write_stl(const Mesh& mesh, AtomicWriter& out, bool binary, const SaveOptio
 PolygonMesh read_obj(const std::string& path, const std::string& data);
 void write_obj(const PolygonMesh& mesh, AtomicWriter& out, const SaveOptions& options);
 void write_obj(const Mesh& mesh, AtomicWriter& out, const SaveOptions& options);
+void write_obj_parts(std::span<const MeshPart> parts, AtomicWriter& out, const SaveOptions& options);
 PolygonMesh read_ply(const std::string& path, const std::string& data);
 void write_ply(const Mesh& mesh, AtomicWriter& out, MeshFormat format, const SaveOptions& options);
 void write_ply(const PolygonMesh& mesh, AtomicWriter& out, MeshFormat format, const SaveOptions& options);
@@ -170,7 +171,10 @@ void write_off(const PolygonMesh& mesh, AtomicWriter& out, const SaveOptions& op
 void write_off(const Mesh& mesh, AtomicWriter& out, const SaveOptions& options);
 Mesh read_3mf(const std::string& path, const std::string& data);
 void write_3mf(const Mesh& mesh, AtomicWriter& out, const SaveOptions& options);
+void write_3mf_parts(std::span<const MeshPart> parts, AtomicWriter& out);
 Mesh read_gltf(const std::string& path, const std::string& data, bool binary);
 void write_gltf(const Mesh& mesh, AtomicWriter& out, bool binary, const SaveOptions& options);
+void write_gltf_parts(std::span<const MeshPart> parts, AtomicWriter& out, bool binary,
+                      const SaveOptions& options);
 
 }  // namespace geom::detail

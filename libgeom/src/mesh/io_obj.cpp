@@ -178,15 +178,16 @@ PolygonMesh read_obj(const std::string& path, const std::string& data) {
 
 namespace {
 
+// One `o` group; vertex, uv and normal ids share the numbering (offset by
+// the vertices of earlier groups), so wn/wt must be the same for every group.
 template <class Faces>
-void write_obj_impl(const std::vector<vec3>& P, const std::vector<vec3>& N,
-                    const std::vector<vec2>& UV, const Faces& faces, AtomicWriter& out,
-                    const SaveOptions& options) {
+void write_obj_group(const std::vector<vec3>& P, const std::vector<vec3>& N,
+                     const std::vector<vec2>& UV, const Faces& faces, AtomicWriter& out,
+                     const SaveOptions& options, const std::string& name, std::uint64_t offset,
+                     bool wn, bool wt) {
   const int prec = options.precision;
-  const bool wn = options.write_normals && !N.empty();
-  const bool wt = options.write_uvs && !UV.empty();
-  out.put("# written by libgeom\no ");
-  out.put(options.name);
+  out.put("o ");
+  out.put(name);
   out.put('\n');
   const auto triple = [&](const char* kw, const vec3& p) {
     out.put(kw);
@@ -210,7 +211,7 @@ void write_obj_impl(const std::vector<vec3>& P, const std::vector<vec3>& N,
   faces([&](const index_t* idx, std::size_t k) {
     out.put('f');
     for (std::size_t i = 0; i < k; ++i) {
-      const std::uint64_t id = std::uint64_t{idx[i]} + 1;
+      const std::uint64_t id = std::uint64_t{idx[i]} + 1 + offset;
       out.put(' ');
       out.put_uint(id);
       if (wt || wn) {
@@ -226,7 +227,36 @@ void write_obj_impl(const std::vector<vec3>& P, const std::vector<vec3>& N,
   });
 }
 
+template <class Faces>
+void write_obj_impl(const std::vector<vec3>& P, const std::vector<vec3>& N,
+                    const std::vector<vec2>& UV, const Faces& faces, AtomicWriter& out,
+                    const SaveOptions& options) {
+  out.put("# written by libgeom\n");
+  write_obj_group(P, N, UV, faces, out, options, options.name, 0, options.write_normals && !N.empty(),
+                  options.write_uvs && !UV.empty());
+}
+
 }  // namespace
+
+void write_obj_parts(std::span<const MeshPart> parts, AtomicWriter& out, const SaveOptions& options) {
+  // Normals and uvs only when every part has them (ids are shared).
+  bool wn = options.write_normals, wt = options.write_uvs;
+  for (const MeshPart& p : parts) {
+    wn = wn && p.mesh->has_normals();
+    wt = wt && p.mesh->has_uvs();
+  }
+  out.put("# written by libgeom\n");
+  std::uint64_t offset = 0;
+  for (const MeshPart& p : parts) {
+    const Mesh& mesh = *p.mesh;
+    write_obj_group(mesh.positions, mesh.normals, mesh.uvs,
+                    [&](auto&& emit) {
+                      for (const auto& t : mesh.triangles) emit(t.data(), 3);
+                    },
+                    out, options, p.name, offset, wn, wt);
+    offset += mesh.positions.size();
+  }
+}
 
 void write_obj(const Mesh& mesh, AtomicWriter& out, const SaveOptions& options) {
   write_obj_impl(mesh.positions, mesh.normals, mesh.uvs,

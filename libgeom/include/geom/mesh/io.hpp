@@ -8,6 +8,7 @@
 /// input with Error(Io) naming the file, the line (text formats) or byte
 /// offset (binary formats) and what was wrong. Nothing is printed.
 
+#include <span>
 #include <string>
 #include <string_view>
 
@@ -66,6 +67,23 @@ struct SaveOptions {
 void save_mesh(const Mesh& mesh, const std::string& path,
                MeshFormat format = MeshFormat::Auto);
 void save_mesh(const Mesh& mesh, const std::string& path, const SaveOptions& options);
+
+/// One named part of a multi-part file.
+struct MeshPart {
+  std::string name;
+  const Mesh* mesh = nullptr;
+};
+/// True for the formats that hold several named parts in one file: OBJ
+/// (`o` groups), ASCII STL (solid blocks), 3MF (objects with build items),
+/// glTF/GLB (one mesh and node per part).
+[[nodiscard]] bool format_has_parts(MeshFormat format) noexcept;
+/// Write several meshes as the parts of one file (atomically), in order;
+/// options.name is unused (each part has its own). Loading the file gives
+/// the union of the parts. @throws Error(InvalidArgument) for no parts, a
+/// null or invalid mesh, an empty or repeated name, or a format without
+/// parts (format_has_parts); Error(Io) as save_mesh.
+void save_mesh_parts(std::span<const MeshPart> parts, const std::string& path,
+                     const SaveOptions& options = {});
 
 /// Options for load_mesh.
 struct LoadOptions {
