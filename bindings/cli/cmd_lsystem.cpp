@@ -122,11 +122,11 @@ int run(const LSystemArgs& a, const cli::Context& ctx) {
   if (a.solid) {
     geom::Box3 box;
     for (const auto& s : segments) box.expand(s.a).expand(s.b);
-    // Default lattice: 200 cells along the longest side of the plant; twigs
-    // thinner than 0.75 cells are thickened to stay resolvable.
+    // Default lattice: 200 cells along the diagonal of the plant; twigs
+    // thinner than one cell are thickened so that they stay connected.
     const double extent = box.is_empty() ? 0.0 : glm::length(box.size());
     const double cell = a.cell > 0.0 ? a.cell : std::max(extent, a.width) / 200.0;
-    min_radius = a.min_radius >= 0.0 ? a.min_radius : 0.75 * cell;
+    min_radius = a.min_radius >= 0.0 ? a.min_radius : cell;
     const geom::Solid solid = geom::branch_solid(segments, {.min_radius = min_radius});
     cli::InterruptScope interrupt;
     cli::ProgressBar bar(ctx);
@@ -205,7 +205,7 @@ void register_lsystem(CLI::App& app, cli::Context& ctx) {
                 "Write the tessellated blobby solid (one closed manifold) instead of the swept tubes");
   sub->add_option("--cell", args->cell, "Lattice cell of --solid (default: 1/200 of the plant's diagonal)")
       ->check(CLI::PositiveNumber);
-  sub->add_option("--min-radius", args->min_radius, "Thinnest branch radius of --solid (default: 0.75 cells)")
+  sub->add_option("--min-radius", args->min_radius, "Thinnest branch radius of --solid (default: one cell)")
       ->check(CLI::NonNegativeNumber);
   sub->add_option("--sides", args->sides, "Vertices per tube ring")->capture_default_str()->check(CLI::Range(3, 1024));
   sub->add_option("--max-joint-angle", args->max_joint_angle,

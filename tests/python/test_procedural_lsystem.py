@@ -2,11 +2,13 @@
 and the blobby solid, checked against hand-derived words, an independent
 re-implementation of the stochastic choice, closed forms and trimesh."""
 
+import importlib.util
 import json
 import math
 import shutil
 import subprocess
 from collections import Counter
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -203,3 +205,46 @@ def test_cli_meshes(tmp_path):
     obj = tmp_path / "plant.obj"
     r = geom("lsystem", "--axiom", "F", "--rule", "F -> F[+F]F[-F]F", "-n", "2", "--sides", "6", "-o", str(obj))
     assert r.returncode == 0 and r.stdout.startswith(f"wrote {obj}:") and "closed, manifold" in r.stdout
+
+
+# ---------------------------------------------------------------- samples ---
+
+SAMPLES = Path(__file__).resolve().parents[2] / "samples" / "procedural"
+
+
+def load_sample(name):
+    spec = importlib.util.spec_from_file_location(name, SAMPLES / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_sample_plant(tmp_path):
+    r = load_sample("plant").main(tmp_path, steps=3, cell=0.02)
+    assert len(r["segments"]) == 45
+    assert r["report"].is_valid_solid and r["report"].components == 1
+    tm = trimesh.load(tmp_path / "plant_solid.stl")
+    assert tm.is_watertight and tm.body_count == 1
+    tubes = trimesh.load(tmp_path / "plant_tubes.obj", process=False)
+    assert tubes.is_watertight
+    if hasattr(lg, "render"):
+        assert r["image"].shape == (480, 960, 3) and (tmp_path / "plant.png").exists()
+        assert (r["image"] < 200).any()  # something was drawn
+
+
+def test_sample_gallery(tmp_path):
+    r = load_sample("lsystem_gallery").main(tmp_path / "gallery.png", scale=0.5)
+    for name, value in r.items():
+        if name == "image":
+            continue
+        system, mesh = value
+        report = mesh.check()
+        assert report.closed and report.oriented and report.edge_manifold, name
+    # The monopodial tree's constants reach the words: after one step the
+    # internode has length 1 and width 0.2, the apex is A(0.9, 0.2 * 0.707).
+    tree = r["monopodial tree (2.6)"][0]
+    assert tree.steps == 5
+    first = tree.modules[:3]
+    assert first[0] == ("!", (0.2,)) and first[1] == ("F", (1.0,)) and first[2] == ("[", ())
+    gallery = load_sample("lsystem_gallery").SYSTEMS["monopodial tree (2.6)"][0]
+    assert gallery.derive(1).word == "!(0.2)F(1)[&(45)B(0.6,0.1414)]/(137.5)A(0.9,0.1414)"

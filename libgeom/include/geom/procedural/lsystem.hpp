@@ -28,7 +28,7 @@ struct LGrammar;
 }  // namespace detail
 
 /// One module of a word: a symbol (a printable, non-space ASCII character
-/// other than `(`, `)` and `,`) and its actual parameters.
+/// other than the reserved `(` `)` `,` `<` `>` `:`) and its actual parameters.
 struct LModule {
   char symbol = 0;
   std::vector<double> params;
@@ -41,8 +41,9 @@ struct LModule {
 class LWord {
  public:
   LWord() = default;
-  /// Parse a word of modules with numeric parameters, e.g. "F(1.5,2)+F".
-  /// Spaces are ignored. @throws Error(InvalidArgument) naming the column.
+  /// Parse a word of modules whose parameters are constant expressions,
+  /// e.g. "F(1.5,2)+(90/4)F". Spaces are ignored.
+  /// @throws Error(InvalidArgument) naming the problem and the column.
   static LWord parse(std::string_view text);
 
   [[nodiscard]] std::size_t size() const noexcept { return symbols_.size(); }

@@ -1,0 +1,63 @@
+"""A plant from an L-system, written as swept tubes and as one closed solid.
+
+The 3-D bush of ABOP (Prusinkiewicz & Lindenmayer, The Algorithmic Beauty of
+Plants, Fig. 1.25) without its leaves: every apex A sprouts three branches
+rotated about the stem, internodes grow (F -> S/////F, S -> F) and each
+branch is thinner than its parent (!). The turtle's segments become
+
+- plant_tubes.obj: one swept tube per branch chain (closed, oriented tubes
+  that overlap at the branch points);
+- plant_solid.stl: the blobby solid over the segments tessellated by
+  lg.mesh, one closed 2-manifold;
+- plant.png (when the renderer is built): both, rendered by libgeom.
+
+Usage: python samples/procedural/plant.py [output_folder] [steps] [cell]
+       (default: the current folder, 5 steps, cell 0.01)
+main() returns a dict of the systems, meshes and checks so tests can verify it.
+"""
+
+import sys
+from pathlib import Path
+
+import numpy as np
+
+import libgeom as lg
+
+BUSH = [
+    "A -> [&F!A]/////[&F!A]///////[&F!A]",
+    "F -> S/////F",
+    "S -> F",
+]
+TURTLE = dict(angle=22.5, step=0.12, width=0.06, width_factor=0.72)
+
+
+def main(out=".", steps=5, cell=0.01, render=True):
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    bush = lg.LSystem("FA", BUSH).derive(steps)
+    segments = bush.segments(**TURTLE)
+
+    tubes = segments.tubes(sides=10)
+    tubes.save(str(out / "plant_tubes.obj"))
+
+    solid = segments.solid(min_radius=cell)  # twigs at least one cell thick stay connected
+    mesh = lg.mesh(solid, cell=cell)
+    mesh.save(str(out / "plant_solid.stl"))
+    report = mesh.check()
+
+    result = {"system": bush, "segments": segments, "tubes": tubes, "mesh": mesh, "report": report}
+    if render and hasattr(lg, "render"):
+        left = lg.render(tubes, width=480, height=480, view="front", ground_shadow=True, color=(0.55, 0.42, 0.3))
+        right = lg.render(mesh, width=480, height=480, view="iso", ground_shadow=True, color=(0.45, 0.6, 0.35))
+        image = np.concatenate([left, right], axis=1)
+        lg.save_image(image, str(out / "plant.png"))
+        result["image"] = image
+    return result
+
+
+if __name__ == "__main__":
+    args = sys.argv[1:]
+    r = main(args[0] if args else ".", int(args[1]) if len(args) > 1 else 5,
+             float(args[2]) if len(args) > 2 else 0.01)
+    print(f"{len(r['system'])} modules, {len(r['segments'])} segments; tubes {r['tubes']}; "
+          f"solid {r['report'].summary()}")
