@@ -150,50 +150,61 @@ Mesh terrain_slab(const Mesh& terrain, double base) {
                        t, 0.5 * area2));
   }
 
-  // Directed edges; a boundary edge is one whose reverse is absent.
-  std::unordered_map<std::uint64_t, std::uint32_t> directed;
-  directed.reserve(terrain.triangles.size() * 3);
-  auto key = [](index_t a, index_t b) { return (std::uint64_t(a) << 32) | b; };
+  // Directed edges as per-vertex lists of targets (CSR); a boundary edge is
+  // one whose reverse is absent. Linear in the mesh size, no hashing.
+  const std::size_t nv = terrain.positions.size();
+  std::vector<std::uint32_t> first(nv + 1, 0);
   for (const auto& t : terrain.triangles)
-    for (int k = 0; k < 3; ++k) {
-      const index_t a = t[k], b = t[(k + 1) % 3];
-      if (++directed[key(a, b)] > 1)
-        throw Error(ErrorCode::InvalidTopology,
-                    fmt::format("terrain_slab: edge ({}, {}) is used twice in the same direction "
-                                "(non-manifold or inconsistently oriented terrain)", a, b));
-    }
-  std::unordered_map<index_t, index_t> next;  // boundary: a -> b
-  for (const auto& [k, n] : directed) {
-    const index_t a = static_cast<index_t>(k >> 32), b = static_cast<index_t>(k & 0xFFFFFFFFu);
-    if (directed.find(key(b, a)) == directed.end()) {
-      if (!next.emplace(a, b).second)
+    for (index_t v : t) ++first[v + 1];
+  for (std::size_t i = 0; i < nv; ++i) first[i + 1] += first[i];
+  std::vector<index_t> target(first[nv]);
+  {
+    std::vector<std::uint32_t> fill(first.begin(), first.end() - 1);
+    for (const auto& t : terrain.triangles)
+      for (int k = 0; k < 3; ++k) target[fill[t[k]]++] = t[(k + 1) % 3];
+  }
+  auto has_edge = [&](index_t a, index_t b) {
+    for (std::uint32_t i = first[a]; i < first[a + 1]; ++i)
+      if (target[i] == b) return true;
+    return false;
+  };
+  std::vector<index_t> next(nv, std::numeric_limits<index_t>::max());  // boundary: a -> next[a]
+  std::size_t boundary_edges = 0;
+  for (index_t a = 0; a < nv; ++a)
+    for (std::uint32_t i = first[a]; i < first[a + 1]; ++i) {
+      const index_t b = target[i];
+      for (std::uint32_t j = first[a]; j < i; ++j)
+        if (target[j] == b)
+          throw Error(ErrorCode::InvalidTopology,
+                      fmt::format("terrain_slab: edge ({}, {}) is used twice in the same direction "
+                                  "(non-manifold or inconsistently oriented terrain)", a, b));
+      if (has_edge(b, a)) continue;
+      if (next[a] != std::numeric_limits<index_t>::max())
         throw Error(ErrorCode::InvalidTopology,
                     fmt::format("terrain_slab: boundary vertex {} starts two boundary edges (the boundary "
                                 "is not a simple loop)", a));
+      next[a] = b;
+      ++boundary_edges;
     }
-  }
-  if (next.empty())
+  if (boundary_edges == 0)
     throw Error(ErrorCode::InvalidTopology, "terrain_slab: the terrain has no boundary (it is closed)");
-  // Walk the loop from its smallest vertex, so the result does not depend on
-  // the hash map's order.
-  index_t start = std::numeric_limits<index_t>::max();
-  for (const auto& [a, b] : next) start = std::min(start, a);
+  // Walk the loop from its smallest vertex.
+  index_t start = 0;
+  while (next[start] == std::numeric_limits<index_t>::max()) ++start;
   std::vector<index_t> loop;
-  loop.reserve(next.size());
+  loop.reserve(boundary_edges);
   index_t v = start;
   do {
     loop.push_back(v);
-    auto it = next.find(v);
-    if (it == next.end() || loop.size() > next.size())
-      throw Error(ErrorCode::InvalidTopology,
-                  fmt::format("terrain_slab: the boundary is not one closed loop (broken at vertex {})", v));
-    v = it->second;
+    v = next[v];
+    LIBGEOM_ASSERT(v != std::numeric_limits<index_t>::max() && loop.size() <= boundary_edges,
+                   "terrain_slab: boundary walk left the boundary");
   } while (v != start);
-  if (loop.size() != next.size())
+  if (loop.size() != boundary_edges)
     throw Error(ErrorCode::InvalidTopology,
                 fmt::format("terrain_slab: the boundary has several loops ({} boundary edges, the loop "
                             "through vertex {} has {}); the terrain must be one disk without holes",
-                            next.size(), start, loop.size()));
+                            boundary_edges, start, loop.size()));
 
   Mesh out;
   out.positions = terrain.positions;
