@@ -28,7 +28,8 @@ struct LSystemArgs {
   std::string axiom, output, rules_file, ignore, preview;
   std::vector<std::string> rules, defines;
   int steps = 3;
-  double angle = 90.0, step = 1.0, width = 0.1, width_factor = 0.7;
+  double angle = 90.0, step = 1.0, width = 0.1, width_factor = 0.7, elasticity = 0.0;
+  std::vector<double> tropism;
   std::uint64_t seed = 0;
   std::size_t max_length = 10'000'000;
   bool solid = false, word = false, no_taper = false;
@@ -112,6 +113,8 @@ int run(const LSystemArgs& a, const cli::Context& ctx) {
   t.width = a.width;
   t.width_factor = a.width_factor;
   t.taper = !a.no_taper;
+  if (!a.tropism.empty()) t.tropism = geom::vec3(a.tropism[0], a.tropism[1], a.tropism[2]);
+  t.elasticity = a.elasticity;
   const std::vector<geom::TurtleSegment> segments = geom::interpret(word, t);
   int max_depth = 0;
   for (const auto& s : segments) max_depth = std::max(max_depth, s.depth);
@@ -198,6 +201,10 @@ void register_lsystem(CLI::App& app, cli::Context& ctx) {
   sub->add_option("--width-factor", args->width_factor, "Width multiplier of '!'")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
+  sub->add_option("--tropism", args->tropism, "Direction the branches bend towards, e.g. 0 0 -1 (gravity)")
+      ->expected(3);
+  sub->add_option("--elasticity", args->elasticity, "Bending per segment towards --tropism (radians per |H x T|)")
+      ->capture_default_str();
   sub->add_flag("--no-taper", args->no_taper, "Keep each segment's width constant (no taper towards the next)");
   sub->add_option("-o,--output", args->output, "Output mesh (.stl, .obj, .ply, .off, .3mf, .gltf, .glb)");
   sub->add_flag("--word", args->word, "Print the derived word on stdout (in the JSON report with --json)");

@@ -56,7 +56,8 @@ std::vector<LRule> to_rules(const py::handle& obj) {
 
 TurtleSettings turtle(double angle, double step, double width, double width_factor, bool taper,
                       const py::handle& position, const py::handle& heading, const py::handle& up,
-                      const std::string& draw, const std::string& move) {
+                      const py::handle& tropism, double elasticity, const std::string& draw,
+                      const std::string& move) {
   TurtleSettings t;
   t.angle = angle;
   t.step = step;
@@ -66,6 +67,8 @@ TurtleSettings turtle(double angle, double step, double width, double width_fact
   t.position = pygeom::to_vec3(position, "position");
   t.heading = pygeom::to_vec3(heading, "heading");
   t.up = pygeom::to_vec3(up, "up");
+  t.tropism = pygeom::to_vec3(tropism, "tropism");
+  t.elasticity = elasticity;
   t.draw = draw;
   t.move = move;
   return t;
@@ -95,7 +98,8 @@ py::object segment_array(const TurtleSegments& s, int what) {
   py::arg("angle") = 90.0, py::arg("step") = 1.0, py::arg("width") = 0.1, py::arg("width_factor") = 0.7,   \
       py::arg("taper") = true, py::arg("position") = std::vector<double>{0, 0, 0},                           \
       py::arg("heading") = std::vector<double>{0, 0, 1}, py::arg("up") = std::vector<double>{0, -1, 0},      \
-      py::arg("draw") = "F", py::arg("move") = "f"
+      py::arg("tropism") = std::vector<double>{0, 0, 0}, py::arg("elasticity") = 0.0, py::arg("draw") = "F",  \
+      py::arg("move") = "f"
 
 }  // namespace
 
@@ -196,9 +200,9 @@ void bind_procedural_lsystem(py::module_& m) {
       .def(
           "segments",
           [](const LSystem& s, double angle, double step, double width, double width_factor, bool taper,
-             const py::object& position, const py::object& heading, const py::object& up, const std::string& draw,
-             const std::string& move) {
-            const TurtleSettings t = turtle(angle, step, width, width_factor, taper, position, heading, up, draw, move);
+             const py::object& position, const py::object& heading, const py::object& up, const py::object& tropism,
+             double elasticity, const std::string& draw, const std::string& move) {
+            const TurtleSettings t = turtle(angle, step, width, width_factor, taper, position, heading, up, tropism, elasticity, draw, move);
             py::gil_scoped_release nogil;
             return TurtleSegments{interpret(s.word(), t)};
           },
@@ -208,8 +212,9 @@ void bind_procedural_lsystem(py::module_& m) {
           "tubes",
           [](const LSystem& s, int sides, double max_joint_angle, double angle, double step, double width,
              double width_factor, bool taper, const py::object& position, const py::object& heading,
-             const py::object& up, const std::string& draw, const std::string& move) {
-            const TurtleSettings t = turtle(angle, step, width, width_factor, taper, position, heading, up, draw, move);
+             const py::object& up, const py::object& tropism, double elasticity, const std::string& draw,
+             const std::string& move) {
+            const TurtleSettings t = turtle(angle, step, width, width_factor, taper, position, heading, up, tropism, elasticity, draw, move);
             py::gil_scoped_release nogil;
             return tubes(interpret(s.word(), t), {.sides = sides, .max_joint_angle = max_joint_angle});
           },
@@ -219,8 +224,8 @@ void bind_procedural_lsystem(py::module_& m) {
           "solid",
           [](const LSystem& s, double min_radius, double angle, double step, double width, double width_factor,
              bool taper, const py::object& position, const py::object& heading, const py::object& up,
-             const std::string& draw, const std::string& move) {
-            const TurtleSettings t = turtle(angle, step, width, width_factor, taper, position, heading, up, draw, move);
+             const py::object& tropism, double elasticity, const std::string& draw, const std::string& move) {
+            const TurtleSettings t = turtle(angle, step, width, width_factor, taper, position, heading, up, tropism, elasticity, draw, move);
             py::gil_scoped_release nogil;
             return branch_solid(interpret(s.word(), t), {.min_radius = min_radius});
           },

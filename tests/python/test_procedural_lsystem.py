@@ -114,6 +114,11 @@ def test_square_segments():
     np.testing.assert_allclose(np.linalg.norm(seg.b - seg.a, axis=1), 2.0, rtol=1e-15)
     np.testing.assert_array_equal(seg.radii, 0.25)
     np.testing.assert_array_equal(seg.parent, [-1, 0, 1, 2])
+    # Tropism bends the heading towards T by elasticity * |H x T| after each segment.
+    bent = lg.LSystem("FF").segments(tropism=[1, 0, 0], elasticity=0.2)
+    np.testing.assert_allclose(bent.b[1] - bent.a[1], [math.sin(0.2), 0, math.cos(0.2)], atol=1e-15)
+    with pytest.raises(ValueError, match=r"tropism: expected 3 numbers"):
+        lg.LSystem("F").segments(tropism=[1, 0])
     # Branches: depth and the restored position.
     br = lg.LSystem("F[+F[-F]]F").segments(angle=30)
     np.testing.assert_array_equal(br.depth, [0, 1, 2, 0])
@@ -185,6 +190,8 @@ def test_cli_word_and_errors(tmp_path):
     assert r.returncode == 1 and '--define expects NAME=NUMBER, got "R"' in r.stderr
     r = geom("lsystem", "--axiom", "F", "--steps", "-1", "--word")
     assert r.returncode == 2
+    r = geom("lsystem", "--axiom", "F", "--tropism", "1", "0", "--word")
+    assert r.returncode == 2 and "--tropism: At least 3 required but received 2" in r.stderr
     r = geom("lsystem", "--axiom", "F", "-o", str(tmp_path / "x.xyz"))
     assert r.returncode == 1 and "xyz" in r.stderr
 

@@ -77,6 +77,9 @@ std::vector<TurtleSegment> interpret(const LWord& word, const TurtleSettings& t)
   for (char c : t.draw) draw[static_cast<unsigned char>(c)] = true;
   for (char c : t.move) move[static_cast<unsigned char>(c)] = true;
   const double deg = std::numbers::pi / 180.0;
+  require_finite("elasticity", t.elasticity);
+  for (int k = 0; k < 3; ++k) require_finite("tropism", t.tropism[k]);
+  const bool bend = t.elasticity != 0.0 && glm::length(t.tropism) > 0.0;
 
   std::vector<TurtleSegment> out;
   std::vector<State> stack;
@@ -101,6 +104,18 @@ std::vector<TurtleSegment> interpret(const LWord& word, const TurtleSettings& t)
         out[static_cast<std::size_t>(s.parent)].radius_b = s.radius_a;
       st.last = static_cast<std::int64_t>(out.size());
       out.push_back(s);
+      if (bend) {
+        const vec3 axis = glm::cross(st.h, t.tropism);
+        const double len = glm::length(axis);
+        if (len > 1e-15) {
+          const vec3 k = axis / len;
+          const double a = t.elasticity * len, ca = std::cos(a), sa = std::sin(a);
+          const auto rot = [&](const vec3& v) { return v * ca + glm::cross(k, v) * sa + k * (glm::dot(k, v) * (1 - ca)); };
+          st.h = rot(st.h);
+          st.l = rot(st.l);
+          orthonormalize(st);
+        }
+      }
       continue;
     }
     if (move[static_cast<unsigned char>(c)]) {

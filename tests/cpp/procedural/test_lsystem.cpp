@@ -270,6 +270,19 @@ TEST_CASE("interpret: pitch, roll, turn around and moves", "[procedural]") {
   // $ rolls so that L is horizontal: after pitching and rolling, + stays in a horizontal turn.
   const auto d = interpret(LWord::parse("&(90)\\(30)$+F"), t);
   CHECK(std::abs(d[0].b.z) < 1e-15);
+  // Tropism bends the heading towards T by e·|H × T| after each segment.
+  TurtleSettings w;
+  w.tropism = vec3(1, 0, 0);
+  w.elasticity = 0.2;
+  const auto bent = interpret(LWord::parse("FFF"), w);
+  test::require_near(bent[0].b, vec3(0, 0, 1), 1e-15);
+  test::require_near(bent[1].b - bent[1].a, vec3(std::sin(0.2), 0, std::cos(0.2)), 1e-15);
+  const double a2 = 0.2 * std::cos(0.2);  // |H × T| = cos(0.2) after the first bend
+  test::require_near(bent[2].b - bent[2].a, vec3(std::sin(0.2 + a2), 0, std::cos(0.2 + a2)), 1e-14);
+  w.tropism = vec3(0, 0, 1);  // parallel to H: no bending
+  test::require_near(interpret(LWord::parse("FF"), w)[1].b, vec3(0, 0, 2), 1e-15);
+  w.elasticity = NAN;
+  CHECK_GEOM_ERROR(interpret(LWord::parse("F"), w), InvalidArgument, "interpret: elasticity must be finite, got nan");
   // Custom draw/move symbols.
   t.draw = "FG";
   t.move = "fg";

@@ -184,6 +184,11 @@ struct TurtleSettings {
   vec3 position{0.0};
   vec3 heading{0.0, 0.0, 1.0};
   vec3 up{0.0, -1.0, 0.0};  ///< made orthogonal to heading; must not be parallel to it
+  /// Tropism (ABOP §2.2): after every drawn segment the heading bends
+  /// towards `tropism` by the angle elasticity · |H × T| (radians) about
+  /// H × T, e.g. gravity (0, 0, −1) with elasticity 0.2. Off when either is 0.
+  vec3 tropism{0.0};
+  double elasticity = 0.0;
   std::string draw = "F";   ///< symbols that move forward drawing a segment
   std::string move = "f";   ///< symbols that move forward without drawing
 };
