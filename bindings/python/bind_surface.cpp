@@ -316,7 +316,23 @@ void bind_surface(py::module_& m) {
   m.def("ruled", &ruled, py::arg("c0"), py::arg("c1"), "Ruled surface: S(u,0) = c0, S(u,1) = c1, straight in v.");
   m.def("coons", &coons, py::arg("c0"), py::arg("c1"), py::arg("d0"), py::arg("d1"),
         "Bilinear Coons patch: S(u,0)=c0, S(u,1)=c1, S(0,v)=d0, S(1,v)=d1.");
-  m.def("sweep", &sweep, py::arg("profile"), py::arg("path"), "Translational sweep profile(u) + path(v) - path(start).");
+  m.def("sweep",
+        [](const BSplineCurve& profile, const BSplineCurve& path, const std::string& frame, int sections,
+           double twist) {
+          SweepOptions o;
+          if (frame == "translation") o.frame = SweepOptions::Frame::Translation;
+          else if (frame == "rmf" || frame == "rotation_minimizing") o.frame = SweepOptions::Frame::RotationMinimizing;
+          else throw py::value_error("sweep: frame must be 'translation' or 'rmf', got '" + frame + "'");
+          o.sections = sections;
+          o.twist = twist;
+          return sweep(profile, path, o);
+        },
+        py::arg("profile"), py::arg("path"), py::arg("frame") = "translation", py::arg("sections") = 0,
+        py::arg("twist") = 0.0,
+        "Sweep profile along path. frame='translation': profile(u) + path(v) - path(start), exact. "
+        "frame='rmf': the profile (given about path(start), in the plane normal to the start "
+        "tangent) turns with the rotation-minimizing frame, plus `twist` radians about the tangent "
+        "from start to end; `sections` rigid copies skinned cubically (0: automatic).");
   m.def("interpolate_surface",
         [](const py::object& pts, int du, int dv) {
           Grid g = to_grid(pts, "points");

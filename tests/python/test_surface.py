@@ -188,3 +188,23 @@ def test_sample_figure(tmp_path):
     for sub, (u, v) in zip(subs, [(1, 1), (0, 1), (1, 0), (0, 0)]):
         np.testing.assert_allclose(sub.evaluate(u, v), c, atol=1e-14)
     np.testing.assert_allclose(subs[3].evaluate(0.5, 0.5), p.evaluate(0.75, 0.75), atol=1e-14)
+
+
+def test_sweep_rotation_minimizing_pipe_and_twist():
+    path = lg.arc([0, 0, 0], 3.0, 0.0, math.pi / 2)
+    ring = lg.circle([3, 0, 0], 0.5, [0, 1, 0])
+    pipe = lg.sweep(ring, path, frame="rmf", sections=24)
+    uu, vv = np.meshgrid(np.linspace(0, 1, 21), np.linspace(0, 1, 41))
+    p = pipe.evaluate(uu.ravel(), vv.ravel())
+    d = np.hypot(np.hypot(p[:, 0], p[:, 1]) - 3.0, p[:, 2])
+    assert np.abs(d - 0.5).max() < 2e-5
+    # The translational sweep of the same profile is not a pipe.
+    flat = lg.sweep(ring, path)
+    q = flat.evaluate(uu.ravel(), vv.ravel())
+    assert np.abs(np.hypot(np.hypot(q[:, 0], q[:, 1]) - 3.0, q[:, 2]) - 0.5).max() > 0.1
+    twisted = lg.sweep(lg.BSplineCurve([[3, 0, -0.5], [3, 0, 0.5]], 1), path, frame="rmf", twist=math.pi / 2)
+    assert twisted.evaluate(0.0, 1.0)[2] == pytest.approx(0.0, abs=1e-9)
+    with pytest.raises(ValueError, match="frame must be"):
+        lg.sweep(ring, path, frame="frenet")
+    with pytest.raises(ValueError, match="sections must be"):
+        lg.sweep(ring, path, frame="rmf", sections=1)

@@ -213,6 +213,89 @@ BSplineSurface sweep(const BSplineCurve& profile, const BSplineCurve& path) {
                 profile.is_rational() || path.is_rational());
 }
 
+BSplineSurface sweep(const BSplineCurve& profile, const BSplineCurve& path, const SweepOptions& o) {
+  const char* who = "sweep";
+  if (!std::isfinite(o.twist)) fail(ErrorCode::InvalidArgument, "{}: twist must be finite, got {}", who, o.twist);
+  if (o.frame == SweepOptions::Frame::Translation) {
+    if (o.twist != 0.0)
+      fail(ErrorCode::InvalidArgument, "{}: a twist needs the rotation-minimizing frame (frame=Translation, twist={})",
+           who, o.twist);
+    return sweep(profile, path);
+  }
+  if (o.sections != 0 && (o.sections < 2 || o.sections > 10000))
+    fail(ErrorCode::InvalidArgument, "{}: sections must be 0 (automatic) or in [2, 10000], got {}", who, o.sections);
+  const int K = o.sections ? o.sections : std::max(16, 4 * static_cast<int>(path.control_points().size()));
+  const Interval dom = path.domain();
+  const auto tangent_at = [&](double t) {
+    const vec3 d = path.derivatives(t, 1)[1];
+    const double len = glm::length(d);
+    if (!(len > 0.0))
+      fail(ErrorCode::InvalidArgument, "{}: the path has a zero tangent at t={} (no frame there)", who, t);
+    return d / len;
+  };
+  const vec3 x0 = path.evaluate(dom.lo), t0 = tangent_at(dom.lo);
+  // Start normal: perpendicular to t0, from the axis least aligned with it.
+  int least = 0;
+  for (int k = 1; k < 3; ++k)
+    if (std::fabs(t0[k]) < std::fabs(t0[least])) least = k;
+  vec3 axis(0.0);
+  axis[least] = 1.0;
+  const vec3 r0 = glm::normalize(glm::cross(t0, axis));
+  const mat3 start(t0, r0, glm::cross(t0, r0));  // columns: tangent, normal, binormal
+  const mat3 start_inv = glm::transpose(start);
+  const auto& P = profile.control_points();
+  const int nu = static_cast<int>(P.size());
+  // Sections: rigid copies of the profile's control polygon.
+  std::vector<std::vector<vec3>> rows(static_cast<std::size_t>(nu), std::vector<vec3>(static_cast<std::size_t>(K)));
+  std::vector<double> params(static_cast<std::size_t>(K));
+  vec3 x = x0, t = t0, r = r0;
+  constexpr int kSteps = 64;
+  for (int k = 0; k < K; ++k) {
+    const double s = static_cast<double>(k) / (K - 1);
+    const double v = k + 1 == K ? dom.hi : dom.lo + s * (dom.hi - dom.lo);
+    if (k > 0) {
+      const double v_prev = dom.lo + static_cast<double>(k - 1) / (K - 1) * (dom.hi - dom.lo);
+      for (int i = 1; i <= kSteps; ++i) {
+        const double vi = i == kSteps ? v : v_prev + (v - v_prev) * i / kSteps;
+        const vec3 xi = path.evaluate(vi), ti = tangent_at(vi);
+        // Double reflection: across the bisector plane of x → xi, then
+        // across the plane that maps the reflected tangent onto ti.
+        const vec3 v1 = xi - x;
+        const double c1 = glm::dot(v1, v1);
+        vec3 rl = r, tl = t;
+        if (c1 > 0.0) {
+          rl = r - (2.0 / c1) * glm::dot(v1, r) * v1;
+          tl = t - (2.0 / c1) * glm::dot(v1, t) * v1;
+        }
+        const vec3 v2 = ti - tl;
+        const double c2 = glm::dot(v2, v2);
+        r = c2 > 0.0 ? rl - (2.0 / c2) * glm::dot(v2, rl) * v2 : rl;
+        r = glm::normalize(r - glm::dot(r, ti) * ti);  // keep it exactly orthonormal
+        x = xi;
+        t = ti;
+      }
+    }
+    const double a = o.twist * s, ca = std::cos(a), sa = std::sin(a);
+    const vec3 b = glm::cross(t, r);
+    const vec3 rt = ca * r + sa * b;
+    const mat3 frame(t, rt, glm::cross(t, rt));
+    const mat3 R = frame * start_inv;
+    for (int i = 0; i < nu; ++i) rows[static_cast<std::size_t>(i)][static_cast<std::size_t>(k)] = x + R * (P[static_cast<std::size_t>(i)] - x0);
+    params[static_cast<std::size_t>(k)] = s;
+  }
+  const int pv = std::min(3, K - 1);
+  const auto V = detail::averaged_knots(params, pv);
+  std::vector<vec3> g(static_cast<std::size_t>(nu) * static_cast<std::size_t>(K));
+  std::vector<double> w;
+  const auto wu = hom_weights(profile);
+  for (int i = 0; i < nu; ++i) {
+    const auto c = detail::interpolate_with(rows[static_cast<std::size_t>(i)], params, V, pv);
+    std::copy(c.begin(), c.end(), g.begin() + static_cast<std::ptrdiff_t>(i) * K);
+    for (int j = 0; j < K; ++j) w.push_back(wu[static_cast<std::size_t>(i)]);
+  }
+  return tensor(std::move(g), nu, K, profile.degree(), pv, profile.knots(), V, std::move(w), profile.is_rational());
+}
+
 BSplineSurface interpolate_surface(std::span<const vec3> Q, int nu, int nv, int pu, int pv) {
   const char* who = "interpolate_surface";
   if (nu < 1 || nv < 1 || Q.size() != static_cast<std::size_t>(nu) * static_cast<std::size_t>(nv))

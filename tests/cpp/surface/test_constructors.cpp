@@ -131,3 +131,96 @@ TEST_CASE("surface constructors: invalid input", "[surface]") {
   std::vector<vec3> same(9, vec3(1, 2, 3));
   CHECK_GEOM_ERROR(interpolate_surface(same, 3, 3, 2, 2), InvalidArgument, "every line of points is degenerate");
 }
+
+TEST_CASE("sweep with a rotation-minimizing frame: pipes, no spurious twist, twist", "[surface]") {
+  // A tube of radius 0.5 about a quarter circle of radius 3: the profile is a
+  // circle about the path's start in the plane normal to its start tangent (+y).
+  const BSplineCurve path = arc({0, 0, 0}, 3.0, 0.0, kPi / 2);
+  const BSplineCurve profile = circle({3, 0, 0}, 0.5, {0, 1, 0});
+  SweepOptions o;
+  o.sections = 24;
+  const BSplineSurface pipe = sweep(profile, path, o);
+  double worst = 0.0;
+  for (double u : test::linspace(0, 1, 17))
+    for (double v : test::linspace(0, 1, 47)) {
+      const vec3 p = pipe.evaluate(u, v);
+      const double d = glm::length(vec2(glm::length(vec2(p)) - 3.0, p.z));
+      worst = std::max(worst, std::fabs(d - 0.5));
+    }
+  CHECK(worst < 2e-5);  // between sections: the cubic skinning error
+  for (int k = 0; k < o.sections; ++k) {  // on the sections: exact rigid copies
+    const double s = static_cast<double>(k) / (o.sections - 1);
+    for (double u : test::linspace(0, 1, 9)) {
+      const vec3 p = pipe.evaluate(u, s);
+      CHECK(glm::length(vec2(glm::length(vec2(p)) - 3.0, p.z)) == Approx(0.5).margin(1e-12));
+    }
+  }
+  // More sections: the error falls fast (about sections^-4).
+  o.sections = 48;
+  const BSplineSurface finer = sweep(profile, path, o);
+  double worst2 = 0.0;
+  for (double u : test::linspace(0, 1, 17))
+    for (double v : test::linspace(0, 1, 95)) {
+      const vec3 p = finer.evaluate(u, v);
+      worst2 = std::max(worst2, std::fabs(glm::length(vec2(glm::length(vec2(p)) - 3.0, p.z)) - 0.5));
+    }
+  CHECK(worst2 < worst / 8);
+
+  // A vertical segment swept along a planar arc stays vertical (a rotation-
+  // minimizing frame does not twist about a planar path); a twist of π/2 lays
+  // the end section flat.
+  const BSplineCurve seg({{3, 0, -0.5}, {3, 0, 0.5}}, 1);
+  o.sections = 16;
+  const BSplineSurface band = sweep(seg, path, o);
+  for (double v : test::linspace(0, 1, 13)) {
+    CHECK(band.evaluate(0.0, v).z == Approx(-0.5).margin(1e-9));
+    CHECK(band.evaluate(1.0, v).z == Approx(0.5).margin(1e-9));
+    CHECK(glm::length(vec2(band.evaluate(0.5, v))) == Approx(3.0).margin(1e-4));
+  }
+  o.twist = kPi / 2;
+  const BSplineSurface twisted = sweep(seg, path, o);
+  CHECK(twisted.evaluate(0.0, 1.0).z == Approx(0.0).margin(1e-9));
+  CHECK(std::fabs(glm::length(vec2(twisted.evaluate(0.0, 1.0))) - 3.0) == Approx(0.5).margin(1e-9));
+  CHECK(twisted.evaluate(0.0, 0.0).z == Approx(-0.5).margin(1e-12));
+
+  // A non-planar path (a helix through interpolated points): every section is
+  // perpendicular to the path and keeps the profile's radius.
+  std::vector<vec3> hp;
+  for (int i = 0; i <= 24; ++i) {
+    const double a = i * kPi / 8;
+    hp.push_back({2 * std::cos(a), 2 * std::sin(a), 0.4 * a});
+  }
+  const BSplineCurve helix = interpolate(hp);
+  const vec3 h0 = helix.evaluate(helix.domain().lo);
+  const BSplineCurve ring = circle(h0, 0.3, helix.tangent(helix.domain().lo));
+  o.twist = 0.0;
+  o.sections = 40;
+  const BSplineSurface tube = sweep(ring, helix, o);
+  for (int k = 0; k < o.sections; k += 3) {
+    const double s = static_cast<double>(k) / (o.sections - 1);
+    const double t = helix.domain().lo + s * (helix.domain().hi - helix.domain().lo);
+    const vec3 c = helix.evaluate(t), tan = helix.tangent(t);
+    for (double u : test::linspace(0, 1, 7)) {
+      const vec3 p = tube.evaluate(u, s);
+      CHECK(glm::length(p - c) == Approx(0.3).margin(1e-9));
+      CHECK(glm::dot(p - c, tan) == Approx(0.0).margin(1e-6));
+    }
+  }
+
+  // A straight path: the same surface as the translational sweep.
+  const BSplineCurve line({{3, 0, 0}, {3, 4, 0}}, 1);
+  o.sections = 4;
+  const BSplineSurface a = sweep(profile, line, o), b = sweep(profile, line);
+  for (double u : test::linspace(0, 1, 5))
+    for (double v : test::linspace(0, 1, 5)) test::require_near(a.evaluate(u, v), b.evaluate(u, v), 1e-12);
+
+  SweepOptions bad;
+  bad.sections = 1;
+  CHECK_GEOM_ERROR(sweep(profile, path, bad), InvalidArgument, "sections must be 0 (automatic) or in [2, 10000], got 1");
+  bad.sections = 0;
+  bad.twist = NAN;
+  CHECK_GEOM_ERROR(sweep(profile, path, bad), InvalidArgument, "twist must be finite");
+  bad.twist = 1.0;
+  bad.frame = SweepOptions::Frame::Translation;
+  CHECK_GEOM_ERROR(sweep(profile, path, bad), InvalidArgument, "a twist needs the rotation-minimizing frame");
+}

@@ -34,6 +34,35 @@ namespace geom {
 /// Translational sweep: S(u, v) = profile(u) + path(v) - path(start), exact
 /// for rational curves too (weights multiply). u along the profile.
 [[nodiscard]] BSplineSurface sweep(const BSplineCurve& profile, const BSplineCurve& path);
+
+/// How the profile is carried along the path by sweep(profile, path, options).
+struct SweepOptions {
+  enum class Frame {
+    Translation,         ///< the profile keeps its orientation (exact; the 2-argument sweep)
+    RotationMinimizing,  ///< the profile turns with the path's rotation-minimizing frame
+  };
+  Frame frame = Frame::RotationMinimizing;
+  /// Profile copies skinned along the path (RotationMinimizing); 0 picks
+  /// max(16, 4 × the path's control points). At least 2, at most 10000.
+  int sections = 0;
+  /// Extra rotation about the path tangent from start to end, in radians,
+  /// growing linearly with the path parameter (RotationMinimizing).
+  double twist = 0.0;
+};
+
+/// Sweep with a moving frame: the profile is given relative to the path's
+/// start point and start frame (e.g. a circle about path(start) in the plane
+/// normal to the path there gives a pipe). The frame is the rotation-
+/// minimizing frame of the path (the double-reflection method of Wang,
+/// Jüttler, Zheng and Liu 2008, on 64 steps per section), optionally
+/// twisted. Each section is an exact rigid copy of the profile (NURBS
+/// weights kept); the sections are interpolated along v (cubic, v in [0, 1]
+/// uniform in the path parameter), so between sections the surface
+/// approximates the exact sweep with an error falling as sections⁻⁴.
+/// @throws Error(InvalidArgument) for bad sections or twist, a twist with the
+/// Translation frame, or a path with a zero tangent at a section.
+[[nodiscard]] BSplineSurface sweep(const BSplineCurve& profile, const BSplineCurve& path,
+                                   const SweepOptions& options);
 /// Global interpolation of a rows_u × cols_v grid of points (row-major):
 /// chord-length parameters averaged over rows / columns, averaged knots.
 /// @throws Error(InvalidArgument) for too few points for the degrees.
