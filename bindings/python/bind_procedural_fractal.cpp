@@ -3,6 +3,7 @@
 // dimensions and libgeom.ParticleSystem.
 #include <cmath>
 #include <limits>
+#include <span>
 #include <string>
 #include <utility>
 #include <vector>
@@ -114,22 +115,36 @@ void bind_procedural_fractal(py::module_& m) {
   // ------------------------------------------------------------- terrain --
   m.def(
       "terrain",
-      [](const std::string& kind, double size, int levels, int resolution, double roughness, double amplitude,
-         std::uint64_t seed, bool slab, py::object base, const std::string& shape, const std::string& displacement,
-         double frequency, int octaves, double lacunarity, double gain, const std::string& noise,
-         py::handle offset, std::size_t max_triangles) {
+      [](const std::string& kind, double size, py::object levels, py::object resolution, py::object roughness,
+         double amplitude, std::uint64_t seed, bool slab, py::object base, py::object shape, py::object displacement,
+         py::object frequency, py::object octaves, py::object lacunarity, py::object gain, py::object noise,
+         py::object offset, std::size_t max_triangles) {
         const bool midpoint = pick<bool>("kind", kind, {{"midpoint", true}, {"fbm", false}});
+        // Options of the other method are refused rather than ignored.
+        const std::pair<const char*, const py::object*> only_midpoint[] = {
+            {"levels", &levels}, {"roughness", &roughness}, {"shape", &shape}, {"displacement", &displacement}};
+        const std::pair<const char*, const py::object*> only_fbm[] = {
+            {"resolution", &resolution}, {"frequency", &frequency}, {"octaves", &octaves},
+            {"lacunarity", &lacunarity}, {"gain", &gain}, {"noise", &noise}, {"offset", &offset}};
+        using Named = std::span<const std::pair<const char*, const py::object*>>;
+        for (const auto& [name, v] : midpoint ? Named(only_fbm) : Named(only_midpoint))
+          if (!v->is_none())
+            throw py::value_error(std::string(name) + ": applies to kind='" + (midpoint ? "fbm" : "midpoint") +
+                                  "', not kind='" + kind + "'");
+        auto get = [](const py::object& v, auto fallback) {
+          return v.is_none() ? fallback : v.cast<decltype(fallback)>();
+        };
         Mesh mesh;
         if (midpoint) {
           MidpointTerrainOptions o;
-          o.shape = pick<TerrainShape>("shape", shape, {{"square", TerrainShape::Square},
-                                                         {"triangle", TerrainShape::Triangle}});
-          o.displacement = pick<Displacement>("displacement", displacement,
+          o.shape = pick<TerrainShape>("shape", get(shape, std::string("square")),
+                                       {{"square", TerrainShape::Square}, {"triangle", TerrainShape::Triangle}});
+          o.displacement = pick<Displacement>("displacement", get(displacement, std::string("gaussian")),
                                               {{"gaussian", Displacement::Gaussian},
                                                {"uniform", Displacement::Uniform}});
           o.size = size;
-          o.levels = levels;
-          o.roughness = roughness;
+          o.levels = get(levels, 6);
+          o.roughness = get(roughness, 0.5);
           o.amplitude = amplitude;
           o.seed = seed;
           o.max_triangles = max_triangles;
@@ -137,18 +152,19 @@ void bind_procedural_fractal(py::module_& m) {
           mesh = midpoint_terrain(o);
         } else {
           FbmTerrainOptions o;
-          o.kind = pick<NoiseKind>("noise", noise, {{"gradient", NoiseKind::Gradient}, {"value", NoiseKind::Value}});
+          o.kind = pick<NoiseKind>("noise", get(noise, std::string("gradient")),
+                                   {{"gradient", NoiseKind::Gradient}, {"value", NoiseKind::Value}});
           o.size = size;
-          o.resolution = resolution;
+          o.resolution = get(resolution, 64);
           o.amplitude = amplitude;
-          o.frequency = frequency;
-          o.octaves = octaves;
-          o.lacunarity = lacunarity;
-          o.gain = gain;
+          o.frequency = get(frequency, 4.0);
+          o.octaves = get(octaves, 6);
+          o.lacunarity = get(lacunarity, 2.0);
+          o.gain = get(gain, 0.5);
           if (seed > 0xFFFFFFFFull)
             throw py::value_error("seed: the fbm terrain takes a 32-bit seed, got " + std::to_string(seed));
           o.seed = static_cast<std::uint32_t>(seed);
-          o.offset = pygeom::to_vec3(offset, "offset");
+          if (!offset.is_none()) o.offset = pygeom::to_vec3(offset, "offset");
           o.max_triangles = max_triangles;
           py::gil_scoped_release release;
           mesh = fbm_terrain(o);
@@ -162,20 +178,22 @@ void bind_procedural_fractal(py::module_& m) {
         }
         return mesh;
       },
-      py::arg("kind") = "midpoint", py::kw_only(), py::arg("size") = 1.0, py::arg("levels") = 6,
-      py::arg("resolution") = 64, py::arg("roughness") = 0.5, py::arg("amplitude") = 0.1, py::arg("seed") = 0,
-      py::arg("slab") = false, py::arg("base") = py::none(), py::arg("shape") = "square",
-      py::arg("displacement") = "gaussian", py::arg("frequency") = 4.0, py::arg("octaves") = 6,
-      py::arg("lacunarity") = 2.0, py::arg("gain") = 0.5, py::arg("noise") = "gradient",
-      py::arg("offset") = std::vector<double>{0.0, 0.0, 0.0}, py::arg("max_triangles") = kTerrainMaxTriangles,
+      py::arg("kind") = "midpoint", py::kw_only(), py::arg("size") = 1.0, py::arg("levels") = py::none(),
+      py::arg("resolution") = py::none(), py::arg("roughness") = py::none(), py::arg("amplitude") = 0.1,
+      py::arg("seed") = 0, py::arg("slab") = false, py::arg("base") = py::none(), py::arg("shape") = py::none(),
+      py::arg("displacement") = py::none(), py::arg("frequency") = py::none(), py::arg("octaves") = py::none(),
+      py::arg("lacunarity") = py::none(), py::arg("gain") = py::none(), py::arg("noise") = py::none(),
+      py::arg("offset") = py::none(), py::arg("max_triangles") = kTerrainMaxTriangles,
       R"doc(Fractal terrain as a Mesh (a height field over the xy plane, triangles counter-clockwise from above).
 
 kind="midpoint": recursive midpoint displacement of a square ([-size/2, size/2]², shape="square")
-or an equilateral triangle (shape="triangle") to `levels` levels: each level inserts a vertex at
+or an equilateral triangle (shape="triangle") to `levels` (default 6) levels: each level inserts a vertex at
 every edge midpoint raised by a random amount (displacement="gaussian" or "uniform") of scale
-amplitude·roughness^(level-1); shared edges are displaced once, so there are no cracks.
-kind="fbm": a (resolution+1)² grid with z = amplitude·fbm((x, y, 0)·frequency + offset, octaves,
-lacunarity, gain, noise, seed) (noise="gradient" or "value", seed < 2^32).
+amplitude·roughness^(level-1) (roughness default 0.5); shared edges are displaced once, so there
+are no cracks.
+kind="fbm": a (resolution+1)² grid (default 64) with z = amplitude·fbm((x, y, 0)·frequency + offset,
+octaves, lacunarity, gain, noise, seed) (defaults 4, 6, 2, 0.5, "gradient"; seed < 2^32).
+Options of the other kind raise ValueError.
 slab=True closes the terrain into a watertight solid with a flat base at z = base (default: the
 lowest point minus size/10) and side walls. Deterministic for a seed. Releases the GIL.)doc");
 

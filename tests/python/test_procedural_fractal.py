@@ -70,9 +70,10 @@ def test_midpoint_rms_shrinks_by_roughness():
 
 @pytest.mark.parametrize("kind", ["midpoint", "fbm"])
 def test_terrain_slab_is_watertight_with_the_integral_volume(kind):
-    surface = lg.terrain(kind, size=3.0, levels=4, resolution=24, amplitude=0.4, seed=9)
+    detail = {"levels": 4} if kind == "midpoint" else {"resolution": 24}
+    surface = lg.terrain(kind, size=3.0, amplitude=0.4, seed=9, **detail)
     base = float(surface.vertices[:, 2].min()) - 0.2
-    slab = lg.terrain(kind, size=3.0, levels=4, resolution=24, amplitude=0.4, seed=9, slab=True, base=base)
+    slab = lg.terrain(kind, size=3.0, amplitude=0.4, seed=9, slab=True, base=base, **detail)
     report = slab.check()
     assert report.closed and report.oriented and report.outward and report.is_valid_solid
     tm = trimesh.Trimesh(slab.vertices, slab.faces, process=False)
@@ -83,7 +84,7 @@ def test_terrain_slab_is_watertight_with_the_integral_volume(kind):
     np.testing.assert_array_equal(slab.vertices[: len(surface.vertices)], surface.vertices)
     assert float(slab.vertices[:, 2].min()) == base
     # Default base: the lowest point minus size / 10.
-    auto = lg.terrain(kind, size=3.0, levels=4, resolution=24, amplitude=0.4, seed=9, slab=True)
+    auto = lg.terrain(kind, size=3.0, amplitude=0.4, seed=9, slab=True, **detail)
     assert float(auto.vertices[:, 2].min()) == pytest.approx(base + 0.2 - 0.3)
 
 
@@ -126,6 +127,10 @@ def test_terrain_errors():
         lg.terrain(base=-1.0)
     with pytest.raises(ValueError, match=r"seed: the fbm terrain takes a 32-bit seed"):
         lg.terrain("fbm", seed=2**40)
+    with pytest.raises(ValueError, match=r"levels: applies to kind='midpoint', not kind='fbm'"):
+        lg.terrain("fbm", levels=3)
+    with pytest.raises(ValueError, match=r"octaves: applies to kind='fbm', not kind='midpoint'"):
+        lg.terrain(octaves=3)
     with pytest.raises(ValueError, match=r"offset: expected 3 numbers"):
         lg.terrain("fbm", offset=[1, 2])
 

@@ -23,7 +23,8 @@ namespace {
 
 [[noreturn]] void fail(const std::string& what) { throw Error(ErrorCode::InvalidArgument, what); }
 
-void check_midpoint_options(const char* fn, const MidpointTerrainOptions& o, std::size_t base_triangles) {
+void check_midpoint_options(const char* fn, const MidpointTerrainOptions& o, std::size_t base_triangles,
+                            std::size_t base_vertices) {
   if (o.levels < 0) fail(fmt::format("{}: levels must be >= 0 (levels = {})", fn, o.levels));
   if (!(o.roughness > 0.0 && o.roughness <= 1.0))
     fail(fmt::format("{}: roughness must be in (0, 1] (roughness = {})", fn, o.roughness));
@@ -37,6 +38,10 @@ void check_midpoint_options(const char* fn, const MidpointTerrainOptions& o, std
     fail(fmt::format("{}: levels = {} would give {} triangles ({} · 4^{}), more than max_triangles = {}",
                      fn, o.levels, n, base_triangles, o.levels, o.max_triangles));
   }
+  // Vertices stay below V0 + 3/2 T (each triangle adds at most 3/2 new edges
+  // per level, summed geometrically): keep them inside the 32-bit index range.
+  if (count * 1.5 + static_cast<double>(base_vertices) >= 0x1.0p32)
+    fail(fmt::format("{}: levels = {} would give more than 2^32 vertices (32-bit indices)", fn, o.levels));
 }
 
 // Height displacement of the midpoint of edge (a, b), a < b, at `level`: a
@@ -101,7 +106,7 @@ Mesh midpoint_terrain(const MidpointTerrainOptions& o, MidpointTerrainStats* sta
   if (o.shape != TerrainShape::Square && o.shape != TerrainShape::Triangle)
     fail(fmt::format("midpoint_terrain: unknown shape {}", static_cast<int>(o.shape)));
   const bool square = o.shape == TerrainShape::Square;
-  check_midpoint_options("midpoint_terrain", o, square ? 2 : 1);
+  check_midpoint_options("midpoint_terrain", o, square ? 2 : 1, square ? 4 : 3);
   Mesh base;
   const double h = 0.5 * o.size;
   if (square) {
@@ -118,9 +123,7 @@ Mesh midpoint_terrain(const MidpointTerrainOptions& o, MidpointTerrainStats* sta
 Mesh midpoint_displace(const Mesh& base, const MidpointTerrainOptions& o, MidpointTerrainStats* stats) {
   if (base.empty()) fail("midpoint_displace: the base mesh has no triangles");
   base.validate();
-  check_midpoint_options("midpoint_displace", o, base.num_triangles());
-  if (base.positions.size() > std::numeric_limits<index_t>::max() / 2)
-    fail("midpoint_displace: the base mesh has too many vertices");
+  check_midpoint_options("midpoint_displace", o, base.num_triangles(), base.num_vertices());
   Mesh m;
   m.positions = base.positions;
   m.triangles = base.triangles;

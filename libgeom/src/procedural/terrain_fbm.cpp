@@ -38,6 +38,9 @@ Mesh fbm_terrain(const FbmTerrainOptions& o) {
     fail(fmt::format("fbm_terrain: resolution = {} would give {} triangles (2 · {}²), more than max_triangles = {}",
                      o.resolution, static_cast<std::uint64_t>(triangles), o.resolution, o.max_triangles));
 
+  if ((n + 1.0) * (n + 1.0) >= 0x1.0p32)
+    fail(fmt::format("fbm_terrain: resolution = {} would give more than 2^32 vertices (32-bit indices)",
+                     o.resolution));
   const int r = o.resolution, w = r + 1;
   Mesh m;
   m.positions.resize(static_cast<std::size_t>(w) * w);
@@ -55,7 +58,8 @@ Mesh fbm_terrain(const FbmTerrainOptions& o) {
   m.triangles.reserve(2 * static_cast<std::size_t>(r) * r);
   for (int j = 0; j < r; ++j)
     for (int i = 0; i < r; ++i) {
-      const index_t a = static_cast<index_t>(j * w + i), b = a + 1, c = a + 1 + w, d = a + w;
+      const auto a = static_cast<index_t>(static_cast<std::size_t>(j) * w + i), b = a + 1,
+                 c = a + 1 + static_cast<index_t>(w), d = a + static_cast<index_t>(w);
       m.triangles.push_back({a, b, c});
       m.triangles.push_back({a, c, d});
     }

@@ -346,3 +346,29 @@ TEST_CASE("ParticleSystem: errors", "[procedural]") {
   CHECK_GEOM_ERROR(ps.solid(0.0), InvalidArgument, "ParticleSystem::solid: influence must be finite and > 0 (influence = 0)");
   CHECK_GEOM_ERROR(ps.solid(2.0, 1.0), InvalidArgument, "ParticleSystem::solid: iso must be in (0, 1) (iso = 1)");
 }
+
+TEST_CASE("ParticleSystem: golden values pin the random numbers on every platform", "[procedural]") {
+  // Values from this implementation (splitmix64, rejection sampling with
+  // +, −, ×, ÷ and √ only); any platform must reproduce them bit for bit.
+  ParticleSettings s;
+  s.emitter.shape = EmitterShape::Sphere;
+  s.emitter.radius = 1.0;
+  s.births_mean = 3;
+  s.births_variance = 2;
+  s.direction_variance = 0.5;
+  s.speed_mean = 1.0;
+  s.speed_variance = 0.5;
+  s.size_mean = 0.1;
+  s.size_variance = 0.05;
+  s.lifetime_mean = 2.0;
+  s.lifetime_variance = 1.0;
+  s.seed = 42;
+  ParticleSystem ps(s);
+  ps.step(0.1, 2);
+  REQUIRE(ps.size() == 8);
+  const Particle& q = ps.particles()[0];
+  CHECK(q.position == vec3(0.9017002672076069, -0.16284083293664595, 0.4154132638938539));
+  CHECK(q.velocity == vec3(0.520848601230792, 0.054948726270996, 1.2948120864250097));
+  CHECK(q.size == 0.13526409058204727);
+  CHECK(q.lifetime == 2.2226347015745302);
+}

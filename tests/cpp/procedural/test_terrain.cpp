@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <set>
 #include <utility>
@@ -242,6 +243,11 @@ TEST_CASE("terrain: errors", "[procedural]") {
                    "max_triangles = 16777216");
   o.levels = 200;
   CHECK_GEOM_ERROR(midpoint_terrain(o), InvalidArgument, "midpoint_terrain: levels = 200 would give 5.16e+120 triangles");
+  o.levels = 16;
+  o.max_triangles = std::numeric_limits<std::size_t>::max();
+  CHECK_GEOM_ERROR(midpoint_terrain(o), InvalidArgument,
+                   "midpoint_terrain: levels = 16 would give more than 2^32 vertices (32-bit indices)");
+  o.max_triangles = kTerrainMaxTriangles;
   o.levels = -1;
   CHECK_GEOM_ERROR(midpoint_terrain(o), InvalidArgument, "midpoint_terrain: levels must be >= 0 (levels = -1)");
   o = {};
@@ -347,6 +353,11 @@ TEST_CASE("fbm_terrain: errors", "[procedural]") {
   CHECK_GEOM_ERROR(bad([](FbmTerrainOptions& o) { o.resolution = 4000; }), InvalidArgument,
                    "fbm_terrain: resolution = 4000 would give 32000000 triangles (2 · 4000²), more than "
                    "max_triangles = 16777216");
+  CHECK_GEOM_ERROR(bad([](FbmTerrainOptions& o) {
+                     o.resolution = 70000;
+                     o.max_triangles = std::numeric_limits<std::size_t>::max();
+                   }),
+                   InvalidArgument, "fbm_terrain: resolution = 70000 would give more than 2^32 vertices");
   CHECK_GEOM_ERROR(bad([](FbmTerrainOptions& o) { o.amplitude = NAN; }), InvalidArgument,
                    "fbm_terrain: amplitude must be finite and >= 0 (amplitude = nan)");
   CHECK_GEOM_ERROR(bad([](FbmTerrainOptions& o) { o.frequency = 0; }), InvalidArgument,
@@ -361,4 +372,18 @@ TEST_CASE("fbm_terrain: errors", "[procedural]") {
                    "fbm_terrain: offset must be finite (offset = (0, inf, 0))");
   CHECK_GEOM_ERROR(bad([](FbmTerrainOptions& o) { o.kind = static_cast<NoiseKind>(5); }), InvalidArgument,
                    "fbm_terrain: unknown noise kind 5");
+}
+
+TEST_CASE("midpoint_terrain: golden values pin the random numbers on every platform", "[procedural]") {
+  // Values from this implementation (splitmix64, exact integer-to-double
+  // conversion, Irwin–Hall sums: no libm); any platform must reproduce them
+  // bit for bit.
+  MidpointTerrainOptions o;
+  o.levels = 2;
+  o.seed = 1;
+  const Mesh m = midpoint_terrain(o);
+  CHECK(m.positions[4] == vec3(0.0, -0.5, 0.2495273268108388));
+  CHECK(m.positions.back() == vec3(-0.5, 0.25, -0.14113817085982605));
+  o.displacement = Displacement::Uniform;
+  CHECK(midpoint_terrain(o).positions[4].z == 0.06111945446424436);
 }
