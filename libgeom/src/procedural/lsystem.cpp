@@ -8,6 +8,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <numbers>
 #include <string>
 #include <string_view>
@@ -548,6 +549,8 @@ double detail::LProgram::eval(const double* vars, std::vector<double>& stack) co
 // -------------------------------------------------------------- LWord ----
 
 void LWord::push_back(char symbol, std::span<const double> params) {
+  if (params_.size() + params.size() > std::numeric_limits<std::uint32_t>::max())
+    throw Error(ErrorCode::InvalidArgument, "LWord: more than 2^32 - 1 parameters in one word");
   symbols_.push_back(symbol);
   params_.insert(params_.end(), params.begin(), params.end());
   offsets_.push_back(static_cast<std::uint32_t>(params_.size()));
@@ -711,6 +714,9 @@ std::ptrdiff_t context_right(const LWord& w, const LGrammar& g, const std::vecto
 
 LSystem LSystem::derive(int n) const {
   if (n < 0) throw Error(ErrorCode::InvalidArgument, "LSystem::derive: n must be >= 0, got " + std::to_string(n));
+  if (n > std::numeric_limits<int>::max() - steps_)
+    throw Error(ErrorCode::InvalidArgument, "LSystem::derive: n = " + std::to_string(n) + " overflows the step count " +
+                                                std::to_string(steps_));
   const LGrammar& g = *grammar_;
   LWord cur = word_;
   std::vector<double> vars, stack, params;
@@ -731,7 +737,8 @@ LSystem LSystem::derive(int n) const {
       }
     }
     LWord next;
-    next.reserve(cur.size() * 2, cur.num_params() * 2);
+    next.reserve(std::min(cur.size() * 2, g.options.max_length + 1), cur.num_params() * 2);
+    bool applied = false;
     for (std::size_t i = 0; i < cur.size(); ++i) {
       const char c = cur.symbol(i);
       const auto own = cur.params(i);
@@ -787,6 +794,7 @@ LSystem LSystem::derive(int n) const {
       if (!chosen) {
         next.push_back(c, own);
       } else {
+        applied = true;
         for (const auto& m : chosen->successor) {
           params.clear();
           for (const auto& e : m.params) {
@@ -807,6 +815,9 @@ LSystem LSystem::derive(int n) const {
                         std::to_string(g.options.max_length) + " modules (the word had " + std::to_string(cur.size()) +
                         " modules; raise LSystemOptions::max_length or derive fewer steps)");
     }
+    // No production applied: every later step gives the same word (matching
+    // depends only on the word), so stop early.
+    if (!applied) break;
     cur = std::move(next);
   }
   return LSystem(grammar_, std::move(cur), steps_ + n);

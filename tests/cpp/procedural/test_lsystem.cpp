@@ -198,6 +198,12 @@ TEST_CASE("LSystem: limits and option errors", "[procedural]") {
   const LSystem big("F", {"F -> FFFFFFFFFF"});
   CHECK_GEOM_ERROR((void)big.derive(8), InvalidArgument, "longer than max_length 10000000 modules");
   CHECK_GEOM_ERROR((void)s.derive(-1), InvalidArgument, "LSystem::derive: n must be >= 0, got -1");
+  // A word no production applies to is a fixed point: many steps cost one.
+  const LSystem fixed = LSystem("F(1)", {"F(t) : t > 1 -> F(t-1)"}).derive(2'000'000'000);
+  CHECK(fixed.word().str() == "F(1)");
+  CHECK(fixed.steps() == 2'000'000'000);
+  CHECK_GEOM_ERROR((void)fixed.derive(2'000'000'000), InvalidArgument,
+                   "LSystem::derive: n = 2000000000 overflows the step count 2000000000");
   CHECK_GEOM_ERROR((void)LSystem("F(1)", {"F(t) -> F(t/0)"}).derive(1), InvalidArgument,
                    "rule 1 \"F(t) -> F(t/0)\" gives a non-finite parameter (inf) for 'F' at module 0 in step 1");
   o.max_length = 2;
