@@ -62,8 +62,8 @@ def _unit(seed, step, index):
 def test_stochastic_choice_matches_independent_generator():
     probs = {"A": 0.2, "B": 0.5, "C": 0.3}
     rules = [f"F ->({p}) {c}" for c, p in probs.items()]
-    n = 5000
-    for seed in (0, 1, 12345):
+    n = 70000  # three chunks of the parallel derivation
+    for seed in (0, 12345):
         w = lg.LSystem("F" * n, rules, seed=seed).derive(1).word
         expected = []
         for i in range(n):
@@ -137,6 +137,7 @@ def test_tubes_are_closed_and_oriented():
     parts = m.components()
     assert len(parts) > 1
     for part in parts:
+        assert part.check().is_valid_solid  # with the self-intersection test: the mitres are clean
         tm = part.to_trimesh()
         assert tm.is_watertight and tm.is_winding_consistent and tm.volume > 0
     # A straight chain: one tube, the volume of the inscribed prism.

@@ -5,15 +5,19 @@
 #include <geom/procedural/lsystem.hpp>
 
 #include <algorithm>
+#include <atomic>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
+#include <exception>
 #include <limits>
 #include <numbers>
 #include <string>
 #include <string_view>
 #include <utility>
 #include <vector>
+
+#include <tbb/parallel_for.h>
 
 #include <geom/core/error.hpp>
 
@@ -556,6 +560,15 @@ void LWord::push_back(char symbol, std::span<const double> params) {
   offsets_.push_back(static_cast<std::uint32_t>(params_.size()));
 }
 
+void LWord::append(const LWord& other) {
+  if (params_.size() + other.params_.size() > std::numeric_limits<std::uint32_t>::max())
+    throw Error(ErrorCode::InvalidArgument, "LWord: more than 2^32 - 1 parameters in one word");
+  const auto base = static_cast<std::uint32_t>(params_.size());
+  symbols_ += other.symbols_;
+  params_.insert(params_.end(), other.params_.begin(), other.params_.end());
+  for (std::size_t i = 1; i < other.offsets_.size(); ++i) offsets_.push_back(base + other.offsets_[i]);
+}
+
 void LWord::reserve(std::size_t modules, std::size_t params) {
   symbols_.reserve(modules);
   offsets_.reserve(modules + 1);
@@ -712,6 +725,119 @@ std::ptrdiff_t context_right(const LWord& w, const LGrammar& g, const std::vecto
 
 }  // namespace
 
+namespace {
+
+[[noreturn]] void throw_too_long(const LGrammar& g, std::uint64_t abs_step, std::size_t had) {
+  throw Error(ErrorCode::InvalidArgument,
+              "LSystem::derive: step " + std::to_string(abs_step + 1) + " makes a word longer than max_length " +
+                  std::to_string(g.options.max_length) + " modules (the word had " + std::to_string(had) +
+                  " modules; raise LSystemOptions::max_length or derive fewer steps)");
+}
+
+/// Rewrite modules [begin, end) of `cur` (one derivation step) into `out`;
+/// sets *applied when a production applied.
+/// Thrown by rewrite_range when the modules produced by all chunks of a step
+/// exceed max_length (the caller then reports the length error).
+struct LengthExceeded {};
+
+/// Rewrite modules [begin, end) of `cur` (one derivation step) into `out`;
+/// sets *applied when a production applied. Every module written is counted
+/// in `produced` (in batches, and before any error is thrown, so that the
+/// caller can tell deterministically whether the step was too long).
+void rewrite_range(const LGrammar& g, const LWord& cur, const std::vector<std::ptrdiff_t>& match,
+                   std::uint64_t abs_step, std::size_t begin, std::size_t end, LWord& out, bool* applied,
+                   std::atomic<std::size_t>& produced) {
+  std::vector<double> vars, stack, params;
+  std::size_t flushed = 0;
+  const auto flush = [&] {
+    const std::size_t total = produced.fetch_add(out.size() - flushed) + (out.size() - flushed);
+    flushed = out.size();
+    return total;
+  };
+  for (std::size_t i = begin; i < end; ++i) {
+    const char c = cur.symbol(i);
+    const auto own = cur.params(i);
+    const LProduction* chosen = nullptr;
+    for (int gi : g.by_symbol[static_cast<unsigned char>(c)]) {
+      const LGroup& grp = g.groups[static_cast<std::size_t>(gi)];
+      const LProduction& p0 = g.productions[static_cast<std::size_t>(grp.members[0])];
+      if (static_cast<int>(own.size()) != p0.pred.arity) continue;
+      vars.assign(static_cast<std::size_t>(p0.num_vars), 0.0);
+      // Slots: left context params in order, then the predecessor's, then the right context's.
+      int left_slots = 0;
+      for (const auto& m : p0.left) left_slots += m.arity;
+      bool ok = true;
+      std::ptrdiff_t j = static_cast<std::ptrdiff_t>(i);
+      int slot_end = left_slots;
+      for (std::size_t k = p0.left.size(); ok && k-- > 0;) {
+        j = context_left(cur, g, match, j);
+        const LPattern& m = p0.left[k];
+        if (j < 0 || cur.symbol(static_cast<std::size_t>(j)) != m.symbol ||
+            static_cast<int>(cur.params(static_cast<std::size_t>(j)).size()) != m.arity) {
+          ok = false;
+          break;
+        }
+        const auto ps = cur.params(static_cast<std::size_t>(j));
+        slot_end -= m.arity;
+        std::copy(ps.begin(), ps.end(), vars.begin() + slot_end);
+      }
+      if (!ok) continue;
+      std::copy(own.begin(), own.end(), vars.begin() + left_slots);
+      int slot = left_slots + p0.pred.arity;
+      j = static_cast<std::ptrdiff_t>(i);
+      for (const LPattern& m : p0.right) {
+        j = context_right(cur, g, match, j);
+        if (j < 0 || cur.symbol(static_cast<std::size_t>(j)) != m.symbol ||
+            static_cast<int>(cur.params(static_cast<std::size_t>(j)).size()) != m.arity) {
+          ok = false;
+          break;
+        }
+        const auto ps = cur.params(static_cast<std::size_t>(j));
+        std::copy(ps.begin(), ps.end(), vars.begin() + slot);
+        slot += m.arity;
+      }
+      if (!ok) continue;
+      if (p0.has_condition && p0.condition.eval(vars.data(), stack) == 0.0) continue;
+      std::size_t pick = 0;
+      if (grp.members.size() > 1) {
+        const double u = unit_random(g.options.seed, abs_step, i);
+        while (pick + 1 < grp.members.size() && u >= grp.cumulative[pick]) ++pick;
+      }
+      chosen = &g.productions[static_cast<std::size_t>(grp.members[pick])];
+      break;
+    }
+    if (!chosen) {
+      out.push_back(c, own);
+    } else {
+      *applied = true;
+      for (const auto& m : chosen->successor) {
+        params.clear();
+        for (const auto& e : m.params) {
+          const double v = e.eval(vars.data(), stack);
+          if (!std::isfinite(v)) {
+            flush();
+            throw Error(ErrorCode::InvalidArgument,
+                        "LSystem::derive: rule " + std::to_string(chosen->number) + " \"" + chosen->text +
+                            "\" gives a non-finite parameter (" + num(v) + ") for '" + m.symbol +
+                            "' at module " + std::to_string(i) + " in step " + std::to_string(abs_step + 1));
+          }
+          params.push_back(v);
+        }
+        out.push_back(m.symbol, params);
+      }
+    }
+    if (out.size() - flushed >= 4096 && flush() > g.options.max_length) throw LengthExceeded{};
+  }
+  flush();
+}
+
+/// Modules per chunk of a parallel derivation step. Chunks depend only on the
+/// word length, so the result (and the first error) is the same for any
+/// number of threads.
+constexpr std::size_t kChunk = std::size_t(1) << 15;
+
+}  // namespace
+
 LSystem LSystem::derive(int n) const {
   if (n < 0) throw Error(ErrorCode::InvalidArgument, "LSystem::derive: n must be >= 0, got " + std::to_string(n));
   if (n > std::numeric_limits<int>::max() - steps_)
@@ -719,7 +845,6 @@ LSystem LSystem::derive(int n) const {
                                                 std::to_string(steps_));
   const LGrammar& g = *grammar_;
   LWord cur = word_;
-  std::vector<double> vars, stack, params;
   std::vector<std::ptrdiff_t> match;
   for (int step = 0; step < n; ++step) {
     const std::uint64_t abs_step = static_cast<std::uint64_t>(steps_ + step);
@@ -737,83 +862,51 @@ LSystem LSystem::derive(int n) const {
       }
     }
     LWord next;
-    next.reserve(std::min(cur.size() * 2, g.options.max_length + 1), cur.num_params() * 2);
     bool applied = false;
-    for (std::size_t i = 0; i < cur.size(); ++i) {
-      const char c = cur.symbol(i);
-      const auto own = cur.params(i);
-      const LProduction* chosen = nullptr;
-      for (int gi : g.by_symbol[static_cast<unsigned char>(c)]) {
-        const LGroup& grp = g.groups[static_cast<std::size_t>(gi)];
-        const LProduction& p0 = g.productions[static_cast<std::size_t>(grp.members[0])];
-        if (static_cast<int>(own.size()) != p0.pred.arity) continue;
-        vars.assign(static_cast<std::size_t>(p0.num_vars), 0.0);
-        // Slots: left context params in order, then the predecessor's, then the right context's.
-        int left_slots = 0;
-        for (const auto& m : p0.left) left_slots += m.arity;
-        bool ok = true;
-        std::ptrdiff_t j = static_cast<std::ptrdiff_t>(i);
-        int slot_end = left_slots;
-        for (std::size_t k = p0.left.size(); ok && k-- > 0;) {
-          j = context_left(cur, g, match, j);
-          const LPattern& m = p0.left[k];
-          if (j < 0 || cur.symbol(static_cast<std::size_t>(j)) != m.symbol ||
-              static_cast<int>(cur.params(static_cast<std::size_t>(j)).size()) != m.arity) {
-            ok = false;
-            break;
-          }
-          const auto ps = cur.params(static_cast<std::size_t>(j));
-          slot_end -= m.arity;
-          std::copy(ps.begin(), ps.end(), vars.begin() + slot_end);
-        }
-        if (!ok) continue;
-        std::copy(own.begin(), own.end(), vars.begin() + left_slots);
-        int slot = left_slots + p0.pred.arity;
-        j = static_cast<std::ptrdiff_t>(i);
-        for (const LPattern& m : p0.right) {
-          j = context_right(cur, g, match, j);
-          if (j < 0 || cur.symbol(static_cast<std::size_t>(j)) != m.symbol ||
-              static_cast<int>(cur.params(static_cast<std::size_t>(j)).size()) != m.arity) {
-            ok = false;
-            break;
-          }
-          const auto ps = cur.params(static_cast<std::size_t>(j));
-          std::copy(ps.begin(), ps.end(), vars.begin() + slot);
-          slot += m.arity;
-        }
-        if (!ok) continue;
-        if (p0.has_condition && p0.condition.eval(vars.data(), stack) == 0.0) continue;
-        std::size_t pick = 0;
-        if (grp.members.size() > 1) {
-          const double u = unit_random(g.options.seed, abs_step, i);
-          while (pick + 1 < grp.members.size() && u >= grp.cumulative[pick]) ++pick;
-        }
-        chosen = &g.productions[static_cast<std::size_t>(grp.members[pick])];
-        break;
+    std::atomic<std::size_t> produced{0};
+    const std::size_t chunks = (cur.size() + kChunk - 1) / kChunk;
+    if (chunks <= 1) {
+      next.reserve(std::min(cur.size() * 2, g.options.max_length + 1), cur.num_params() * 2);
+      std::exception_ptr error;
+      try {
+        rewrite_range(g, cur, match, abs_step, 0, cur.size(), next, &applied, produced);
+      } catch (const LengthExceeded&) {
+      } catch (...) {
+        error = std::current_exception();
       }
-      if (!chosen) {
-        next.push_back(c, own);
-      } else {
-        applied = true;
-        for (const auto& m : chosen->successor) {
-          params.clear();
-          for (const auto& e : m.params) {
-            const double v = e.eval(vars.data(), stack);
-            if (!std::isfinite(v))
-              throw Error(ErrorCode::InvalidArgument,
-                          "LSystem::derive: rule " + std::to_string(chosen->number) + " \"" + chosen->text +
-                              "\" gives a non-finite parameter (" + num(v) + ") for '" + m.symbol +
-                              "' at module " + std::to_string(i) + " in step " + std::to_string(abs_step + 1));
-            params.push_back(v);
-          }
-          next.push_back(m.symbol, params);
+      if (produced > g.options.max_length) throw_too_long(g, abs_step, cur.size());
+      if (error) std::rethrow_exception(error);
+    } else {
+      // Chunks rewritten in parallel and joined in order. A step whose output
+      // exceeds max_length reports that (all chunks stop early once the
+      // shared count passes it); otherwise the earliest chunk's error wins.
+      std::vector<LWord> parts(chunks);
+      std::vector<std::exception_ptr> errors(chunks);
+      std::vector<char> part_applied(chunks, 0);
+      tbb::parallel_for(std::size_t(0), chunks, [&](std::size_t c) {
+        if (produced.load(std::memory_order_relaxed) > g.options.max_length) return;
+        try {
+          bool a = false;
+          rewrite_range(g, cur, match, abs_step, c * kChunk, std::min(cur.size(), (c + 1) * kChunk), parts[c], &a,
+                        produced);
+          part_applied[c] = a;
+        } catch (const LengthExceeded&) {
+        } catch (...) {
+          errors[c] = std::current_exception();
         }
+      });
+      if (produced > g.options.max_length) throw_too_long(g, abs_step, cur.size());
+      std::size_t total_params = 0;
+      for (std::size_t c = 0; c < chunks; ++c) {
+        if (errors[c]) std::rethrow_exception(errors[c]);
+        total_params += parts[c].num_params();
+        applied = applied || part_applied[c];
       }
-      if (next.size() > g.options.max_length)
-        throw Error(ErrorCode::InvalidArgument,
-                    "LSystem::derive: step " + std::to_string(abs_step + 1) + " makes a word longer than max_length " +
-                        std::to_string(g.options.max_length) + " modules (the word had " + std::to_string(cur.size()) +
-                        " modules; raise LSystemOptions::max_length or derive fewer steps)");
+      next.reserve(produced, total_params);
+      for (auto& part : parts) {
+        next.append(part);
+        part = LWord();
+      }
     }
     // No production applied: every later step gives the same word (matching
     // depends only on the word), so stop early.

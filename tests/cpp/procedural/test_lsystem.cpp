@@ -221,6 +221,37 @@ TEST_CASE("LSystem: limits and option errors", "[procedural]") {
   CHECK_GEOM_ERROR(LSystem("F", {}, bad), InvalidArgument, "LSystem: max_length must be positive, got 0");
 }
 
+TEST_CASE("LSystem: long words are derived in parallel chunks with the same result", "[procedural]") {
+  // Chunks hold 32768 modules; contexts read across chunk boundaries.
+  const std::size_t n = 100000;
+  for (const std::size_t at : {std::size_t(0), std::size_t(32766), std::size_t(32767), std::size_t(65535), n - 2}) {
+    std::string w(n, 'a');
+    w[at] = 'b';
+    const std::string got = LSystem(w, {"b < a -> b", "b -> a"}).derive(1).word().str();
+    std::string expected(n, 'a');
+    expected[at + 1] = 'b';
+    CHECK(got == expected);
+    CHECK(LSystem(w, {"a > b -> c"}).derive(1).word().str()[at == 0 ? 0 : at - 1] == (at == 0 ? 'b' : 'c'));
+  }
+  // Parametric: every module keeps its own value, in order.
+  std::string axiom;
+  for (int i = 0; i < 70000; ++i) axiom += "F(" + std::to_string(i) + ")";
+  const LWord w = LSystem(axiom, {"F(x) -> F(x) G(2*x)"}).derive(1).word();
+  REQUIRE(w.size() == 140000);
+  bool ok = true;
+  for (std::size_t i = 0; i < 70000; ++i)
+    ok = ok && w.symbol(2 * i) == 'F' && w.params(2 * i)[0] == static_cast<double>(i) && w.symbol(2 * i + 1) == 'G' &&
+         w.params(2 * i + 1)[0] == 2.0 * static_cast<double>(i);
+  CHECK(ok);
+  // The error of the earliest failing module is reported, wherever its chunk runs.
+  CHECK_GEOM_ERROR((void)LSystem(axiom, {"F(x) : x >= 39000 -> F(1/(x-39000))"}).derive(1), InvalidArgument,
+                   "gives a non-finite parameter (inf) for 'F' at module 39000 in step 1");
+  LSystemOptions o;
+  o.max_length = 150000;
+  CHECK_GEOM_ERROR((void)LSystem(axiom, {"F(x) -> F F F"}, o).derive(1), InvalidArgument,
+                   "step 1 makes a word longer than max_length 150000 modules (the word had 70000 modules");
+}
+
 TEST_CASE("LSystem: productions() reports the parsed rules", "[procedural]") {
   const LSystem s("a", {"x < a(t) > y : t > 1 -> b(t) c", "F ->(0.25) G", LRule("F -> H", 0.75)});
   const auto p = s.productions();

@@ -59,6 +59,8 @@ class LWord {
 
   /// Append a module.
   void push_back(char symbol, std::span<const double> params = {});
+  /// Append the modules of another word.
+  void append(const LWord& other);
   void reserve(std::size_t modules, std::size_t params);
 
   /// The word as text, parameters in shortest round-trip form: "F(1.5)+F".
