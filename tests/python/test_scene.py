@@ -1,6 +1,7 @@
 """Tests of libgeom.Scene and libgeom.parse_expression."""
 
 import json
+import re
 from pathlib import Path
 
 import numpy as np
@@ -143,3 +144,79 @@ def test_schema_lists_exactly_the_loader_node_kinds():
     doc = (ROOT / "docs" / "scene-format.md").read_text(encoding="utf-8")
     for k in kinds:
         assert f'{{"{k}":' in doc, k
+
+
+def _one(solid, mesh=None):
+    obj = {"name": "a", "solid": solid}
+    if mesh:
+        obj["mesh"] = mesh
+    return json.dumps({"libgeom": 1, "objects": [obj]})
+
+
+def test_noise_in_expressions_and_displace_nodes():
+    p = np.random.default_rng(4).uniform(-2, 2, size=(400, 3))
+    cases = {
+        "noise(2*x, y, z)": lg.noise(2 * p[:, 0], p[:, 1], p[:, 2]),
+        "value_noise(x, y, z, 7)": lg.noise(p, kind="value", seed=7),
+        "turbulence(x, y, z, 3)": lg.turbulence(p, octaves=3),
+        "turbulence(x, y, z, 3, 5)": lg.turbulence(p, octaves=3, seed=5),
+        "fbm(x, y, z, 4, 2.5, 0.4, 2)": lg.fbm(p, octaves=4, lacunarity=2.5, gain=0.4, seed=2),
+    }
+    for text, ref in cases.items():
+        np.testing.assert_allclose(lg.compile(lg.parse_expression(text)).evaluate(p), ref, atol=1e-13, err_msg=text)
+    # str() of a noise Expr parses back to the same field.
+    e = lg.turbulence(lg.x * 3, lg.y, lg.z, octaves=2, kind="value", seed=4)
+    np.testing.assert_allclose(lg.parse_expression(str(e)).evaluate(p), e.evaluate(p), atol=1e-13)
+    for text, msg in [("noise(x, y)", "function 'noise' takes 3 to 4 arguments, got 2"),
+                      ("turbulence(x, y, z, 0)", "the number of octaves of 'turbulence' must be an integer in"),
+                      ("turbulence(x, y, z, x)", "argument 4 of 'turbulence' must be a constant"),
+                      ("noise(x, y, z, -1)", "the seed of 'noise' must be an integer"),
+                      ("fbm(x, y, z, 3, 2)", "fbm takes both lacunarity and gain, or neither"),
+                      ("fbm(x, y, z, 3, 2, 1.5)", "the gain of 'fbm' must be in (0, 1)")]:
+        with pytest.raises(ValueError, match=re.escape(msg)):
+            lg.parse_expression(text)
+
+    rock = {"displace": {"amplitude": 0.2, "frequency": 2, "octaves": 3, "seed": 1}, "solid": {"sphere": {"radius": 1}}}
+    s = lg.Scene.parse(_one(rock, {"cell": 0.05}))
+    field = lg.compile(s.object("a").solid)
+    ref = np.linalg.norm(p, axis=1) - 1 + 0.2 * lg.turbulence(2 * p, octaves=3, seed=1)
+    np.testing.assert_allclose(field.evaluate(p), ref, atol=1e-13)
+    m = s.mesh()
+    assert m.check().is_valid_solid
+    grown = {"displace": {"amplitude": -0.3, "noise": "fbm", "octaves": 2, "gain": 0.6}, "solid": {"sphere": {"radius": 1}}}
+    lo, hi, bounded = lg.Scene.parse(_one(grown)).object("a").solid.bounds()
+    assert bounded and hi[0] > 1.0
+    by_text = {"displace": "0.1*sin(8*x)", "solid": {"box": {"size": [1, 1, 1]}}}
+    f = lg.compile(lg.Scene.parse(_one(by_text)).object("a").solid)
+    np.testing.assert_allclose(f.evaluate(np.array([[2.0, 0, 0]])), [1.5 + 0.1 * np.sin(16)], atol=1e-13)
+    soft = {"soft_sphere": {"center": [1, 0, 0], "inner": 0.5, "outer": 1.5, "level": 0.5}}
+    ms = lg.Scene.parse(_one(soft, {"cell": 0.04})).mesh()
+    assert ms.check().volume == pytest.approx(4 / 3 * np.pi, rel=0.01)
+    bad = [({"displace": {"amplitude": 0.1, "octaves": 40}, "solid": {"sphere": {"radius": 1}}},
+            "/objects/0/solid/displace/octaves: expected an integer in [1, 30], got 40"),
+           ({"displace": {"amplitude": 0.1, "gain": 0.5}, "solid": {"sphere": {"radius": 1}}},
+            "lacunarity and gain apply to \"noise\": \"fbm\" only"),
+           ({"displace": {"amplitude": 0.1, "noise": "perlin"}, "solid": {"sphere": {"radius": 1}}},
+            "/objects/0/solid/displace/noise"),
+           ({"soft_sphere": {"inner": 2, "outer": 1}}, "expected an outer radius larger than inner (2), got 1"),
+           ({"soft_sphere": {"outer": 1, "level": 1}}, "expected a level in (0, 1), got 1")]
+    for node, msg in bad:
+        with pytest.raises(ValueError, match=re.escape(msg)):
+            lg.Scene.parse(_one(node))
+
+
+def test_noise_solids_save_as_dags_and_load_back(tmp_path):
+    rock = lg.displace(lg.sphere(1), 0.15 * lg.turbulence(lg.x * 2, lg.y * 2, lg.z * 2, octaves=3, seed=9))
+    s = lg.Scene().add("rock", rock, cell=0.05)
+    s.save(str(tmp_path / "rock.json"))
+    back = lg.Scene.load(str(tmp_path / "rock.json"))
+    p = np.random.default_rng(5).uniform(-1.5, 1.5, size=(500, 3))
+    np.testing.assert_array_equal(lg.compile(back.object("rock").solid).evaluate(p), lg.compile(rock).evaluate(p))
+    text = (tmp_path / "rock.json").read_text()
+    assert '"noise"' in text
+    bad = json.loads(text)
+    nodes = bad["objects"][0]["solid"]["dag"]["nodes"]
+    k = next(i for i, n in enumerate(nodes) if n[0] == "noise")
+    nodes[k][-1] = 0.5
+    with pytest.raises(ValueError, match=re.escape(f"/nodes/{k}/4: expected a noise parameter kind * 2^32 + seed")):
+        lg.Scene.parse(json.dumps(bad))

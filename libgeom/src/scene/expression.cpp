@@ -9,6 +9,7 @@
 #include <fmt/format.h>
 
 #include <geom/core/error.hpp>
+#include <geom/implicit/noise.hpp>
 #include <geom/scene/scene.hpp>
 
 #include "scene_impl.hpp"
@@ -202,12 +203,14 @@ class Parser {
     if (id == "z") return geom::z();
     if (id == "pi") return Expr(kPi);
     static const char* const kFunctions[] = {"min", "max", "abs", "sqrt", "sin", "cos", "exp", "log",
-                                             "atan2", "pow", "clamp", "square", "length"};
+                                             "atan2", "pow", "clamp", "square", "length", "noise",
+                                             "value_noise", "turbulence", "fbm"};
     bool known = false;
     for (const char* f : kFunctions) known = known || id == f;
     if (!known)
       fail_at(start, fmt::format("unknown name '{}' (variables: x, y, z, pi; functions: min, max, abs, sqrt, "
-                                 "sin, cos, exp, log, atan2, pow, clamp, square, length)",
+                                 "sin, cos, exp, log, atan2, pow, clamp, square, length, noise, value_noise, "
+                                 "turbulence, fbm)",
                                  id));
     std::vector<std::size_t> at;
     std::vector<Expr> a = arguments(id, at);
@@ -229,6 +232,37 @@ class Parser {
       const double lo = constant_arg(id, a, at, 1), hi = constant_arg(id, a, at, 2);
       if (!(lo <= hi)) fail_at(at[1], fmt::format("clamp needs lo <= hi, got lo={} > hi={}", lo, hi));
       return geom::clamp(a[0], lo, hi);
+    }
+    if (id == "noise" || id == "value_noise" || id == "turbulence" || id == "fbm") {
+      // noise(px, py, pz[, seed]), turbulence(px, py, pz, octaves[, seed]),
+      // fbm(px, py, pz, octaves[, lacunarity, gain[, seed]]).
+      const bool octaves = id == "turbulence" || id == "fbm";
+      const std::size_t lo = octaves ? 4 : 3, hi = id == "fbm" ? 7 : lo + 1;
+      arity(id, a, lo, hi, start);
+      if (id == "fbm" && a.size() == 5) fail_at(at[4], "fbm takes both lacunarity and gain, or neither");
+      const auto integer_arg = [&](std::size_t k, double min, double max, const char* what) {
+        const double v = constant_arg(id, a, at, k);
+        if (!(v >= min && v <= max && v == std::floor(v)))
+          fail_at(at[k], fmt::format("{} of '{}' must be an integer in [{}, {}], got {}", what, id, min, max, v));
+        return v;
+      };
+      const NoiseKind kind = id == "value_noise" ? NoiseKind::Value : NoiseKind::Gradient;
+      const std::size_t seed_at = id == "fbm" ? (a.size() == 7 ? 6 : a.size() == 5 ? 4 : 99) : lo;
+      const auto seed = seed_at < a.size()
+                            ? static_cast<std::uint32_t>(integer_arg(seed_at, 0, 4294967295.0, "the seed"))
+                            : 0u;
+      if (!octaves) return geom::noise(a[0], a[1], a[2], kind, seed);
+      const int n = static_cast<int>(integer_arg(3, 1, 30, "the number of octaves"));
+      if (id == "turbulence") return geom::turbulence(a[0], a[1], a[2], n, kind, seed);
+      double lacunarity = 2.0, gain = 0.5;
+      if (a.size() >= 6) {
+        lacunarity = constant_arg(id, a, at, 4);
+        gain = constant_arg(id, a, at, 5);
+        if (!(lacunarity >= 1.0 && std::isfinite(lacunarity)))
+          fail_at(at[4], fmt::format("the lacunarity of 'fbm' must be a finite number >= 1, got {}", lacunarity));
+        if (!(gain > 0.0 && gain < 1.0)) fail_at(at[5], fmt::format("the gain of 'fbm' must be in (0, 1), got {}", gain));
+      }
+      return geom::fbm(a[0], a[1], a[2], n, lacunarity, gain, kind, seed);
     }
     if (id == "length") {
       arity(id, a, 2, 3, start);

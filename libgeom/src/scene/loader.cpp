@@ -11,6 +11,7 @@
 #include <fmt/format.h>
 
 #include <geom/core/error.hpp>
+#include <geom/implicit/noise.hpp>
 #include <geom/scene/scene.hpp>
 #include <geom/subdiv/cage_io.hpp>
 
@@ -38,7 +39,7 @@ const std::vector<std::string>& primitive_kinds() {
   static const std::vector<std::string> k = {
       "sphere", "box",      "rounded_box", "cylinder", "cone",  "capsule",   "torus", "ellipsoid",
       "half_space", "quadric", "superellipsoid", "superquadric", "gyroid", "tpms", "blobby",
-      "expression", "dag"};
+      "soft_sphere", "expression", "dag"};
   return k;
 }
 const std::vector<std::string>& operator_kinds() {
@@ -49,7 +50,7 @@ const std::vector<std::string>& operator_kinds() {
 }
 const std::vector<std::string>& transform_kinds() {
   static const std::vector<std::string> k = {"translate", "rotate", "scale",        "mirror",     "transform",
-                                             "offset",    "shell",  "linear_array", "polar_array"};
+                                             "offset",    "shell",  "linear_array", "polar_array", "displace"};
   return k;
 }
 
@@ -368,6 +369,7 @@ class Loader {
       return s.scale(positive(v, pk));
     }
     if (kind == "offset") return s.offset(number(v, pk));
+    if (kind == "displace") return displacement(v, pk, s);
     if (kind == "shell") return s.shell(positive(v, pk));
     object_at(v, pk, "the " + kind + " parameters");
     if (kind == "rotate") {
@@ -427,6 +429,45 @@ class Loader {
                        angle ? number(*angle, pk + "/angle") * kDegree : 2.0 * 3.141592653589793);
   }
 
+  // Hypertexture: {"displace": "expression"} or {"displace": {"expression": ...}}
+  // or {"displace": {"amplitude": a, "frequency": f, "octaves": n, "noise":
+  // "turbulence" | "fbm" | "noise", "kind": "gradient" | "value", "seed": s,
+  // "lacunarity": l, "gain": g}}: the field plus a · N(f p).
+  Solid displacement(const json& v, const std::string& pk, const Solid& s) {
+    if (v.is_string()) return displace(s, expression(v, pk).field());
+    object_at(v, pk, "the displace parameters (an expression string or {\"amplitude\": ..., ...})");
+    if (v.contains("expression")) {
+      keys(v, pk, "displace (by an expression)", {"expression"});
+      return displace(s, expression(v["expression"], pk + "/expression").field());
+    }
+    keys(v, pk, "displace", {"amplitude", "frequency", "octaves", "noise", "kind", "seed", "lacunarity", "gain"});
+    const double a = number(member(v, pk, "amplitude"), pk + "/amplitude");
+    const json* f = optional(v, "frequency");
+    const double freq = f ? positive(*f, pk + "/frequency") : 1.0;
+    const json* o = optional(v, "octaves");
+    const int octaves = o ? integer(*o, pk + "/octaves", 1, 30) : 4;
+    const json* n = optional(v, "noise");
+    const std::string which = n ? choice(*n, pk + "/noise", {"turbulence", "fbm", "noise"}) : "turbulence";
+    const json* k = optional(v, "kind");
+    const NoiseKind nk =
+        k && choice(*k, pk + "/kind", {"gradient", "value"}) == "value" ? NoiseKind::Value : NoiseKind::Gradient;
+    const json* sd = optional(v, "seed");
+    const auto seed = static_cast<std::uint32_t>(sd ? integer(*sd, pk + "/seed", 0, 2147483647) : 0);
+    const json* l = optional(v, "lacunarity");
+    const json* g = optional(v, "gain");
+    if ((l || g) && which != "fbm")
+      fail(pk + (l ? "/lacunarity" : "/gain"), "lacunarity and gain apply to \"noise\": \"fbm\" only");
+    const double lac = l ? number(*l, pk + "/lacunarity") : 2.0;
+    const double gain = g ? number(*g, pk + "/gain") : 0.5;
+    if (!(lac >= 1.0)) fail(pk + "/lacunarity", fmt::format("expected a number >= 1, got {}", lac));
+    if (!(gain > 0.0 && gain < 1.0)) fail(pk + "/gain", fmt::format("expected a number in (0, 1), got {}", gain));
+    const Expr px = geom::x() * freq, py = geom::y() * freq, pz = geom::z() * freq;
+    const Expr d = which == "turbulence" ? turbulence(px, py, pz, octaves, nk, seed)
+                   : which == "fbm"      ? fbm(px, py, pz, octaves, lac, gain, nk, seed)
+                                         : noise(px, py, pz, nk, seed);
+    return displace(s, Expr(a) * d);
+  }
+
   Solid primitive(const std::string& kind, const json& v, const std::string& pk) {
     if (kind == "expression") return expression(v, pk);
     if (kind == "dag") return dag(v, pk);
@@ -441,6 +482,18 @@ class Loader {
     };
     auto req_pos = [&](const char* key) { return positive(member(v, pk, key), pk + "/" + key); };
     auto req_vec = [&](const char* key, bool pos) { return vector3(member(v, pk, key), pk + "/" + key, pos); };
+    if (kind == "soft_sphere") {
+      keys(v, pk, "soft_sphere", {"center", "inner", "outer", "level"});
+      const vec3 c = opt_vec("center", vec3(0.0));
+      const double inner = opt_num("inner", 0.0);
+      if (!(inner >= 0.0)) fail(pk + "/inner", fmt::format("expected a number >= 0, got {}", inner));
+      const double outer = req_pos("outer");
+      if (!(outer > inner))
+        fail(pk + "/outer", fmt::format("expected an outer radius larger than inner ({}), got {}", inner, outer));
+      const double level = opt_num("level", 0.5);
+      if (!(level > 0.0 && level < 1.0)) fail(pk + "/level", fmt::format("expected a level in (0, 1), got {}", level));
+      return threshold(soft_sphere_density(c, inner, outer), level, Box3(c - vec3(outer), c + vec3(outer)));
+    }
     if (kind == "sphere") {
       keys(v, pk, "sphere", {"radius", "center"});
       return sphere(req_pos("radius"), opt_vec("center", vec3(0.0)));
@@ -660,7 +713,7 @@ class Loader {
       const double c = has_constant ? number(n[want - 1], pi + "/" + std::to_string(want - 1)) : 0.0;
       if (op->second == Op::Noise && !(c >= 0.0 && c < 8589934592.0 && c == std::floor(c)))
         fail(pi + "/" + std::to_string(want - 1),
-             fmt::format("a noise parameter kind * 2^32 + seed (an integer in [0, 2^33)), got {}", c));
+             fmt::format("expected a noise parameter kind * 2^32 + seed (an integer in [0, 2^33)), got {}", c));
       switch (op->second) {
         case Op::X: built.push_back(geom::x()); break;
         case Op::Y: built.push_back(geom::y()); break;
