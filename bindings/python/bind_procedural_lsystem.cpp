@@ -149,7 +149,14 @@ void bind_procedural_lsystem(py::module_& m) {
              o.ignore = ignore;
              o.max_length = max_length;
              if (!constants.is_none())
-               for (const auto& [k, v] : constants.cast<py::dict>()) o.constants[k.cast<std::string>()] = v.cast<double>();
+               for (const auto& [k, v] : constants.cast<py::dict>()) {
+                 const std::string name = py::str(k);
+                 if (!py::isinstance<py::float_>(v) && !py::isinstance<py::int_>(v) &&
+                     !py::isinstance(v, py::module_::import("numpy").attr("number")))
+                   throw py::type_error("constants['" + name + "']: expected a number, got " +
+                                        std::string(py::str(py::type::of(v).attr("__name__"))));
+                 o.constants[name] = v.cast<double>();
+               }
              return LSystem(axiom, to_rules(rules), o);
            }),
            py::arg("axiom"), py::arg("rules") = py::list(), py::kw_only(), py::arg("seed") = 0,

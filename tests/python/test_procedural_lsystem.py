@@ -94,6 +94,8 @@ def test_context_and_parameters():
 def test_errors():
     with pytest.raises(ValueError, match=r"rule 1 \"F\(t\) -> F\(s\)\": unknown name 's' \(parameters: t\) at column 11"):
         lg.LSystem("F(1)", ["F(t) -> F(s)"])
+    with pytest.raises(TypeError, match=r"constants\['R'\]: expected a number, got str"):
+        lg.LSystem("F", [], constants={"R": "1"})
     with pytest.raises(ValueError, match="must sum to 1, got 0.9"):
         lg.LSystem("F", ["F ->(0.5) A", "F ->(0.4) B"])
     with pytest.raises(ValueError, match="longer than max_length 100 modules"):

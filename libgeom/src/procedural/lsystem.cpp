@@ -456,6 +456,12 @@ LProduction parse_production(const LRule& rule, int number, const LSystemOptions
   }
   const std::size_t succ_at = ps.pos();
   pr.successor = parse_successor(ps, formals);
+  pr.plain = true;
+  for (const auto& m : pr.successor) {
+    pr.plain = pr.plain && m.params.empty();
+    pr.plain_symbols += m.symbol;
+  }
+  if (!pr.plain) pr.plain_symbols.clear();
   if (rule.probability) {
     const double p = *rule.probability;
     if (!(p > 0.0 && p <= 1.0))
@@ -567,6 +573,11 @@ void LWord::append(const LWord& other) {
   symbols_ += other.symbols_;
   params_.insert(params_.end(), other.params_.begin(), other.params_.end());
   for (std::size_t i = 1; i < other.offsets_.size(); ++i) offsets_.push_back(base + other.offsets_[i]);
+}
+
+void LWord::append_symbols(std::string_view symbols) {
+  symbols_ += symbols;
+  offsets_.insert(offsets_.end(), symbols.size(), static_cast<std::uint32_t>(params_.size()));
 }
 
 void LWord::reserve(std::size_t modules, std::size_t params) {
@@ -797,7 +808,10 @@ void rewrite_range(const LGrammar& g, const LWord& cur, const std::vector<std::p
         slot += m.arity;
       }
       if (!ok) continue;
-      if (p0.has_condition && p0.condition.eval(vars.data(), stack) == 0.0) continue;
+      if (p0.has_condition) {
+        const double cv = p0.condition.eval(vars.data(), stack);
+        if (cv == 0.0 || std::isnan(cv)) continue;  // false, or undefined (e.g. sqrt(-1))
+      }
       std::size_t pick = 0;
       if (grp.members.size() > 1) {
         const double u = unit_random(g.options.seed, abs_step, i);
@@ -810,7 +824,10 @@ void rewrite_range(const LGrammar& g, const LWord& cur, const std::vector<std::p
       out.push_back(c, own);
     } else {
       *applied = true;
-      for (const auto& m : chosen->successor) {
+      if (chosen->plain) {
+        out.append_symbols(chosen->plain_symbols);
+      } else {
+        for (const auto& m : chosen->successor) {
         params.clear();
         for (const auto& e : m.params) {
           const double v = e.eval(vars.data(), stack);
@@ -824,6 +841,7 @@ void rewrite_range(const LGrammar& g, const LWord& cur, const std::vector<std::p
           params.push_back(v);
         }
         out.push_back(m.symbol, params);
+        }
       }
     }
     if (out.size() - flushed >= 4096 && flush() > g.options.max_length) throw LengthExceeded{};
@@ -844,17 +862,19 @@ LSystem LSystem::derive(int n) const {
     throw Error(ErrorCode::InvalidArgument, "LSystem::derive: n = " + std::to_string(n) + " overflows the step count " +
                                                 std::to_string(steps_));
   const LGrammar& g = *grammar_;
-  LWord cur = word_;
+  LWord cur;
+  const LWord* now = &word_;  // the current word (word_ until the first step is done)
   std::vector<std::ptrdiff_t> match;
   for (int step = 0; step < n; ++step) {
+    const LWord& cw = *now;
     const std::uint64_t abs_step = static_cast<std::uint64_t>(steps_ + step);
     if (g.has_context) {
-      match.assign(cur.size(), -1);
+      match.assign(cw.size(), -1);
       std::vector<std::size_t> open;
-      for (std::size_t i = 0; i < cur.size(); ++i) {
-        if (cur.symbol(i) == '[') {
+      for (std::size_t i = 0; i < cw.size(); ++i) {
+        if (cw.symbol(i) == '[') {
           open.push_back(i);
-        } else if (cur.symbol(i) == ']' && !open.empty()) {
+        } else if (cw.symbol(i) == ']' && !open.empty()) {
           match[i] = static_cast<std::ptrdiff_t>(open.back());
           match[open.back()] = static_cast<std::ptrdiff_t>(i);
           open.pop_back();
@@ -864,17 +884,17 @@ LSystem LSystem::derive(int n) const {
     LWord next;
     bool applied = false;
     std::atomic<std::size_t> produced{0};
-    const std::size_t chunks = (cur.size() + kChunk - 1) / kChunk;
+    const std::size_t chunks = (cw.size() + kChunk - 1) / kChunk;
     if (chunks <= 1) {
-      next.reserve(std::min(cur.size() * 2, g.options.max_length + 1), cur.num_params() * 2);
+      next.reserve(std::min(cw.size() * 2, g.options.max_length + 1), cw.num_params() * 2);
       std::exception_ptr error;
       try {
-        rewrite_range(g, cur, match, abs_step, 0, cur.size(), next, &applied, produced);
+        rewrite_range(g, cw, match, abs_step, 0, cw.size(), next, &applied, produced);
       } catch (const LengthExceeded&) {
       } catch (...) {
         error = std::current_exception();
       }
-      if (produced > g.options.max_length) throw_too_long(g, abs_step, cur.size());
+      if (produced > g.options.max_length) throw_too_long(g, abs_step, cw.size());
       if (error) std::rethrow_exception(error);
     } else {
       // Chunks rewritten in parallel and joined in order. A step whose output
@@ -887,7 +907,7 @@ LSystem LSystem::derive(int n) const {
         if (produced.load(std::memory_order_relaxed) > g.options.max_length) return;
         try {
           bool a = false;
-          rewrite_range(g, cur, match, abs_step, c * kChunk, std::min(cur.size(), (c + 1) * kChunk), parts[c], &a,
+          rewrite_range(g, cw, match, abs_step, c * kChunk, std::min(cw.size(), (c + 1) * kChunk), parts[c], &a,
                         produced);
           part_applied[c] = a;
         } catch (const LengthExceeded&) {
@@ -895,7 +915,7 @@ LSystem LSystem::derive(int n) const {
           errors[c] = std::current_exception();
         }
       });
-      if (produced > g.options.max_length) throw_too_long(g, abs_step, cur.size());
+      if (produced > g.options.max_length) throw_too_long(g, abs_step, cw.size());
       std::size_t total_params = 0;
       for (std::size_t c = 0; c < chunks; ++c) {
         if (errors[c]) std::rethrow_exception(errors[c]);
@@ -912,8 +932,9 @@ LSystem LSystem::derive(int n) const {
     // depends only on the word), so stop early.
     if (!applied) break;
     cur = std::move(next);
+    now = &cur;
   }
-  return LSystem(grammar_, std::move(cur), steps_ + n);
+  return LSystem(grammar_, now == &word_ ? word_ : std::move(cur), steps_ + n);
 }
 
 }  // namespace geom

@@ -48,6 +48,10 @@ struct LProduction {
   bool has_condition = false;
   LProgram condition;
   std::vector<LSuccessorModule> successor;
+  /// The successor's symbols when none of its modules has parameters (then
+  /// it is appended in bulk), else empty with plain = false.
+  bool plain = false;
+  std::string plain_symbols;
   double probability = 1.0;
   LProductionInfo info;
 };

@@ -99,6 +99,9 @@ TEST_CASE("LSystem: parametric productions with conditions (ABOP 1.10)", "[proce
   CHECK(abop.derive(2).word().str() == "B(0)B(3)A(2,1)");
   CHECK(abop.derive(3).word().str() == "CB(2)A(4,3)");
   CHECK(abop.derive(4).word().str() == "CB(1)A(8,7)");
+  // A condition that is undefined (NaN) does not hold.
+  CHECK(derive_word("A(-1)", {"A(x) : sqrt(x) -> B"}, 1) == "A(-1)");
+  CHECK(derive_word("A(4)", {"A(x) : sqrt(x) -> B"}, 1) == "B");
   // Modules with a different number of parameters are not matched.
   CHECK(derive_word("F F(1) F(1,2)", {"F(x) -> G(x*10)"}, 1) == "FG(10)F(1,2)");
   // Expressions: precedence, power, functions, constants, logic.

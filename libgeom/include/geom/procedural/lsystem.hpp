@@ -61,6 +61,8 @@ class LWord {
   void push_back(char symbol, std::span<const double> params = {});
   /// Append the modules of another word.
   void append(const LWord& other);
+  /// Append modules without parameters, one per character of `symbols`.
+  void append_symbols(std::string_view symbols);
   void reserve(std::size_t modules, std::size_t params);
 
   /// The word as text, parameters in shortest round-trip form: "F(1.5)+F".
@@ -126,7 +128,7 @@ struct LProductionInfo {
 ///   reserved, `-` followed by `>` is the arrow;
 /// - a production applies to a module with the same symbol and the same
 ///   number of parameters whose contexts match and whose condition is
-///   non-zero; context-sensitive productions are tried before context-free
+///   non-zero (and not NaN); context-sensitive productions are tried before context-free
 ///   ones, and otherwise in the order given; a module no production applies
 ///   to is copied;
 /// - contexts skip the symbols of `ignore`; the left context skips whole
@@ -148,8 +150,10 @@ class LSystem {
   LSystem(std::string_view axiom, const std::vector<LRule>& rules,
           const LSystemOptions& options = {});
 
-  /// The system after n more derivation steps (n >= 0).
-  /// Cost O(length of the words) per step.
+  /// The system after n more derivation steps (n >= 0). Cost O(length of
+  /// the words) per step, run in parallel chunks of the word (TBB) with a
+  /// result independent of the number of threads; a step in which no
+  /// production applies ends the derivation early (a fixed point).
   /// @throws Error(InvalidArgument) if a word would exceed
   /// options.max_length modules or a parameter becomes non-finite.
   [[nodiscard]] LSystem derive(int n = 1) const;
