@@ -212,6 +212,11 @@ def test_cli_meshes(tmp_path):
     assert report["mesh"]["closed"] and report["mesh"]["components"] == 1
     tm = trimesh.load(out)
     assert tm.is_watertight and tm.body_count == 1
+    if hasattr(lg, "render"):  # geom has --preview when the renderer is built
+        png = tmp_path / "plant.png"
+        r = geom("lsystem", "--axiom", "F", "--rule", "F -> F[+F]F", "-n", "2", "-o", str(out), "--preview", str(png))
+        assert r.returncode == 0, r.stderr
+        assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     obj = tmp_path / "plant.obj"
     r = geom("lsystem", "--axiom", "F", "--rule", "F -> F[+F]F[-F]F", "-n", "2", "--sides", "6", "-o", str(obj))
     assert r.returncode == 0 and r.stdout.startswith(f"wrote {obj}:") and "closed, manifold" in r.stdout

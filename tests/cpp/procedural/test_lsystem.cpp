@@ -2,6 +2,7 @@
 // contexts, parameters, the turtle and the geometry.
 #include <cmath>
 #include <numbers>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -253,6 +254,32 @@ TEST_CASE("LSystem: long words are derived in parallel chunks with the same resu
   o.max_length = 150000;
   CHECK_GEOM_ERROR((void)LSystem(axiom, {"F(x) -> F F F"}, o).derive(1), InvalidArgument,
                    "step 1 makes a word longer than max_length 150000 modules (the word had 70000 modules");
+}
+
+TEST_CASE("LSystem: random rule texts parse or throw Error, never crash", "[procedural]") {
+  // A deterministic stream of random texts over the grammar's characters
+  // (run under ASan/UBSan in CI): each either parses and derives within a
+  // small length limit, or throws geom::Error.
+  std::mt19937_64 rng(1234);
+  const std::string alphabet = "abFfAB+-[]()<>:,.0123456789 ^*/!&|=txy_";
+  int parsed = 0;
+  for (int k = 0; k < 3000; ++k) {
+    const auto len = static_cast<std::size_t>(rng() % 24);
+    std::string text;
+    for (std::size_t i = 0; i < len; ++i) text += alphabet[rng() % alphabet.size()];
+    if (rng() % 2) text = "a(t) " + text.substr(0, len / 2) + " -> " + text.substr(len / 2);
+    LSystemOptions o;
+    o.max_length = 2000;
+    try {
+      const LSystem s("a(1)b[a(2)]F", {text}, o);
+      const LSystem d = s.derive(4);
+      (void)interpret(d.word(), {});
+      ++parsed;
+    } catch (const geom::Error& e) {
+      CHECK(e.code() == ErrorCode::InvalidArgument);
+    }
+  }
+  CHECK(parsed > 100);  // the generator does reach valid rules
 }
 
 TEST_CASE("LSystem: productions() reports the parsed rules", "[procedural]") {
