@@ -23,12 +23,22 @@ ROOT = Path(__file__).resolve().parents[2]
 
 SYSTEMS = {
     "edge rewriting (1.24b)": (
-        lg.LSystem("F", ["F -> F[+F]F[-F][F]"]), 5, dict(angle=20, step=1, width=0.35)),
+        lg.LSystem("F", ["F -> F[+F]F[-F][F]"]),
+        5,
+        {"angle": 20, "step": 1, "width": 0.35},
+    ),
     "node rewriting (1.24d)": (
-        lg.LSystem("X", ["X -> F[+X]F[-X]+X", "F -> FF"]), 7, dict(angle=20, step=1, width=1.2)),
+        lg.LSystem("X", ["X -> F[+X]F[-X]+X", "F -> FF"]),
+        7,
+        {"angle": 20, "step": 1, "width": 1.2},
+    ),
     "stochastic (1.27)": (
-        lg.LSystem("F", ["F ->(0.33) F[+F]F[-F]F", "F ->(0.33) F[+F]F", "F ->(0.34) F[-F]F"], seed=5),
-        5, dict(angle=25.7, step=1, width=0.5)),
+        lg.LSystem(
+            "F", ["F ->(0.33) F[+F]F[-F]F", "F ->(0.33) F[+F]F", "F ->(0.34) F[-F]F"], seed=5
+        ),
+        5,
+        {"angle": 25.7, "step": 1, "width": 0.5},
+    ),
     "monopodial tree (2.6)": (
         lg.LSystem(
             "A(1,0.2)",
@@ -37,9 +47,11 @@ SYSTEMS = {
                 "B(l,w) -> !(w)F(l)[-(a2)$C(l*r2,w*wr)]C(l*r1,w*wr)",
                 "C(l,w) -> !(w)F(l)[+(a2)$B(l*r2,w*wr)]B(l*r1,w*wr)",
             ],
-            constants=dict(r1=0.9, r2=0.6, a0=45, a2=45, d=137.5, wr=0.707),
+            constants={"r1": 0.9, "r2": 0.6, "a0": 45, "a2": 45, "d": 137.5, "wr": 0.707},
         ),
-        10, dict()),
+        10,
+        {},
+    ),
 }
 
 
@@ -50,8 +62,10 @@ def main(out=None, render=True, scale=1.0):
         s = system.derive(max(1, round(steps * scale)))
         result[name] = (s, s.tubes(sides=8, **turtle))
     if render and hasattr(lg, "render"):
-        tiles = [lg.render(mesh, width=360, height=360, view="front", color=(0.5, 0.42, 0.3))
-                 for _, mesh in result.values()]
+        tiles = [
+            lg.render(mesh, width=360, height=360, view="front", color=(0.5, 0.42, 0.3))
+            for _, mesh in result.values()
+        ]
         image = np.concatenate(tiles, axis=1)
         out = Path(out) if out else ROOT / "docs" / "images" / "lsystem_gallery.png"
         out.parent.mkdir(parents=True, exist_ok=True)

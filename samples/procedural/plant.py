@@ -28,7 +28,7 @@ BUSH = [
     "F -> S/////F",
     "S -> F",
 ]
-TURTLE = dict(angle=22.5, step=0.12, width=0.06, width_factor=0.72)
+TURTLE = {"angle": 22.5, "step": 0.12, "width": 0.06, "width_factor": 0.72}
 
 
 def main(out=".", steps=5, cell=0.01, render=True):
@@ -47,8 +47,12 @@ def main(out=".", steps=5, cell=0.01, render=True):
 
     result = {"system": bush, "segments": segments, "tubes": tubes, "mesh": mesh, "report": report}
     if render and hasattr(lg, "render"):
-        left = lg.render(tubes, width=480, height=480, view="front", ground_shadow=True, color=(0.55, 0.42, 0.3))
-        right = lg.render(mesh, width=480, height=480, view="iso", ground_shadow=True, color=(0.45, 0.6, 0.35))
+        left = lg.render(
+            tubes, width=480, height=480, view="front", ground_shadow=True, color=(0.55, 0.42, 0.3)
+        )
+        right = lg.render(
+            mesh, width=480, height=480, view="iso", ground_shadow=True, color=(0.45, 0.6, 0.35)
+        )
         image = np.concatenate([left, right], axis=1)
         lg.save_image(image, str(out / "plant.png"))
         result["image"] = image
@@ -57,7 +61,12 @@ def main(out=".", steps=5, cell=0.01, render=True):
 
 if __name__ == "__main__":
     args = sys.argv[1:]
-    r = main(args[0] if args else ".", int(args[1]) if len(args) > 1 else 5,
-             float(args[2]) if len(args) > 2 else 0.01)
-    print(f"{len(r['system'])} modules, {len(r['segments'])} segments; tubes {r['tubes']}; "
-          f"solid {r['report'].summary()}")
+    r = main(
+        args[0] if args else ".",
+        int(args[1]) if len(args) > 1 else 5,
+        float(args[2]) if len(args) > 2 else 0.01,
+    )
+    print(
+        f"{len(r['system'])} modules, {len(r['segments'])} segments; tubes {r['tubes']}; "
+        f"solid {r['report'].summary()}"
+    )

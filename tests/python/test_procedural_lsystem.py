@@ -41,7 +41,9 @@ def test_rules_as_text_and_pairs():
     assert lg.LSystem("a", text).derive(5).word == "abaababaabaab"
     s = lg.LSystem("F", [("F -> A", 0.25), ("F -> B", 0.75)], seed=3)
     assert [p["probability"] for p in s.productions] == [0.25, 0.75]
-    with pytest.raises(TypeError, match=r"rules\[1\]: expected a string or a \(string, probability\) pair, got int"):
+    with pytest.raises(
+        TypeError, match=r"rules\[1\]: expected a string or a \(string, probability\) pair, got int"
+    ):
         lg.LSystem("F", ["F -> A", 3])
     with pytest.raises(TypeError, match="rules: expected a string or a sequence"):
         lg.LSystem("F", 3)
@@ -92,7 +94,10 @@ def test_context_and_parameters():
 
 
 def test_errors():
-    with pytest.raises(ValueError, match=r"rule 1 \"F\(t\) -> F\(s\)\": unknown name 's' \(parameters: t\) at column 11"):
+    with pytest.raises(
+        ValueError,
+        match=r"rule 1 \"F\(t\) -> F\(s\)\": unknown name 's' \(parameters: t\) at column 11",
+    ):
         lg.LSystem("F(1)", ["F(t) -> F(s)"])
     with pytest.raises(TypeError, match=r"constants\['R'\]: expected a number, got str"):
         lg.LSystem("F", [], constants={"R": "1"})
@@ -132,7 +137,7 @@ def plant(steps=2):
 
 
 def test_tubes_are_closed_and_oriented():
-    kw = dict(angle=25.7, width=0.3, width_factor=0.8)
+    kw = {"angle": 25.7, "width": 0.3, "width_factor": 0.8}
     m = plant(2).tubes(sides=10, **kw)
     report = m.check()
     assert report.closed and report.oriented and report.edge_manifold and report.vertex_manifold
@@ -173,14 +178,24 @@ needs_geom = pytest.mark.skipif(GEOM is None, reason="the geom tool is not on PA
 
 
 def geom(*args):
-    return subprocess.run([GEOM, *args], capture_output=True, text=True, timeout=60)
+    return subprocess.run([GEOM, *args], capture_output=True, text=True, timeout=60, check=False)
 
 
 @needs_geom
 def test_cli_word_and_errors(tmp_path):
     r = geom("lsystem", "--axiom", "a", "--rule", "a -> a[+a]a[-a-a]a", "-n", "2", "--word")
     assert r.returncode == 0 and r.stdout.strip() == ABOP_85
-    r = geom("--json", "lsystem", "--axiom", "F(5)", "--rule", "F(t) : t > 2 -> F(t-1) H(t+7)", "-n", "2", "--word")
+    r = geom(
+        "--json",
+        "lsystem",
+        "--axiom",
+        "F(5)",
+        "--rule",
+        "F(t) : t > 2 -> F(t-1) H(t+7)",
+        "-n",
+        "2",
+        "--word",
+    )
     report = json.loads(r.stdout)
     assert report["word"] == "F(3)H(11)H(12)" and report["length"] == 3
     r = geom("lsystem", "--axiom", "F", "--rule", "F -> F(", "-o", str(tmp_path / "x.stl"))
@@ -204,8 +219,25 @@ def test_cli_meshes(tmp_path):
     rules = tmp_path / "plant.txt"
     rules.write_text("# a bush\nF -> F[+F]F[-F]F\n")
     out = tmp_path / "plant.stl"
-    r = geom("--json", "lsystem", "--axiom", "F", "--rules-file", str(rules), "-n", "2", "--angle", "25.7",
-             "--width", "0.3", "--solid", "--cell", "0.05", "-o", str(out))
+    r = geom(
+        "--json",
+        "lsystem",
+        "--axiom",
+        "F",
+        "--rules-file",
+        str(rules),
+        "-n",
+        "2",
+        "--angle",
+        "25.7",
+        "--width",
+        "0.3",
+        "--solid",
+        "--cell",
+        "0.05",
+        "-o",
+        str(out),
+    )
     assert r.returncode == 0, r.stderr
     report = json.loads(r.stdout)
     assert report["segments"] == 25 and report["geometry"] == "solid"
@@ -214,12 +246,40 @@ def test_cli_meshes(tmp_path):
     assert tm.is_watertight and tm.body_count == 1
     if hasattr(lg, "render"):  # geom has --preview when the renderer is built
         png = tmp_path / "plant.png"
-        r = geom("lsystem", "--axiom", "F", "--rule", "F -> F[+F]F", "-n", "2", "-o", str(out), "--preview", str(png))
+        r = geom(
+            "lsystem",
+            "--axiom",
+            "F",
+            "--rule",
+            "F -> F[+F]F",
+            "-n",
+            "2",
+            "-o",
+            str(out),
+            "--preview",
+            str(png),
+        )
         assert r.returncode == 0, r.stderr
         assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     obj = tmp_path / "plant.obj"
-    r = geom("lsystem", "--axiom", "F", "--rule", "F -> F[+F]F[-F]F", "-n", "2", "--sides", "6", "-o", str(obj))
-    assert r.returncode == 0 and r.stdout.startswith(f"wrote {obj}:") and "closed, manifold" in r.stdout
+    r = geom(
+        "lsystem",
+        "--axiom",
+        "F",
+        "--rule",
+        "F -> F[+F]F[-F]F",
+        "-n",
+        "2",
+        "--sides",
+        "6",
+        "-o",
+        str(obj),
+    )
+    assert (
+        r.returncode == 0
+        and r.stdout.startswith(f"wrote {obj}:")
+        and "closed, manifold" in r.stdout
+    )
 
 
 # ---------------------------------------------------------------- samples ---
@@ -252,7 +312,7 @@ def test_sample_gallery(tmp_path):
     for name, value in r.items():
         if name == "image":
             continue
-        system, mesh = value
+        _system, mesh = value
         report = mesh.check()
         assert report.closed and report.oriented and report.edge_manifold, name
     # The monopodial tree's constants reach the words: after one step the
