@@ -1,6 +1,7 @@
 // Python bindings of the L-systems of the procedural module: LSystem
 // (immutable; derive returns a new system), TurtleSegments (numpy views of
 // the turtle's segments) and the geometry (tubes, solid).
+#include <algorithm>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -108,6 +109,49 @@ void bind_procedural_lsystem(py::module_& m) {
       m, "TurtleSegments",
       "Segments drawn by the turtle: a, b (n, 3) end points, radii (n, 2) start/end radius, depth (n,) branch "
       "nesting, parent (n,) index of the segment each starts from (-1 at a root).")
+      .def(py::init([](const py::handle& a, const py::handle& b, const py::handle& radii, const py::handle& depth,
+                       const py::handle& parent) {
+             TurtleSegments out;
+             const auto pa = pygeom::to_points(a, "a");
+             const auto pb = pygeom::to_points(b, "b");
+             const std::size_t n = pa.size();
+             if (pb.size() != n)
+               throw py::value_error("b: expected shape (" + std::to_string(n) + ", 3) like a, got (" +
+                                     std::to_string(pb.size()) + ", 3)");
+             auto r = pygeom::f64array::ensure(radii);
+             if (!r || !((r.ndim() == 2 && r.shape(0) == static_cast<py::ssize_t>(n) && r.shape(1) == 2) ||
+                         (r.ndim() == 1 && r.shape(0) == static_cast<py::ssize_t>(n))))
+               throw py::value_error("radii: expected shape (" + std::to_string(n) + ", 2) or (" + std::to_string(n) +
+                                     ",), got " + (r ? pygeom::shape_str(r) : std::string("a non-array")));
+             const auto ints = [n](const py::handle& h, const char* name) {
+               std::vector<std::int64_t> v(n, 0);
+               if (h.is_none()) return v;
+               auto arr = py::array_t<std::int64_t, py::array::c_style | py::array::forcecast>::ensure(h);
+               if (!arr || arr.ndim() != 1 || arr.shape(0) != static_cast<py::ssize_t>(n))
+                 throw py::value_error(std::string(name) + ": expected shape (" + std::to_string(n) + ",), got " +
+                                       (arr ? pygeom::shape_str(arr) : std::string("a non-array")));
+               std::copy(arr.data(), arr.data() + n, v.begin());
+               return v;
+             };
+             const auto d = ints(depth, "depth");
+             std::vector<std::int64_t> p = ints(parent, "parent");
+             if (parent.is_none()) p.assign(n, -1);
+             out.segments.resize(n);
+             for (std::size_t i = 0; i < n; ++i) {
+               auto& sg = out.segments[i];
+               sg.a = pa[i];
+               sg.b = pb[i];
+               sg.radius_a = r.ndim() == 2 ? r.data()[2 * i] : r.data()[i];
+               sg.radius_b = r.ndim() == 2 ? r.data()[2 * i + 1] : r.data()[i];
+               sg.depth = static_cast<int>(d[i]);
+               sg.parent = p[i];
+             }
+             return out;
+           }),
+           py::arg("a"), py::arg("b"), py::arg("radii"), py::arg("depth") = py::none(), py::arg("parent") = py::none(),
+           "Segments from arrays: a, b (n, 3), radii (n, 2) or (n,), optional depth and parent (n,) integers "
+           "(parent -1 = none; a segment continues its parent's tube when the depths match and it starts at the "
+           "parent's end).")
       .def_property_readonly("a", [](const TurtleSegments& s) { return segment_array(s, 0); })
       .def_property_readonly("b", [](const TurtleSegments& s) { return segment_array(s, 1); })
       .def_property_readonly("radii", [](const TurtleSegments& s) { return segment_array(s, 2); })

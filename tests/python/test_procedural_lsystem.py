@@ -323,3 +323,26 @@ def test_sample_gallery(tmp_path):
     assert first[0] == ("!", (0.2,)) and first[1] == ("F", (1.0,)) and first[2] == ("[", ())
     gallery = load_sample("lsystem_gallery").SYSTEMS["monopodial tree (2.6)"][0]
     assert gallery.derive(1).word == "!(0.2)F(1)[&(45)B(0.6,0.1414)]/(137.5)A(0.9,0.1414)"
+
+
+def test_segments_from_arrays():
+    a = np.array([[0, 0, 0], [0, 0, 1], [0, 0, 1]], float)
+    b = np.array([[0, 0, 1], [0, 0, 2], [0.5, 0, 1.5]], float)
+    seg = lg.TurtleSegments(a, b, np.full(3, 0.1), depth=[0, 0, 1], parent=[-1, 0, 0])
+    np.testing.assert_array_equal(seg.radii, 0.1)
+    np.testing.assert_array_equal(seg.parent, [-1, 0, 0])
+    parts = seg.tubes(sides=12).components()
+    assert len(parts) == 2  # the stem (two segments, one tube) and the branch
+    assert all(p.check().is_valid_solid for p in parts)
+    m = lg.mesh(seg.solid(), cell=0.02)
+    assert m.check().is_valid_solid and m.check().components == 1
+    with pytest.raises(ValueError, match=r"b: expected shape \(3, 3\) like a, got \(2, 3\)"):
+        lg.TurtleSegments(a, b[:2], np.ones(3))
+    with pytest.raises(ValueError, match=r"radii: expected shape \(3, 2\) or \(3,\), got \(3, 3\)"):
+        lg.TurtleSegments(a, b, np.ones((3, 3)))
+    with pytest.raises(ValueError, match=r"depth: expected shape \(3,\), got \(2,\)"):
+        lg.TurtleSegments(a, b, np.ones(3), depth=[0, 1])
+    with pytest.raises(ValueError, match=r"a: expected shape \(n, 3\), got \(3, 2\)"):
+        lg.TurtleSegments(a[:, :2], b, np.ones(3))
+    with pytest.raises(ValueError, match="tubes: segment 0 has a negative radius"):
+        lg.TurtleSegments(a, b, -np.ones(3)).tubes()

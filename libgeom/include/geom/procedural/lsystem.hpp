@@ -117,7 +117,7 @@ struct LProductionInfo {
 /// A parametric, stochastic, context-sensitive L-system. Immutable: derive()
 /// returns a new system sharing the grammar.
 ///
-/// Rule syntax (spaces are ignored everywhere):
+/// Rule syntax (spaces are ignored, except inside the arrow `->`):
 ///
 ///     [left <] predecessor [> right] [: condition] -> successor
 ///     [left <] predecessor [> right] [: condition] ->(probability) successor
@@ -125,12 +125,12 @@ struct LProductionInfo {
 /// - a module is a symbol optionally followed by a parameter list: in a
 ///   predecessor or context, formal parameter names `A(x,y)`; in a successor,
 ///   expressions `F(t-1)`; the symbols `<`, `>`, `:`, `(`, `)` and `,` are
-///   reserved, `-` followed by `>` is the arrow;
+///   reserved; an empty successor erases the module;
 /// - a production applies to a module with the same symbol and the same
 ///   number of parameters whose contexts match and whose condition is
-///   non-zero (and not NaN); context-sensitive productions are tried before context-free
-///   ones, and otherwise in the order given; a module no production applies
-///   to is copied;
+///   non-zero (and not NaN); context-sensitive productions are tried before
+///   context-free ones, and otherwise in the order given; a module no
+///   production applies to is copied;
 /// - contexts skip the symbols of `ignore`; the left context skips whole
 ///   bracketed branches `[...]` to the left and steps out of the branch it is
 ///   in, the right context skips branches and fails at the end of its branch
