@@ -4,8 +4,8 @@ Beauty of Plants) drawn by libgeom's turtle and meshed as swept tubes:
 - 1.24 (b): bracketed edge rewriting F -> F[+F]F[-F][F], 5 steps, 20 degrees;
 - 1.24 (d): node rewriting X -> F[+X]F[-X]+X, F -> FF, 7 steps, 20 degrees;
 - 1.27: a stochastic variant of 1.24 (a) (three productions for F, seeded);
+- 1.31 (a): a context-sensitive plant (signals through a bracketed word, +-F ignored), 30 steps;
 - 2.6: the parametric monopodial tree (constants r1, r2, a0, a2, d, wr), 10 steps;
-- 1.8 signal propagation is in the tests (its word is the result, not a picture).
 
 Usage: python samples/procedural/lsystem_gallery.py [output.png]
        (default docs/images/lsystem_gallery.png; nothing is rendered when the
@@ -39,6 +39,26 @@ SYSTEMS = {
         5,
         {"angle": 25.7, "step": 1, "width": 0.5},
     ),
+    "context-sensitive (1.31a)": (
+        lg.LSystem(
+            "F1F1F1",
+            [
+                "0 < 0 > 0 -> 0",
+                "0 < 0 > 1 -> 1[+F1F1]",
+                "0 < 1 > 0 -> 1",
+                "0 < 1 > 1 -> 1",
+                "1 < 0 > 0 -> 0",
+                "1 < 0 > 1 -> 1F1",
+                "1 < 1 > 0 -> 0",
+                "1 < 1 > 1 -> 0",
+                "+ -> -",
+                "- -> +",
+            ],
+            ignore="+-F",
+        ),
+        30,
+        {"angle": 22.5, "step": 1, "width": 0.5},
+    ),
     "monopodial tree (2.6)": (
         lg.LSystem(
             "A(1,0.2)",
@@ -63,7 +83,7 @@ def main(out=None, render=True, scale=1.0):
         result[name] = (s, s.tubes(sides=8, **turtle))
     if render and hasattr(lg, "render"):
         tiles = [
-            lg.render(mesh, width=360, height=360, view="front", color=(0.5, 0.42, 0.3))
+            lg.render(mesh, width=300, height=360, view="front", color=(0.5, 0.42, 0.3))
             for _, mesh in result.values()
         ]
         image = np.concatenate(tiles, axis=1)

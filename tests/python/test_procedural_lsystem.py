@@ -346,3 +346,85 @@ def test_segments_from_arrays():
         lg.TurtleSegments(a[:, :2], b, np.ones(3))
     with pytest.raises(ValueError, match="tubes: segment 0 has a negative radius"):
         lg.TurtleSegments(a, b, -np.ones(3)).tubes()
+
+
+def _reference_derive(word, rules, ignore, steps):
+    """Independent context-sensitive bracketed L-system (ABOP 1.8) on plain
+    symbols: rules are (left, pred, right, successor) with '' for no context
+    and '*' for any; context-sensitive rules first, then in order."""
+
+    def left_of(w, i):
+        j = i - 1
+        while j >= 0:
+            c = w[j]
+            if c in ignore or c == "[":
+                j -= 1
+            elif c == "]":
+                depth = 1
+                while depth:
+                    j -= 1
+                    depth += {"]": 1, "[": -1}.get(w[j], 0)
+                j -= 1
+            else:
+                return c
+        return None
+
+    def right_of(w, i):
+        j = i + 1
+        while j < len(w):
+            c = w[j]
+            if c in ignore:
+                j += 1
+            elif c == "[":
+                depth = 1
+                while depth:
+                    j += 1
+                    depth += {"[": 1, "]": -1}.get(w[j], 0)
+                j += 1
+            elif c == "]":
+                return None
+            else:
+                return c
+        return None
+
+    ordered = [r for r in rules if r[0] or r[2]] + [r for r in rules if not (r[0] or r[2])]
+    for _ in range(steps):
+        out = []
+        for i, c in enumerate(word):
+            for lc, pred, rc, succ in ordered:
+                if pred != c:
+                    continue
+                if lc and lc != "*" and left_of(word, i) != lc:
+                    continue
+                if rc and rc != "*" and right_of(word, i) != rc:
+                    continue
+                out.append(succ)
+                break
+            else:
+                out.append(c)
+        word = "".join(out)
+    return word
+
+
+def test_context_sensitive_plant_matches_reference():
+    # ABOP Fig. 1.31 (a): signals travelling through a bracketed word, +-F ignored.
+    table = [
+        ("0", "0", "0", "0"),
+        ("0", "0", "1", "1[+F1F1]"),
+        ("0", "1", "0", "1"),
+        ("0", "1", "1", "1"),
+        ("1", "0", "0", "0"),
+        ("1", "0", "1", "1F1"),
+        ("1", "1", "0", "0"),
+        ("1", "1", "1", "0"),
+        ("", "+", "", "-"),
+        ("", "-", "", "+"),
+    ]
+    rules = [f"{lc} < {p} > {rc} -> {s}" if lc else f"{p} -> {s}" for lc, p, rc, s in table]
+    system = lg.LSystem("F1F1F1", rules, ignore="+-F")
+    for steps in (1, 2, 5, 12, 20):
+        expected = _reference_derive("F1F1F1", table, "+-F", steps)
+        assert system.derive(steps).word == expected, steps
+    grown = system.derive(30)
+    assert len(grown) > 100 and grown.word.count("[") == grown.word.count("]")
+    assert len(grown.segments(angle=22.5)) == grown.word.count("F")
