@@ -15,7 +15,7 @@ APT_PACKAGES=(
   libbenchmark-dev libabsl-dev libpcg-cpp-dev
   clang libclang-rt-14-dev
 )
-PY_PACKAGES=(numpy pytest "pybind11>=3" scikit-build-core trimesh scipy pillow)
+PY_PACKAGES=(numpy pytest "pybind11>=3" scikit-build-core trimesh scipy pillow jsonschema)
 # The libraries the benchmarks compare against (scripts/setup.sh --bench).
 BENCH_PACKAGES=(geomdl PyMCubes scikit-image numpy-stl manifold3d)
 if [ "${1:-}" = "--bench" ]; then PY_PACKAGES+=("${BENCH_PACKAGES[@]}"); fi

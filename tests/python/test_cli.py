@@ -432,7 +432,7 @@ def test_every_sample_is_tested():
 
 @pytest.mark.parametrize("path", SAMPLES, ids=[p.stem for p in SAMPLES])
 def test_sample_meshes_closed_manifold_with_expected_volume(tmp_path, path):
-    res = {"gyroid_part": 90, "drill": 100}.get(path.stem, 48)
+    res = {"gyroid_part": 90, "drill": 100, "procedural": 160}.get(path.stem, 48)
     r = geom("mesh", path, "-o", tmp_path / "out.stl", "--resolution", res, "--json")
     assert r.returncode == 0, r.stderr
     report = json.loads(r.stdout)
@@ -448,8 +448,12 @@ def test_sample_meshes_closed_manifold_with_expected_volume(tmp_path, path):
             b = obj["bounds"]
             clip = lg.box([b[3] - b[0] + 2, b[4] - b[1] + 2, b[5] - b[2] + 2],
                           center=[(b[0] + b[3]) / 2, (b[1] + b[4]) / 2, (b[2] + b[5]) / 2])
-            expected = (so.solid & clip).volume(tolerance=2e-3)
-            tol = 0.05 if path.stem == "gyroid_part" else 0.02
+            # Thin twigs (the L-system bush) lose a few percent to a lattice of
+            # a few cells across them; the bush's reference volume at 2e-3
+            # costs 40 s, at 1e-2 two.
+            fine = path.stem != "procedural"
+            expected = (so.solid & clip).volume(tolerance=2e-3 if fine else 1e-2)
+            tol = {"gyroid_part": 0.05, "procedural": 0.04}.get(path.stem, 0.02)
             assert obj["volume"] == pytest.approx(expected, rel=tol), obj["name"]
         else:
             assert obj["volume"] > 0

@@ -220,3 +220,57 @@ def test_noise_solids_save_as_dags_and_load_back(tmp_path):
     nodes[k][-1] = 0.5
     with pytest.raises(ValueError, match=re.escape(f"/nodes/{k}/4: expected a noise parameter kind * 2^32 + seed")):
         lg.Scene.parse(json.dumps(bad))
+
+
+def test_every_sample_scene_validates_against_the_schema():
+    import jsonschema  # installed by scripts/setup.sh
+    schema = json.loads((ROOT / "docs" / "scene.schema.json").read_text(encoding="utf-8"))
+    jsonschema.Draft202012Validator.check_schema(schema)
+    validator = jsonschema.Draft202012Validator(schema)
+    for path in sorted(SCENES.glob("*.json")):
+        errors = [e.message for e in validator.iter_errors(json.loads(path.read_text(encoding="utf-8")))]
+        assert not errors, (path.name, errors[:3])
+    bad = json.loads((SCENES / "procedural.json").read_text(encoding="utf-8"))
+    bad["objects"][2]["terrain"]["levels"] = 40
+    assert not validator.is_valid(bad)
+
+
+def test_procedural_nodes_lsystem_particles_terrain():
+    scene = lg.Scene.load(str(SCENES / "procedural.json"))
+    assert [o.kind for o in scene.objects] == ["solid", "solid", "terrain"]
+    # The lsystem node is the Python LSystem's solid.
+    bush = lg.LSystem("FA", ["A -> [&F!A]/////[&F!A]///////[&F!A]", "F -> S/////F", "S -> F"]).derive(4)
+    ref = bush.segments(angle=22.5, step=0.12, width=0.06, width_factor=0.72).solid(min_radius=0.012)
+    p = np.random.default_rng(8).uniform(-0.6, 0.6, size=(300, 3)) + [0, 0, 0.6]
+    np.testing.assert_allclose(lg.compile(scene.object("bush").solid).evaluate(p), lg.compile(ref).evaluate(p), atol=1e-12)
+    # The terrain slab is closed with the volume of its height field above the base.
+    valley = scene.mesh("valley")
+    rep = valley.check()
+    assert rep.is_valid_solid
+    top = lg.terrain(kind="midpoint", size=2, levels=7, roughness=0.55, amplitude=0.12, seed=4)
+    assert valley.vertices[:, 2].min() == pytest.approx(top.vertices[:, 2].min() - 0.1)
+    steam = scene.mesh("steam", cell=0.01)
+    assert steam.check().closed
+    bad = [({"lsystem": {"axiom": "A", "rules": ["A -> "], "steps": 100}},
+            "/objects/0/solid/lsystem/steps: expected an integer in [0, 64], got 100"),
+           ({"lsystem": {"axiom": "A", "rules": ["A -> B", {"rule": "A -> C", "probability": 0.2}], "steps": 2}},
+            "/objects/0/solid/lsystem: LSystem: the probabilities of the productions for 'A' must sum to 1, got 1.2"),
+           ({"lsystem": {"axiom": "A", "rules": ["A => B"], "steps": 2}},
+            "/objects/0/solid/lsystem: LSystem: rule 1 \"A => B\""),
+           ({"particles": {"steps": 3}}, "/objects/0/solid/particles: missing key \"dt\""),
+           ({"particles": {"steps": 3, "dt": 0.1, "emitter": {"shape": "cone"}}},
+            "/objects/0/solid/particles/emitter/shape: expected one of point, sphere, box, disc"),
+           ({"particles": {"steps": 3, "dt": 0.1, "births": 0}}, "no particle is alive after 3 steps")]
+    for node, msg in bad:
+        with pytest.raises(ValueError, match=re.escape(msg)):
+            lg.Scene.parse(_one(node))
+    terr = lambda t: json.dumps({"libgeom": 1, "objects": [{"name": "t", "terrain": t}]})
+    for t, msg in [({"method": "midpoint", "levels": 12}, "/objects/0/terrain/levels: expected an integer in [0, 11], got 12"),
+                   ({"method": "fbm", "levels": 3}, "/objects/0/terrain"),
+                   ({"slab": {"base": 0, "thickness": 1}}, "/objects/0/terrain/slab: give either base or thickness"),
+                   ({"method": "fbm", "gain": 2}, "/objects/0/terrain/gain: expected a number in (0, 1), got 2")]:
+        with pytest.raises(ValueError, match=re.escape(msg)):
+            lg.Scene.parse(terr(t))
+    high_base = lg.Scene.parse(terr({"amplitude": 0.5, "levels": 3, "slab": {"base": 5}}))
+    with pytest.raises(ValueError, match=r"/objects/0/terrain: .*base"):
+        high_base.mesh()

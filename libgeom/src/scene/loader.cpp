@@ -5,6 +5,7 @@
 #include <fstream>
 #include <map>
 #include <set>
+#include <tuple>
 #include <unordered_set>
 #include <sstream>
 
@@ -12,6 +13,9 @@
 
 #include <geom/core/error.hpp>
 #include <geom/implicit/noise.hpp>
+#include <geom/procedural/lsystem.hpp>
+#include <geom/procedural/particles.hpp>
+#include <geom/procedural/terrain.hpp>
 #include <geom/scene/scene.hpp>
 #include <geom/subdiv/cage_io.hpp>
 
@@ -39,7 +43,7 @@ const std::vector<std::string>& primitive_kinds() {
   static const std::vector<std::string> k = {
       "sphere", "box",      "rounded_box", "cylinder", "cone",  "capsule",   "torus", "ellipsoid",
       "half_space", "quadric", "superellipsoid", "superquadric", "gyroid", "tpms", "blobby",
-      "soft_sphere", "expression", "dag"};
+      "soft_sphere", "lsystem", "particles", "expression", "dag"};
   return k;
 }
 const std::vector<std::string>& operator_kinds() {
@@ -468,6 +472,205 @@ class Loader {
     return displace(s, Expr(a) * d);
   }
 
+  // --- procedural nodes ---------------------------------------------------------
+  double opt_number(const json& v, const std::string& pk, const char* key, double fallback) const {
+    const json* e = optional(v, key);
+    return e ? number(*e, pk + "/" + key) : fallback;
+  }
+  double opt_non_negative(const json& v, const std::string& pk, const char* key, double fallback) const {
+    const json* e = optional(v, key);
+    return e ? non_negative(*e, pk + "/" + key) : fallback;
+  }
+  vec3 opt_vector(const json& v, const std::string& pk, const char* key, const vec3& fallback) const {
+    const json* e = optional(v, key);
+    return e ? vector3(*e, pk + "/" + key) : fallback;
+  }
+  std::uint32_t seed_of(const json& v, const std::string& pk) const {
+    const json* s = optional(v, "seed");
+    return s ? static_cast<std::uint32_t>(integer(*s, pk + "/seed", 0, 2147483647)) : 0u;
+  }
+
+  // {"lsystem": {"axiom": ..., "rules": [...], "steps": n, "seed", "ignore",
+  // "constants": {...}, "turtle": {...}, "min_radius": r}}: the blobby solid
+  // of the turtle's segments (branch_solid).
+  Solid lsystem(const json& v, const std::string& pk) {
+    object_at(v, pk, "the lsystem parameters");
+    keys(v, pk, "lsystem", {"axiom", "rules", "steps", "seed", "ignore", "constants", "turtle", "min_radius"});
+    const std::string axiom = string(member(v, pk, "axiom"), pk + "/axiom");
+    const std::string pr = pk + "/rules";
+    const json& rs = array_at(member(v, pk, "rules"), pr, 0, "rules");
+    std::vector<LRule> rules;
+    for (std::size_t i = 0; i < rs.size(); ++i) {
+      const std::string pi = pr + "/" + std::to_string(i);
+      if (rs[i].is_string()) {
+        rules.emplace_back(rs[i].get<std::string>());
+      } else {
+        object_at(rs[i], pi, "a rule (a string, or {\"rule\": ..., \"probability\": p})");
+        keys(rs[i], pi, "a rule", {"rule", "probability"});
+        const std::string text = string(member(rs[i], pi, "rule"), pi + "/rule");
+        const json* pp = optional(rs[i], "probability");
+        if (pp) rules.emplace_back(text, non_negative(*pp, pi + "/probability"));
+        else rules.emplace_back(text);
+      }
+    }
+    LSystemOptions lo;
+    lo.seed = seed_of(v, pk);
+    if (const json* ig = optional(v, "ignore")) lo.ignore = string(*ig, pk + "/ignore");
+    if (const json* c = optional(v, "constants")) {
+      object_at(*c, pk + "/constants", "named constants");
+      for (auto it = c->begin(); it != c->end(); ++it)
+        lo.constants[it.key()] = number(it.value(), pk + "/constants/" + pointer_token(it.key()));
+    }
+    const int steps = integer(member(v, pk, "steps"), pk + "/steps", 0, 64);
+    TurtleSettings ts;
+    if (const json* t = optional(v, "turtle")) {
+      const std::string pt = pk + "/turtle";
+      object_at(*t, pt, "turtle settings");
+      keys(*t, pt, "turtle", {"angle", "step", "width", "width_factor", "taper", "position", "heading", "up",
+                              "tropism", "elasticity"});
+      ts.angle = opt_number(*t, pt, "angle", ts.angle);
+      ts.step = opt_number(*t, pt, "step", ts.step);
+      ts.width = opt_non_negative(*t, pt, "width", ts.width);
+      ts.width_factor = opt_number(*t, pt, "width_factor", ts.width_factor);
+      if (const json* tp = optional(*t, "taper")) ts.taper = boolean(*tp, pt + "/taper");
+      ts.position = opt_vector(*t, pt, "position", ts.position);
+      ts.heading = opt_vector(*t, pt, "heading", ts.heading);
+      ts.up = opt_vector(*t, pt, "up", ts.up);
+      ts.tropism = opt_vector(*t, pt, "tropism", ts.tropism);
+      ts.elasticity = opt_number(*t, pt, "elasticity", ts.elasticity);
+    }
+    BranchSolidSettings bs;
+    bs.min_radius = opt_non_negative(v, pk, "min_radius", 0.0);
+    const LSystem sys = LSystem(axiom, rules, lo).derive(steps);
+    const auto segments = interpret(sys.word(), ts);
+    return branch_solid(segments, bs);
+  }
+
+  // {"mean": m, "variance": v} or a plain number (variance 0).
+  std::pair<double, double> mean_variance(const json& v, const std::string& pk, const char* key, double mean) const {
+    const json* e = optional(v, key);
+    if (!e) return {mean, 0.0};
+    const std::string p = pk + "/" + key;
+    if (e->is_number()) return {number(*e, p), 0.0};
+    object_at(*e, p, "a number or {\"mean\": ..., \"variance\": ...}");
+    keys(*e, p, key, {"mean", "variance"});
+    return {number(member(*e, p, "mean"), p + "/mean"), opt_non_negative(*e, p, "variance", 0.0)};
+  }
+
+  // {"particles": {"emitter": {...}, "births": ..., ..., "steps": n, "dt": t,
+  // "influence": k, "iso": i}}: the metaballs of the live particles after
+  // `steps` steps of `dt`.
+  Solid particles(const json& v, const std::string& pk) {
+    object_at(v, pk, "the particles parameters");
+    keys(v, pk, "particles",
+         {"emitter", "births", "direction", "direction_variance", "speed", "size", "size_growth", "lifetime",
+          "gravity", "accelerations", "drag", "max_distance", "max_particles", "seed", "steps", "dt", "influence",
+          "iso"});
+    ParticleSettings s;
+    if (const json* e = optional(v, "emitter")) {
+      const std::string pe = pk + "/emitter";
+      object_at(*e, pe, "the emitter");
+      keys(*e, pe, "emitter", {"shape", "position", "radius", "half_extents", "normal"});
+      const json* sh = optional(*e, "shape");
+      const std::string shape = sh ? choice(*sh, pe + "/shape", {"point", "sphere", "box", "disc"}) : "point";
+      s.emitter.shape = shape == "point"    ? EmitterShape::Point
+                        : shape == "sphere" ? EmitterShape::Sphere
+                        : shape == "box"    ? EmitterShape::Box
+                                            : EmitterShape::Disc;
+      s.emitter.position = opt_vector(*e, pe, "position", vec3(0.0));
+      s.emitter.radius = opt_non_negative(*e, pe, "radius", 0.0);
+      s.emitter.half_extents = opt_vector(*e, pe, "half_extents", vec3(0.0));
+      s.emitter.normal = opt_vector(*e, pe, "normal", vec3(0, 0, 1));
+    }
+    std::tie(s.births_mean, s.births_variance) = mean_variance(v, pk, "births", s.births_mean);
+    s.direction = opt_vector(v, pk, "direction", s.direction);
+    s.direction_variance = opt_non_negative(v, pk, "direction_variance", 0.0);
+    std::tie(s.speed_mean, s.speed_variance) = mean_variance(v, pk, "speed", s.speed_mean);
+    std::tie(s.size_mean, s.size_variance) = mean_variance(v, pk, "size", s.size_mean);
+    s.size_growth = opt_number(v, pk, "size_growth", 0.0);
+    std::tie(s.lifetime_mean, s.lifetime_variance) = mean_variance(v, pk, "lifetime", s.lifetime_mean);
+    s.gravity = opt_vector(v, pk, "gravity", vec3(0.0));
+    if (const json* a = optional(v, "accelerations")) {
+      const std::string pa = pk + "/accelerations";
+      array_at(*a, pa, 0, "accelerations");
+      for (std::size_t i = 0; i < a->size(); ++i) s.accelerations.push_back(vector3((*a)[i], pa + "/" + std::to_string(i)));
+    }
+    s.drag = opt_non_negative(v, pk, "drag", 0.0);
+    if (const json* d = optional(v, "max_distance")) s.max_distance = positive(*d, pk + "/max_distance");
+    if (const json* m = optional(v, "max_particles"))
+      s.max_particles = static_cast<std::size_t>(integer(*m, pk + "/max_particles", 1, 1 << 20));
+    s.seed = seed_of(v, pk);
+    const int steps = integer(member(v, pk, "steps"), pk + "/steps", 1, 100000);
+    const double dt = positive(member(v, pk, "dt"), pk + "/dt");
+    const double influence = optional(v, "influence") ? positive(v["influence"], pk + "/influence") : 2.0;
+    const double iso = opt_number(v, pk, "iso", 0.5);
+    ParticleSystem sys(s);
+    sys.step(dt, steps);
+    if (sys.size() == 0)
+      fail(pk, fmt::format("no particle is alive after {} steps of {} (births, lifetime or max_distance too small)",
+                           steps, dt));
+    return sys.solid(influence, iso);
+  }
+
+  // {"terrain": {"method": "midpoint" | "fbm", ..., "slab": {"base": z} |
+  // {"thickness": t}}}: a terrain mesh object.
+  SceneTerrain terrain(const json& v, const std::string& pk) {
+    object_at(v, pk, "the terrain parameters");
+    SceneTerrain t;
+    const json* m = optional(v, "method");
+    const std::string method = m ? choice(*m, pk + "/method", {"midpoint", "fbm"}) : "midpoint";
+    if (method == "midpoint") {
+      keys(v, pk, "terrain (midpoint)",
+           {"method", "shape", "size", "levels", "roughness", "amplitude", "displacement", "seed", "slab"});
+      t.method = SceneTerrain::Method::Midpoint;
+      auto& o = t.midpoint;
+      if (const json* s = optional(v, "shape"))
+        o.shape = choice(*s, pk + "/shape", {"square", "triangle"}) == "square" ? TerrainShape::Square
+                                                                                : TerrainShape::Triangle;
+      if (const json* s = optional(v, "size")) o.size = positive(*s, pk + "/size");
+      if (const json* l = optional(v, "levels")) o.levels = integer(*l, pk + "/levels", 0, 11);  // 2·4^11 triangles
+      if (const json* r = optional(v, "roughness")) {
+        o.roughness = number(*r, pk + "/roughness");
+        if (!(o.roughness > 0.0 && o.roughness <= 1.0))
+          fail(pk + "/roughness", fmt::format("expected a number in (0, 1], got {}", o.roughness));
+      }
+      o.amplitude = opt_non_negative(v, pk, "amplitude", o.amplitude);
+      if (const json* d = optional(v, "displacement"))
+        o.displacement = choice(*d, pk + "/displacement", {"gaussian", "uniform"}) == "gaussian"
+                             ? Displacement::Gaussian
+                             : Displacement::Uniform;
+      o.seed = seed_of(v, pk);
+    } else {
+      keys(v, pk, "terrain (fbm)",
+           {"method", "size", "resolution", "amplitude", "frequency", "octaves", "lacunarity", "gain", "kind", "seed",
+            "offset", "slab"});
+      t.method = SceneTerrain::Method::Fbm;
+      auto& o = t.fbm;
+      if (const json* s = optional(v, "size")) o.size = positive(*s, pk + "/size");
+      if (const json* r = optional(v, "resolution")) o.resolution = integer(*r, pk + "/resolution", 1, 2896);  // 2r² <= 2^24
+      o.amplitude = opt_non_negative(v, pk, "amplitude", o.amplitude);
+      if (const json* f = optional(v, "frequency")) o.frequency = positive(*f, pk + "/frequency");
+      if (const json* oc = optional(v, "octaves")) o.octaves = integer(*oc, pk + "/octaves", 1, 30);
+      o.lacunarity = opt_number(v, pk, "lacunarity", o.lacunarity);
+      if (!(o.lacunarity >= 1.0)) fail(pk + "/lacunarity", fmt::format("expected a number >= 1, got {}", o.lacunarity));
+      o.gain = opt_number(v, pk, "gain", o.gain);
+      if (!(o.gain > 0.0 && o.gain < 1.0)) fail(pk + "/gain", fmt::format("expected a number in (0, 1), got {}", o.gain));
+      if (const json* k = optional(v, "kind"))
+        o.kind = choice(*k, pk + "/kind", {"gradient", "value"}) == "value" ? NoiseKind::Value : NoiseKind::Gradient;
+      o.seed = seed_of(v, pk);
+      o.offset = opt_vector(v, pk, "offset", vec3(0.0));
+    }
+    if (const json* s = optional(v, "slab")) {
+      const std::string ps = pk + "/slab";
+      object_at(*s, ps, "slab settings {\"base\": z} or {\"thickness\": t}");
+      keys(*s, ps, "slab", {"base", "thickness"});
+      if (s->contains("base") == s->contains("thickness")) fail(ps, "give either base or thickness");
+      if (const json* b = optional(*s, "base")) t.slab_base = number(*b, ps + "/base");
+      if (const json* th = optional(*s, "thickness")) t.slab_thickness = positive(*th, ps + "/thickness");
+    }
+    return t;
+  }
+
   Solid primitive(const std::string& kind, const json& v, const std::string& pk) {
     if (kind == "expression") return expression(v, pk);
     if (kind == "dag") return dag(v, pk);
@@ -482,6 +685,8 @@ class Loader {
     };
     auto req_pos = [&](const char* key) { return positive(member(v, pk, key), pk + "/" + key); };
     auto req_vec = [&](const char* key, bool pos) { return vector3(member(v, pk, key), pk + "/" + key, pos); };
+    if (kind == "lsystem") return lsystem(v, pk);
+    if (kind == "particles") return particles(v, pk);
     if (kind == "soft_sphere") {
       keys(v, pk, "soft_sphere", {"center", "inner", "outer", "level"});
       const vec3 c = opt_vec("center", vec3(0.0));
@@ -740,12 +945,14 @@ class Loader {
       fail(p + "/name", "expected a name of letters, digits, '_', '-' and '.' (not starting with '.'), got " +
                             describe(j["name"]));
     std::string kind;
-    for (const char* k : {"solid", "surface", "subdiv"})
+    for (const char* k : {"solid", "surface", "subdiv", "terrain"})
       if (j.contains(k)) {
-        if (!kind.empty()) fail_key(p + "/" + k, fmt::format("an object has one of solid, surface or subdiv, got both {} and {}", kind, k));
+        if (!kind.empty())
+          fail_key(p + "/" + k,
+                   fmt::format("an object has one of solid, surface, subdiv or terrain, got both {} and {}", kind, k));
         kind = k;
       }
-    if (kind.empty()) fail(p, "missing key \"solid\", \"surface\" or \"subdiv\"");
+    if (kind.empty()) fail(p, "missing key \"solid\", \"surface\", \"subdiv\" or \"terrain\"");
     keys(j, p, "an object", {"name", "description", kind, "mesh"});
     if (const json* d = optional(j, "description")) (void)string(*d, p + "/description");
     const std::string pk = p + "/" + kind;
@@ -758,6 +965,10 @@ class Loader {
       o.kind = SceneObjectKind::Surface;
       o.surface = surface(j[kind], pk);
       mesh_keys = {"tolerance", "angle"};
+    } else if (kind == "terrain") {
+      o.kind = SceneObjectKind::Terrain;
+      o.terrain = terrain(j[kind], pk);
+      mesh_keys = {};
     } else {
       o.kind = SceneObjectKind::Subdivision;
       subdiv(j[kind], pk, o);

@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <random>
 #include <sstream>
 #include <unordered_map>
@@ -27,6 +28,7 @@ std::string_view to_string(SceneObjectKind kind) noexcept {
     case SceneObjectKind::Solid: return "solid";
     case SceneObjectKind::Surface: return "surface";
     case SceneObjectKind::Subdivision: return "subdivision";
+    case SceneObjectKind::Terrain: return "terrain";
   }
   return "solid";
 }
@@ -286,6 +288,27 @@ Mesh mesh_object(const SceneObject& object, const SceneMeshOptions& options, Sce
       if (object.mesh.angle > 0.0) to.angle = object.mesh.angle * 3.141592653589793 / 180.0;
       Mesh m = tessellate(*object.surface, to);
       st.bounds = box;
+      return m;
+    }
+    case SceneObjectKind::Terrain: {
+      options.cancel.throw_if_cancelled("mesh_object");
+      const SceneTerrain& t = *object.terrain;
+      Mesh m;
+      try {
+        m = t.method == SceneTerrain::Method::Midpoint ? midpoint_terrain(t.midpoint) : fbm_terrain(t.fbm);
+        if (t.slab_base || t.slab_thickness) {
+          double base = t.slab_base.value_or(0.0);
+          if (t.slab_thickness) {
+            double lowest = std::numeric_limits<double>::infinity();
+            for (const vec3& p : m.positions) lowest = std::min(lowest, p.z);
+            base = lowest - *t.slab_thickness;
+          }
+          m = terrain_slab(m, base);
+        }
+      } catch (const Error& e) {
+        throw Error(e.code(), object.location + "/terrain: " + e.what());
+      }
+      for (const vec3& p : m.positions) st.bounds.expand(p);
       return m;
     }
     case SceneObjectKind::Subdivision: {

@@ -23,6 +23,7 @@
 #include <geom/core/progress.hpp>
 #include <geom/implicit/solid.hpp>
 #include <geom/mesh/mesh.hpp>
+#include <geom/procedural/terrain.hpp>
 #include <geom/subdiv/subdivision_surface.hpp>
 #include <geom/surface/bspline_surface.hpp>
 
@@ -38,19 +39,32 @@ struct SceneMeshSettings {
   double angle = 0.0;     ///< surfaces: normal angle tolerance in degrees, or 0 (none)
 };
 
-enum class SceneObjectKind { Solid, Surface, Subdivision };
+enum class SceneObjectKind { Solid, Surface, Subdivision, Terrain };
 
-/// Name of a kind: "solid", "surface", "subdivision".
+/// Name of a kind: "solid", "surface", "subdivision", "terrain".
 [[nodiscard]] std::string_view to_string(SceneObjectKind kind) noexcept;
 
-/// One object of a scene: exactly one of `solid`, `surface` or `subdivision`
-/// is set, as `kind` says.
+/// A terrain object: generated (midpoint displacement or fBm) when meshed,
+/// optionally closed into a slab (terrain_slab) with its base at slab_base,
+/// or slab_thickness below the lowest point.
+struct SceneTerrain {
+  enum class Method { Midpoint, Fbm };
+  Method method = Method::Midpoint;
+  MidpointTerrainOptions midpoint;
+  FbmTerrainOptions fbm;
+  std::optional<double> slab_base;
+  std::optional<double> slab_thickness;
+};
+
+/// One object of a scene: exactly one of `solid`, `surface`, `subdivision`
+/// or `terrain` is set, as `kind` says.
 struct SceneObject {
   std::string name;
   SceneObjectKind kind = SceneObjectKind::Solid;
   std::optional<Solid> solid;
   std::optional<BSplineSurface> surface;  ///< Bezier patches are stored as B-splines
   std::optional<SubdivisionSurface> subdivision;
+  std::optional<SceneTerrain> terrain;
   int subdivision_levels = 3;    ///< uniform refinement levels
   bool subdivision_limit = true; ///< refined vertices pushed to the limit surface
   SceneMeshSettings mesh;
