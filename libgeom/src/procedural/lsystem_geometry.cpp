@@ -116,6 +116,44 @@ void sweep(const std::vector<vec3>& pts, const std::vector<double>& radii, int s
   }
 }
 
+/// A branch chain's density and the box outside which it is zero.
+struct Chain {
+  Expr density;
+  Box3 box;
+};
+
+/// Sum of the densities of chains[begin, end) as a bounding-volume tree:
+/// every node is select(box field, sum of its children, 0), so that the
+/// interval pass of the tessellator drops whole groups of chains far from a
+/// cell (a plain sum keeps every term in every cell). Reorders the range.
+Expr density_tree(std::vector<Chain>& chains, std::size_t begin, std::size_t end) {
+  if (end - begin == 1) return chains[begin].density;
+  Box3 box;
+  for (std::size_t i = begin; i < end; ++i) box.expand(chains[i].box);
+  Expr total;
+  if (end - begin <= 4) {
+    std::vector<Expr> terms;
+    for (std::size_t i = begin; i < end; ++i) terms.push_back(chains[i].density);
+    total = sum(std::span<const Expr>(terms));
+  } else {
+    // Median split along the longest axis of the centres.
+    Box3 centres;
+    for (std::size_t i = begin; i < end; ++i) centres.expand(chains[i].box.center());
+    const int axis = centres.longest_axis();
+    const std::size_t mid = begin + (end - begin) / 2;
+    std::nth_element(chains.begin() + static_cast<std::ptrdiff_t>(begin), chains.begin() + static_cast<std::ptrdiff_t>(mid),
+                     chains.begin() + static_cast<std::ptrdiff_t>(end), [axis](const Chain& p, const Chain& q) {
+                       return p.box.center()[axis] < q.box.center()[axis];
+                     });
+    total = density_tree(chains, begin, mid) + density_tree(chains, mid, end);
+  }
+  // Box field max(|p − c| − h) < 0 inside the box (Chebyshev distance).
+  const vec3 c = box.center(), h = 0.5 * box.size();
+  const Expr inside = max(max(abs(x() - Expr(c.x)) - Expr(h.x), abs(y() - Expr(c.y)) - Expr(h.y)),
+                          abs(z() - Expr(c.z)) - Expr(h.z));
+  return select(inside, total, Expr(0.0));
+}
+
 }  // namespace
 
 Mesh tubes(std::span<const TurtleSegment> segs, const TubeSettings& settings) {
@@ -181,27 +219,30 @@ Solid branch_solid(std::span<const TurtleSegment> segs, const BranchSolidSetting
   }
   std::vector<char> has_prev;
   const auto next = continuations(segs, usable, has_prev);
-  std::vector<Expr> chains, terms;
+  std::vector<Chain> chains;
+  std::vector<Expr> terms;
   Box3 hint;
   for (std::size_t i = 0; i < segs.size(); ++i) {
     if (!usable[i] || has_prev[i]) continue;
     terms.clear();
+    Box3 box;
     for (std::int64_t cur = static_cast<std::int64_t>(i); cur >= 0; cur = next[static_cast<std::size_t>(cur)]) {
       const auto& s = segs[static_cast<std::size_t>(cur)];
       const double R = 2.0 * radius[static_cast<std::size_t>(cur)];  // Wyvill F(R/2) = 1/2 exactly
       terms.push_back(square(skeleton_distance(Skeleton::segment(s.a, s.b, R))) * Expr(1.0 / (R * R)));
-      hint.expand(Box3(glm::min(s.a, s.b), glm::max(s.a, s.b)).padded(R));
+      box.expand(Box3(glm::min(s.a, s.b), glm::max(s.a, s.b)).padded(R));
     }
     // Density of the chain: Wyvill falloff of the smallest normalized squared
     // distance, i.e. the largest of its segments' densities (no swelling at
     // the joints of a chain, unlike a sum).
     const Expr t = min(min(std::span<const Expr>(terms)), Expr(1.0));
-    chains.push_back(((Expr(-4.0 / 9.0) * t + Expr(17.0 / 9.0)) * t - Expr(22.0 / 9.0)) * t + Expr(1.0));
+    chains.push_back({((Expr(-4.0 / 9.0) * t + Expr(17.0 / 9.0)) * t - Expr(22.0 / 9.0)) * t + Expr(1.0), box});
+    hint.expand(box);
   }
   if (chains.empty())
     throw Error(ErrorCode::InvalidArgument, "branch_solid: no segment with positive length and radius (of " +
                                                 std::to_string(segs.size()) + " segments)");
-  return Solid(Expr(0.5) - sum(std::span<const Expr>(chains)), hint);
+  return Solid(Expr(0.5) - density_tree(chains, 0, chains.size()), hint);
 }
 
 }  // namespace geom

@@ -1,11 +1,13 @@
 // L-systems: derivation (ABOP examples checked by hand), stochastic choice,
 // contexts, parameters, the turtle and the geometry.
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <random>
 #include <string>
 #include <vector>
 
+#include <geom/implicit/tape.hpp>
 #include <geom/mesh/check.hpp>
 #include <geom/procedural/lsystem.hpp>
 #include <geom/tessellate/tessellate.hpp>
@@ -497,6 +499,62 @@ TEST_CASE("branch_solid: a small plant meshes to one closed manifold", "[procedu
     const double z = std::clamp(p.z, 0.0, 2.0);
     CHECK(glm::length(p - vec3(0, 0, z)) == Approx(0.15).margin(2e-3));
   }
+}
+
+TEST_CASE("branch_solid: the field is 1/2 minus the sum of the chains' Wyvill densities", "[procedural]") {
+  // Independent reference: per chain (a segment and its same-depth
+  // continuations) F(min d²/R²), summed over chains; compared at random
+  // points in and around a stochastic bush of a few hundred segments.
+  LSystemOptions o;
+  o.seed = 3;
+  const LSystem s("F", {"F ->(0.4) F[+F]F[-F]F", "F ->(0.3) F[&F]F", "F ->(0.3) F[/+F]F"}, o);
+  TurtleSettings t;
+  t.angle = 30;
+  t.width = 0.3;
+  t.width_factor = 0.8;
+  const auto segs = interpret(s.derive(4).word(), t);
+  REQUIRE(segs.size() > 100);
+  const auto seg_distance = [](const vec3& p, const vec3& a, const vec3& b) {
+    const vec3 ab = b - a;
+    const double u = std::clamp(glm::dot(p - a, ab) / glm::dot(ab, ab), 0.0, 1.0);
+    return glm::length(p - (a + u * ab));
+  };
+  const auto wyvill = [](double q) {
+    q = std::min(q, 1.0);
+    return ((-4.0 / 9.0 * q + 17.0 / 9.0) * q - 22.0 / 9.0) * q + 1.0;
+  };
+  PointEvaluator eval(compile(branch_solid(segs).field()));
+  Box3 box;
+  for (const auto& g : segs) box.expand(g.a).expand(g.b);
+  box = box.padded(0.5);
+  std::mt19937_64 rng(99);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  double worst = 0.0;
+  int near = 0;
+  for (int k = 0; k < 800; ++k) {
+    // Half the points anywhere in the box, half within 2 radii (per axis) of a segment.
+    const auto& g0 = segs[static_cast<std::size_t>(rng() % segs.size())];
+    const vec3 p = k % 2 ? box.min + vec3(u(rng), u(rng), u(rng)) * box.size()
+                         : glm::mix(g0.a, g0.b, u(rng)) + (vec3(u(rng), u(rng), u(rng)) - 0.5) * (4.0 * g0.radius_a);
+    // Chains: a segment starts a new chain unless it continues its parent at the same depth.
+    std::vector<double> chain_min(segs.size(), 1e300);
+    std::vector<std::size_t> chain_of(segs.size());
+    for (std::size_t i = 0; i < segs.size(); ++i) {
+      const auto& g = segs[i];
+      const bool cont = g.parent >= 0 && segs[static_cast<std::size_t>(g.parent)].depth == g.depth;
+      chain_of[i] = cont ? chain_of[static_cast<std::size_t>(g.parent)] : i;
+      const double R = g.radius_a + g.radius_b;  // 2 × mean radius
+      const double d = seg_distance(p, g.a, g.b);
+      chain_min[chain_of[i]] = std::min(chain_min[chain_of[i]], d * d / (R * R));
+    }
+    double density = 0.0;
+    for (std::size_t i = 0; i < segs.size(); ++i)
+      if (chain_min[i] < 1e300) density += wyvill(chain_min[i]);
+    near += density > 0.0;
+    worst = std::max(worst, std::abs(eval.eval(p) - (0.5 - density)));
+  }
+  CHECK(near > 250);
+  CHECK(worst < 1e-12);
 }
 
 TEST_CASE("branch_solid: errors", "[procedural]") {

@@ -263,7 +263,10 @@ struct BranchSolidSettings {
 /// segment's mean radius), the chains' densities add, and the solid is where
 /// the sum exceeds 1/2. Since F = 1/2 exactly at d = R/2, a lone chain has
 /// exactly the segments' radii; branches blend smoothly into their parents,
-/// so a connected plant is one closed manifold after tessellation.
+/// so a connected plant is one closed manifold after tessellation. The sum
+/// runs through a bounding-volume tree of select() nodes so that interval
+/// pruning drops far-away branches (meshing cost grows with the surface,
+/// not with surface × branches).
 /// @throws Error(InvalidArgument) if there is no segment with positive
 /// length and radius, or min_radius < 0.
 [[nodiscard]] Solid branch_solid(std::span<const TurtleSegment> segments,
