@@ -17,7 +17,7 @@ APT_PACKAGES=(
 )
 PY_PACKAGES=(numpy pytest "pybind11>=3" scikit-build-core trimesh scipy pillow jsonschema)
 # The libraries the benchmarks compare against (scripts/setup.sh --bench).
-BENCH_PACKAGES=(geomdl PyMCubes scikit-image numpy-stl manifold3d)
+BENCH_PACKAGES=(geomdl PyMCubes scikit-image numpy-stl manifold3d noise vnoise opensimplex)
 if [ "${1:-}" = "--bench" ]; then PY_PACKAGES+=("${BENCH_PACKAGES[@]}"); fi
 
 missing=()

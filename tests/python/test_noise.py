@@ -105,3 +105,21 @@ def test_noise_errors():
         lg.noise(np.zeros((2, 2)))
     with pytest.raises(TypeError, match="three coordinates"):
         lg.noise(1.0, 2.0)
+
+
+def test_rock_sample_meshes_two_closed_manifolds(tmp_path):
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[2] / "samples" / "procedural" / "rock.py"
+    spec = importlib.util.spec_from_file_location("rock_sample", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    r = mod.main(tmp_path, cell=0.05, render=False)
+    for name in ("rock", "boulder"):
+        mesh, report = r[name]
+        assert report.is_valid_solid and report.components == 1, (name, report.summary())
+        assert (tmp_path / f"{name}.stl").is_file()
+    # The rock lies inside its unit-sphere body scaled by (1.3, 1, 0.75).
+    v = r["rock"][0].vertices / [1.3, 1.0, 0.75]
+    assert np.linalg.norm(v, axis=1).max() <= 1.0 + 0.05 / 0.75

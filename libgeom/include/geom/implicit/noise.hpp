@@ -36,7 +36,7 @@ enum class NoiseKind : std::uint8_t {
 
 /// Period of the lattice (both kinds): n(p + 64 e_i) = n(p).
 inline constexpr int kNoisePeriod = 64;
-/// Bound on |gradient noise| (proved; the largest value seen is about 1.04).
+/// Bound on |gradient noise| (proved; the largest value seen in sampling is about 1).
 inline constexpr double kPerlinBound = 1.5;
 /// Bound on the Lipschitz constant of gradient noise (proved; crude).
 inline constexpr double kPerlinLipschitz = 11.5;
