@@ -231,24 +231,28 @@ lowest point minus size/10) and side walls. Deterministic for a seed. Releases t
   m.attr("KOCH_DIMENSION") = kKochDimension;
   m.def(
       "koch",
-      [](int level, bool snowflake, double side, py::handle start, py::handle end, int dims,
+      [](int level, bool snowflake, py::object side, py::object start, py::object end, int dims,
          std::size_t max_segments) {
         check_dims(dims);
         std::vector<vec2> pts;
         if (snowflake) {
-          pts = koch_snowflake(level, side, max_segments);
+          if (!start.is_none() || !end.is_none())
+            throw py::value_error("start, end: apply to snowflake=False (the snowflake takes side)");
+          pts = koch_snowflake(level, side.is_none() ? 1.0 : side.cast<double>(), max_segments);
         } else {
-          const vec2 a = to_vec2(start, "start"), b = to_vec2(end, "end");
+          if (!side.is_none()) throw py::value_error("side: applies to snowflake=True (the curve takes start, end)");
+          const vec2 a = start.is_none() ? vec2(0.0) : to_vec2(start, "start");
+          const vec2 b = end.is_none() ? vec2(1.0, 0.0) : to_vec2(end, "end");
           pts = koch_curve(level, a, b, max_segments);
         }
         return polyline_out(std::move(pts), dims);
       },
-      py::arg("level"), py::kw_only(), py::arg("snowflake") = true, py::arg("side") = 1.0,
-      py::arg("start") = std::vector<double>{0.0, 0.0}, py::arg("end") = std::vector<double>{1.0, 0.0},
+      py::arg("level"), py::kw_only(), py::arg("snowflake") = true, py::arg("side") = py::none(),
+      py::arg("start") = py::none(), py::arg("end") = py::none(),
       py::arg("dims") = 2, py::arg("max_segments") = kMaxPolylineSegments,
       R"doc(The von Koch snowflake (closed, counter-clockwise, 3·4^level segments, last point = first,
-triangle of side `side` centred at the origin) or, with snowflake=False, the Koch curve from
-`start` to `end` (4^level segments). Returns an (n, 2) array, or (n, 3) with z = 0 for dims=3.)doc");
+triangle of side `side` (default 1) centred at the origin) or, with snowflake=False, the Koch
+curve from `start` to `end` (default (0, 0) to (1, 0); 4^level segments). Returns an (n, 2) array, or (n, 3) with z = 0 for dims=3.)doc");
 
   m.def(
       "koch_generator", [] { return polyline_out(koch_generator(), 2); },

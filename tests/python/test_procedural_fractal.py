@@ -169,6 +169,12 @@ def test_koch_errors():
         lg.koch(13)
     with pytest.raises(ValueError, match=r"level must be >= 0 \(level = -1\)"):
         lg.koch(-1, snowflake=False)
+    with pytest.raises(ValueError, match=r"side: applies to snowflake=True"):
+        lg.koch(1, snowflake=False, side=2)
+    with pytest.raises(ValueError, match=r"start, end: apply to snowflake=False"):
+        lg.koch(1, end=[2, 0])
+    with pytest.raises(ValueError, match=r"end: expected 2 numbers, got \(3,\)"):
+        lg.koch(1, snowflake=False, end=[2, 0, 0])
     with pytest.raises(ValueError, match=r"dims: expected 2 or 3, got 4"):
         lg.koch(1, dims=4)
     with pytest.raises(ValueError, match=r"generator: expected shape \(n, 2\), got \(3, 3\)"):
