@@ -185,6 +185,38 @@ void bind_surface(py::module_& m) {
       .def("flatness", &BezierPatch::flatness)
       .def("transform", [](const BezierPatch& p, const py::object& mtx) { return p.transform(to_mat4(mtx)); }, py::arg("matrix"))
       .def("to_bspline", &BezierPatch::to_bspline)
+      .def_property_readonly("knots_u", [](const BezierPatch& p) {
+             std::vector<double> k(static_cast<std::size_t>(2 * (p.degree_u() + 1)), 0.0);
+             std::fill(k.begin() + p.degree_u() + 1, k.end(), 1.0);
+             return pygeom::from_doubles(std::move(k));
+           }, "Clamped Bezier knots: degree_u + 1 zeros, then as many ones.")
+      .def_property_readonly("knots_v", [](const BezierPatch& p) {
+             std::vector<double> k(static_cast<std::size_t>(2 * (p.degree_v() + 1)), 0.0);
+             std::fill(k.begin() + p.degree_v() + 1, k.end(), 1.0);
+             return pygeom::from_doubles(std::move(k));
+           }, "Clamped Bezier knots: degree_v + 1 zeros, then as many ones.")
+      .def("evaluate_grid",
+           [](const BezierPatch& p, const py::object& u, const py::object& v) {
+             // The patch as a one-span B-spline surface: the same points, the tensor evaluator.
+             const BSplineSurface s = p.to_bspline();
+             const auto us = to_doubles(u, "us"), vs = to_doubles(v, "vs");
+             py::array_t<double> out({static_cast<py::ssize_t>(us.size()), static_cast<py::ssize_t>(vs.size()), py::ssize_t{3}});
+             auto* o = reinterpret_cast<vec3*>(out.mutable_data());
+             {
+               py::gil_scoped_release release;
+               s.evaluate_grid(us, vs, std::span<vec3>(o, us.size() * vs.size()), Threads::Auto);
+             }
+             return out;
+           },
+           py::arg("us"), py::arg("vs"), "Tensor grid: (len(us), len(vs), 3).")
+      .def("closest_point",
+           [](const BezierPatch& p, const py::object& q) {
+             const auto c = p.to_bspline().closest_point(pygeom::to_vec3(q, "point"));
+             return py::make_tuple(c.u, c.v, pygeom::from_vec3(c.point), c.distance);
+           },
+           py::arg("point"), "(u, v, point, distance) of the nearest surface point.")
+      .def("to_bezier", [](const BezierPatch& p) { return std::vector<std::vector<BezierPatch>>{{p}}; },
+           "[[self]]: the patch is its own Bezier decomposition (as BSplineSurface.to_bezier).")
       .def("tessellate", [](const BezierPatch& p, double tol, std::optional<double> angle, int depth) {
              py::gil_scoped_release release;
              return tessellate(p, tess_options(tol, angle, depth));

@@ -208,3 +208,21 @@ def test_sweep_rotation_minimizing_pipe_and_twist():
         lg.sweep(ring, path, frame="frenet")
     with pytest.raises(ValueError, match="sections must be"):
         lg.sweep(ring, path, frame="rmf", sections=1)
+
+
+def test_bezier_patch_grid_closest_point_and_knots():
+    g = np.array([[[i, j, 0.3 * ((i - 1.5) ** 2 - (j - 1) ** 2)] for j in range(3)] for i in range(4)], float)
+    p = lg.BezierPatch(g)
+    us, vs = np.linspace(0, 1, 7), np.linspace(0, 1, 5)
+    grid = p.evaluate_grid(us, vs)
+    assert grid.shape == (7, 5, 3)
+    for a, u in enumerate(us):
+        for b, v in enumerate(vs):
+            np.testing.assert_allclose(grid[a, b], p.evaluate(u, v), atol=1e-13)
+    q = p.evaluate(0.3, 0.6) + 0.05 * p.normal(0.3, 0.6)
+    u, v, point, dist = p.closest_point(q)
+    assert (u, v) == pytest.approx((0.3, 0.6), abs=1e-7)
+    assert dist == pytest.approx(0.05, abs=1e-9)
+    np.testing.assert_array_equal(p.knots_u, [0, 0, 0, 0, 1, 1, 1, 1])
+    np.testing.assert_array_equal(p.knots_v, [0, 0, 0, 1, 1, 1])
+    assert p.to_bezier()[0][0].degree_u == 3
