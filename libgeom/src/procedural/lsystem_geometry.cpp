@@ -206,6 +206,47 @@ Mesh tubes(std::span<const TurtleSegment> segs, const TubeSettings& settings) {
   return m;
 }
 
+Mesh leaves(std::span<const std::vector<vec3>> polygons, double thickness) {
+  if (!(thickness > 0.0) || !std::isfinite(thickness))
+    throw Error(ErrorCode::InvalidArgument, "leaves: thickness must be a positive number, got " + num(thickness));
+  Mesh m;
+  for (std::size_t k = 0; k < polygons.size(); ++k) {
+    const auto& poly = polygons[k];
+    for (std::size_t i = 0; i < poly.size(); ++i)
+      if (!finite(poly[i]))
+        throw Error(ErrorCode::InvalidArgument,
+                    "leaves: vertex " + std::to_string(i) + " of polygon " + std::to_string(k) + " is not finite");
+    if (poly.size() < 3) continue;
+    // Newell normal (twice the vector area) and the vertex centroid.
+    vec3 n(0.0), c(0.0);
+    for (std::size_t i = 0; i < poly.size(); ++i) {
+      const vec3& p = poly[i];
+      const vec3& q = poly[(i + 1) % poly.size()];
+      n += vec3((p.y - q.y) * (p.z + q.z), (p.z - q.z) * (p.x + q.x), (p.x - q.x) * (p.y + q.y));
+      c += p;
+    }
+    c /= static_cast<double>(poly.size());
+    const double len = glm::length(n);
+    if (!(len > 0.0)) continue;
+    const vec3 h = n * (0.5 * thickness / len);
+    const auto base = static_cast<index_t>(m.positions.size());
+    const auto k_n = static_cast<index_t>(poly.size());
+    for (const vec3& p : poly) m.positions.push_back(p + h);  // top: base + i
+    for (const vec3& p : poly) m.positions.push_back(p - h);  // bottom: base + k_n + i
+    const index_t ct = base + 2 * k_n, cb = ct + 1;
+    m.positions.push_back(c + h);
+    m.positions.push_back(c - h);
+    for (index_t i = 0; i < k_n; ++i) {
+      const index_t j = (i + 1) % k_n;
+      m.triangles.push_back({ct, base + i, base + j});
+      m.triangles.push_back({cb, base + k_n + j, base + k_n + i});
+      m.triangles.push_back({base + k_n + i, base + k_n + j, base + j});
+      m.triangles.push_back({base + k_n + i, base + j, base + i});
+    }
+  }
+  return m;
+}
+
 Solid branch_solid(std::span<const TurtleSegment> segs, const BranchSolidSettings& settings) {
   if (!(settings.min_radius >= 0.0) || !std::isfinite(settings.min_radius))
     throw Error(ErrorCode::InvalidArgument,

@@ -1,6 +1,7 @@
 // The 3-D turtle of ABOP ch. 1: interprets a word into branch segments.
 #include <geom/procedural/lsystem.hpp>
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <numbers>
@@ -49,6 +50,10 @@ void orthonormalize(State& st) {
 }  // namespace
 
 std::vector<TurtleSegment> interpret(const LWord& word, const TurtleSettings& t) {
+  return interpret_all(word, t).segments;
+}
+
+TurtleResult interpret_all(const LWord& word, const TurtleSettings& t) {
   require_finite("angle", t.angle);
   require_finite("step", t.step);
   if (!(t.width >= 0.0) || !std::isfinite(t.width))
@@ -81,8 +86,17 @@ std::vector<TurtleSegment> interpret(const LWord& word, const TurtleSettings& t)
   for (int k = 0; k < 3; ++k) require_finite("tropism", t.tropism[k]);
   const bool bend = t.elasticity != 0.0 && glm::length(t.tropism) > 0.0;
 
-  std::vector<TurtleSegment> out;
+  TurtleResult result;
+  std::vector<TurtleSegment>& out = result.segments;
   std::vector<State> stack;
+  std::vector<std::vector<vec3>> open;  // polygons being recorded (innermost last)
+  // Positions equal up to rounding of the turns (cos 90° is 6e-17, not 0).
+  const auto same = [](const vec3& p, const vec3& q) {
+    return glm::length(p - q) <= 1e-12 * std::max({1.0, glm::length(p), glm::length(q)});
+  };
+  const auto record = [&open, &same](const vec3& p) {
+    if (!open.empty() && (open.back().empty() || !same(open.back().back(), p))) open.back().push_back(p);
+  };
   for (std::size_t i = 0; i < word.size(); ++i) {
     const char c = word.symbol(i);
     const auto p = word.params(i);
@@ -91,6 +105,12 @@ std::vector<TurtleSegment> interpret(const LWord& word, const TurtleSettings& t)
         throw Error(ErrorCode::InvalidArgument, "interpret: module " + std::to_string(i) + " ('" + c +
                                                     "') has a non-finite parameter (" + num(v) + ")");
     const double angle = (p.empty() ? t.angle : p[0]) * deg;
+    if (!open.empty() && (draw[static_cast<unsigned char>(c)] || move[static_cast<unsigned char>(c)])) {
+      st.pos += st.h * (p.empty() ? t.step : p[0]);  // a polygon edge, no segment
+      st.last = -1;
+      record(st.pos);
+      continue;
+    }
     if (draw[static_cast<unsigned char>(c)]) {
       const double len = p.empty() ? t.step : p[0];
       TurtleSegment s;
@@ -160,11 +180,26 @@ std::vector<TurtleSegment> interpret(const LWord& word, const TurtleSettings& t)
           st.width = p[0];
         }
         break;
+      case '{':
+        open.emplace_back();
+        record(st.pos);
+        break;
+      case '.': record(st.pos); break;
+      case '}': {
+        if (open.empty())
+          throw Error(ErrorCode::InvalidArgument,
+                      "interpret: '}' at module " + std::to_string(i) + " has no matching '{'");
+        std::vector<vec3> poly = std::move(open.back());
+        open.pop_back();
+        if (poly.size() > 1 && same(poly.front(), poly.back())) poly.pop_back();  // closed by returning to the start
+        if (poly.size() >= 3) result.polygons.push_back(std::move(poly));
+        break;
+      }
       default: break;
     }
     orthonormalize(st);
   }
-  return out;
+  return result;
 }
 
 }  // namespace geom

@@ -388,6 +388,47 @@ TEST_CASE("interpret: branches restore the state; depth and parents", "[procedur
   CHECK(interpret(LWord::parse("F!(0.2)F"), t)[1].radius_a == Approx(0.1));
 }
 
+TEST_CASE("interpret_all: polygons from { . } and leaves", "[procedural]") {
+  // A unit square leaf: the start and every move are vertices, the return to the start closes it.
+  const TurtleResult r = interpret_all(LWord::parse("F{f+f+f+f}F"), {});
+  REQUIRE(r.polygons.size() == 1);
+  REQUIRE(r.polygons[0].size() == 4);
+  test::require_near(r.polygons[0][0], vec3(0, 0, 1), 1e-15);
+  test::require_near(r.polygons[0][1], vec3(0, 0, 2), 1e-15);
+  test::require_near(r.polygons[0][2], vec3(-1, 0, 2), 1e-15);
+  test::require_near(r.polygons[0][3], vec3(-1, 0, 1), 1e-15);
+  // Moves inside a polygon draw no segment; the turtle goes on from where the polygon left it.
+  REQUIRE(r.segments.size() == 2);
+  test::require_near(r.segments[1].a, vec3(0, 0, 1), 1e-15);
+  CHECK(interpret(LWord::parse("F{f+f+f+f}F"), {}).size() == 2);
+  // '.' records explicitly; nested polygons; degenerate ones are dropped.
+  // (Moves inside a branch still add to the open polygon, as in ABOP.)
+  const TurtleResult d = interpret_all(LWord::parse("{.f.[{.+f.-f.}]-f.}{f}"), {});
+  REQUIRE(d.polygons.size() == 2);
+  REQUIRE(d.polygons[0].size() == 3);  // the inner one closes first
+  test::require_near(d.polygons[0][2], vec3(-1, 0, 2), 1e-15);
+  REQUIRE(d.polygons[1].size() == 3);
+  test::require_near(d.polygons[1][2], vec3(1, 0, 1), 1e-15);
+  // A slab per polygon: closed, outward, volume = area · thickness.
+  const Mesh m = leaves(r.polygons, 0.1);
+  const MeshReport rep = check_mesh(m);
+  CHECK(rep.is_valid_solid());
+  CHECK(rep.volume == Approx(0.1).epsilon(1e-12));
+  // A leaf drawn clockwise is a slab just the same.
+  std::vector<std::vector<vec3>> cw = {{vec3(0, 0, 0), vec3(0, 1, 0), vec3(1, 1, 0), vec3(1, 0, 0)}};
+  const MeshReport rc = check_mesh(leaves(cw, 0.5));
+  CHECK(rc.is_valid_solid());
+  CHECK(rc.volume == Approx(0.5).epsilon(1e-12));
+  // Zero-area polygons are skipped; errors.
+  std::vector<std::vector<vec3>> flat = {{vec3(0.0), vec3(1, 0, 0), vec3(2, 0, 0)}};
+  CHECK(leaves(flat, 0.1).empty());
+  CHECK_GEOM_ERROR(leaves(cw, 0.0), InvalidArgument, "leaves: thickness must be a positive number, got 0");
+  cw[0][2].y = NAN;
+  CHECK_GEOM_ERROR(leaves(cw, 0.1), InvalidArgument, "leaves: vertex 2 of polygon 0 is not finite");
+  CHECK_GEOM_ERROR(interpret_all(LWord::parse("F}"), {}), InvalidArgument,
+                   "interpret: '}' at module 1 has no matching '{'");
+}
+
 TEST_CASE("interpret: errors", "[procedural]") {
   CHECK_GEOM_ERROR(interpret(LWord::parse("F]F"), {}), InvalidArgument, "interpret: ']' at module 1 has no matching '['");
   CHECK_GEOM_ERROR(interpret(LWord::parse("!(-1)F"), {}), InvalidArgument,

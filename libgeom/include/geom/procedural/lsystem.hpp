@@ -224,12 +224,28 @@ struct TurtleSegment {
 /// | $ | roll so that L is horizontal |
 /// | [ ] | push / pop the state (position, frame, width) |
 /// | ! | multiply the width by width_factor, or set it to the parameter |
+/// | { } | start / end a polygon (a leaf) |
+/// | . | record the position as a vertex of the open polygon |
 ///
+/// Between `{` and `}` (ABOP §1.7) the turtle's position at the `{` and after
+/// every move (draw or move symbols, which then draw no segment) are the
+/// polygon's vertices, as is the position at each `.`; repeated positions
+/// are recorded once, and a polygon with fewer than 3 vertices is dropped.
+/// Polygons nest (a `{` inside another starts a new one).
 /// Other symbols do nothing. O(word length).
 /// @throws Error(InvalidArgument) for bad settings, a `]` without its `[`,
-/// a negative width or a non-finite parameter (naming the module index).
+/// a `}` without its `{`, a negative width or a non-finite parameter (naming
+/// the module index).
 [[nodiscard]] std::vector<TurtleSegment> interpret(const LWord& word,
                                                    const TurtleSettings& settings = {});
+
+/// The segments and the polygons (vertex lists) of an interpretation.
+struct TurtleResult {
+  std::vector<TurtleSegment> segments;
+  std::vector<std::vector<vec3>> polygons;
+};
+/// interpret() that also returns the polygons drawn with `{ . }`.
+[[nodiscard]] TurtleResult interpret_all(const LWord& word, const TurtleSettings& settings = {});
 
 // --- geometry --------------------------------------------------------------
 
@@ -250,6 +266,14 @@ struct TubeSettings {
 /// length or zero radius are skipped. O(segments · sides).
 /// @throws Error(InvalidArgument) if sides < 3 or the angle is not in (0, 180).
 [[nodiscard]] Mesh tubes(std::span<const TurtleSegment> segments, const TubeSettings& settings = {});
+
+/// Leaves: each polygon becomes a thin closed slab of the given thickness
+/// (> 0) centred on its plane (the Newell normal): top and bottom fans from
+/// the vertex centroid, exact for convex and star-shaped polygons, and side
+/// quads. Every slab is closed and outward-oriented; polygons with zero area
+/// are skipped. O(total vertices).
+/// @throws Error(InvalidArgument) if thickness <= 0 or a vertex is not finite.
+[[nodiscard]] Mesh leaves(std::span<const std::vector<vec3>> polygons, double thickness);
 
 /// Settings of branch_solid().
 struct BranchSolidSettings {
