@@ -33,7 +33,7 @@ struct LSystemArgs {
   std::uint64_t seed = 0;
   std::size_t max_length = 10'000'000;
   bool solid = false, word = false, no_taper = false;
-  double cell = 0.0, min_radius = -1.0;
+  double cell = 0.0, min_radius = -1.0, leaves = 0.0;
   int sides = 8;
   double max_joint_angle = 75.0;
   int threads = 0;
@@ -115,7 +115,8 @@ int run(const LSystemArgs& a, const cli::Context& ctx) {
   t.taper = !a.no_taper;
   if (!a.tropism.empty()) t.tropism = geom::vec3(a.tropism[0], a.tropism[1], a.tropism[2]);
   t.elasticity = a.elasticity;
-  const std::vector<geom::TurtleSegment> segments = geom::interpret(word, t);
+  geom::TurtleResult turtle = geom::interpret_all(word, t);
+  const std::vector<geom::TurtleSegment>& segments = turtle.segments;
   int max_depth = 0;
   for (const auto& s : segments) max_depth = std::max(max_depth, s.depth);
 
@@ -143,6 +144,16 @@ int run(const LSystemArgs& a, const cli::Context& ctx) {
   } else {
     mesh = geom::tubes(segments, {.sides = a.sides, .max_joint_angle = a.max_joint_angle});
   }
+  std::size_t leaf_count = 0;
+  if (a.leaves > 0.0) {
+    // The leaves are further closed components of the same mesh.
+    const geom::Mesh l = geom::leaves(turtle.polygons, a.leaves);
+    leaf_count = turtle.polygons.size();
+    const auto base = static_cast<geom::index_t>(mesh.positions.size());
+    mesh.positions.insert(mesh.positions.end(), l.positions.begin(), l.positions.end());
+    for (const auto& tri : l.triangles) mesh.triangles.push_back({tri[0] + base, tri[1] + base, tri[2] + base});
+    mesh.normals.clear();
+  }
   geom::CheckOptions co;
   co.self_intersections = false;
   const geom::MeshReport report = geom::check_mesh(mesh, co);
@@ -156,6 +167,8 @@ int run(const LSystemArgs& a, const cli::Context& ctx) {
     j["geometry"] = a.solid ? "solid" : "tubes";
     j["segments"] = segments.size();
     j["max_depth"] = max_depth;
+    j["polygons"] = turtle.polygons.size();
+    if (a.leaves > 0.0) j["leaves"] = leaf_count;
     j["mesh"] = cli::mesh_json(mesh, report);
     if (a.solid) {
       j["cell"] = stats.cell;
@@ -214,6 +227,9 @@ void register_lsystem(CLI::App& app, cli::Context& ctx) {
       ->check(CLI::PositiveNumber);
   sub->add_option("--min-radius", args->min_radius, "Thinnest branch radius of --solid (default: one cell)")
       ->check(CLI::NonNegativeNumber);
+  sub->add_option("--leaves", args->leaves,
+                  "Add the polygons drawn with { . } as closed leaves of this thickness")
+      ->check(CLI::PositiveNumber);
   sub->add_option("--sides", args->sides, "Vertices per tube ring")->capture_default_str()->check(CLI::Range(3, 1024));
   sub->add_option("--max-joint-angle", args->max_joint_angle,
                   "Largest turn (degrees) swept through as one tube; sharper turns start a new tube")

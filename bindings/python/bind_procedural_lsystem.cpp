@@ -180,6 +180,18 @@ void bind_procedural_lsystem(py::module_& m) {
         return "TurtleSegments(n=" + std::to_string(s.segments.size()) + ", max_depth=" + std::to_string(depth) + ")";
       });
 
+  m.def(
+      "leaves",
+      [](const py::sequence& polygons, double thickness) {
+        std::vector<std::vector<vec3>> polys;
+        for (std::size_t i = 0; i < py::len(polygons); ++i)
+          polys.push_back(pygeom::to_points(polygons[i], ("polygons[" + std::to_string(i) + "]").c_str()));
+        py::gil_scoped_release nogil;
+        return leaves(polys, thickness);
+      },
+      py::arg("polygons"), py::arg("thickness"),
+      "Each polygon ((k, 3) array) as a closed slab of the given thickness centred on its plane (a Mesh).");
+
   py::class_<LSystem>(
       m, "LSystem",
       "A parametric, stochastic, context-sensitive L-system (rule syntax: docs/procedural-lsystem.md).\n\n"
@@ -282,6 +294,33 @@ void bind_procedural_lsystem(py::module_& m) {
           },
           py::kw_only(), py::arg("min_radius") = 0.0, LIBGEOM_TURTLE_ARGS,
           "Blobby Solid over the turtle's segments (one closed manifold for a connected plant after meshing).")
+      .def(
+          "polygons",
+          [](const LSystem& s, double angle, double step, double width, double width_factor, bool taper,
+             const py::object& position, const py::object& heading, const py::object& up, const py::object& tropism,
+             double elasticity, const std::string& draw, const std::string& move) {
+            const TurtleSettings t = turtle(angle, step, width, width_factor, taper, position, heading, up, tropism, elasticity, draw, move);
+            TurtleResult r;
+            {
+              py::gil_scoped_release nogil;
+              r = interpret_all(s.word(), t);
+            }
+            py::list out;
+            for (auto& p : r.polygons) out.append(pygeom::from_points(std::move(p)));
+            return out;
+          },
+          py::kw_only(), LIBGEOM_TURTLE_ARGS, "The polygons drawn with { . } (leaves), a list of (k, 3) arrays.")
+      .def(
+          "leaves",
+          [](const LSystem& s, double thickness, double angle, double step, double width, double width_factor,
+             bool taper, const py::object& position, const py::object& heading, const py::object& up,
+             const py::object& tropism, double elasticity, const std::string& draw, const std::string& move) {
+            const TurtleSettings t = turtle(angle, step, width, width_factor, taper, position, heading, up, tropism, elasticity, draw, move);
+            py::gil_scoped_release nogil;
+            return leaves(interpret_all(s.word(), t).polygons, thickness);
+          },
+          py::kw_only(), py::arg("thickness") = 0.01, LIBGEOM_TURTLE_ARGS,
+          "The polygons as closed slabs of the given thickness (a Mesh).")
       .def("__repr__", [](const LSystem& s) {
         std::string w = s.word().str();
         if (w.size() > 40) w = w.substr(0, 37) + "...";

@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import trimesh
+from scipy.spatial import ConvexHull
 
 import libgeom as lg
 
@@ -428,3 +429,49 @@ def test_context_sensitive_plant_matches_reference():
     grown = system.derive(30)
     assert len(grown) > 100 and grown.word.count("[") == grown.word.count("]")
     assert len(grown.segments(angle=22.5)) == grown.word.count("F")
+
+
+def test_polygons_and_leaves():
+    s = lg.LSystem("F[&{f+f+f+f}]F")
+    (square,) = s.polygons()
+    np.testing.assert_allclose(square, [[0, 0, 1], [0, 1, 1], [-1, 1, 1], [-1, 0, 1]], atol=1e-15)
+    leaf = s.leaves(thickness=0.1)
+    report = leaf.check()
+    assert report.is_valid_solid and report.volume == pytest.approx(0.1, rel=1e-12)
+    tm = trimesh.Trimesh(leaf.vertices, leaf.faces)
+    assert tm.is_watertight and tm.volume == pytest.approx(0.1, rel=1e-12)
+    # lg.leaves on any polygons, with the area from scipy's convex hull as reference.
+    rng = np.random.default_rng(4)
+    angles = np.sort(rng.uniform(0, 2 * np.pi, 9))
+    poly = np.c_[np.cos(angles), np.sin(angles), np.zeros(9)] * 2.0
+    slab = lg.leaves([poly], thickness=0.2)
+    area = ConvexHull(poly[:, :2]).volume
+    assert slab.check().is_valid_solid
+    assert slab.volume == pytest.approx(0.2 * area, rel=1e-12)
+    with pytest.raises(ValueError, match=r"polygons\[0\]: expected shape \(n, 3\)"):
+        lg.leaves([poly[:, :2]], thickness=0.1)
+    with pytest.raises(ValueError, match="leaves: thickness must be a positive number, got 0"):
+        lg.leaves([poly], thickness=0)
+    with pytest.raises(ValueError, match="'}' at module 1 has no matching '{'"):
+        lg.LSystem("F}").polygons()
+
+
+@needs_geom
+def test_cli_leaves(tmp_path):
+    out = tmp_path / "leaf.stl"
+    r = geom(
+        "--json",
+        "lsystem",
+        "--axiom",
+        "F[&{f+f+f+f}]",
+        "-n",
+        "0",
+        "--leaves",
+        "0.05",
+        "-o",
+        str(out),
+    )
+    assert r.returncode == 0, r.stderr
+    report = json.loads(r.stdout)
+    assert report["polygons"] == 1 and report["leaves"] == 1
+    assert report["mesh"]["closed"] and report["mesh"]["components"] == 2
