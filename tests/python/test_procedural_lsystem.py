@@ -297,7 +297,9 @@ def load_sample(name):
 
 def test_sample_plant(tmp_path):
     r = load_sample("plant").main(tmp_path, steps=3, cell=0.02)
-    assert len(r["segments"]) == 45
+    assert len(r["segments"]) == 42
+    leaves = r["leaves"].components()
+    assert len(leaves) == 12 and all(leaf.check().is_valid_solid for leaf in leaves)
     assert r["report"].is_valid_solid and r["report"].components == 1
     tm = trimesh.load(tmp_path / "plant_solid.stl")
     assert tm.is_watertight and tm.body_count == 1
