@@ -6,7 +6,9 @@ import importlib.util
 import json
 import math
 import shutil
+import signal
 import subprocess
+import time
 from collections import Counter
 from pathlib import Path
 
@@ -477,3 +479,16 @@ def test_cli_leaves(tmp_path):
     report = json.loads(r.stdout)
     assert report["polygons"] == 1 and report["leaves"] == 1
     assert report["mesh"]["closed"] and report["mesh"]["components"] == 2
+
+
+@needs_geom
+def test_cli_ctrl_c_cancels_the_solid(tmp_path):
+    out = tmp_path / "big.stl"
+    args = ["lsystem", "--axiom", "F", "--rule", "F -> F[+F]F[-F]F", "-n", "5", "--angle", "25.7"]
+    args += ["--width", "0.3", "--solid", "--cell", "0.005", "-o", str(out)]
+    proc = subprocess.Popen([GEOM, *args], stderr=subprocess.PIPE, text=True)
+    time.sleep(0.4)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130 and "cancelled (Ctrl-C)" in err
+    assert not out.exists()
