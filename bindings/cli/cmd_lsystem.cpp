@@ -6,7 +6,7 @@
 #include <chrono>
 #include <fstream>
 #include <iostream>
-#include <map>
+#include <algorithm>
 #include <memory>
 #include <string>
 #include <vector>
