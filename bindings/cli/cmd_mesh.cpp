@@ -38,6 +38,8 @@ struct MeshArgs {
   bool features = false;
   double feature_angle_deg = 30.0;
   bool split = false;
+  double max_error = 0.0;
+  double max_cell = 0.0;
 };
 
 // Peak memory per output triangle of a run (tessellation, mesh buffers,
@@ -110,6 +112,8 @@ int run(const MeshArgs& a, const cli::Context& ctx) {
   options.threads = a.threads;
   options.features = a.features;
   options.feature_angle = a.feature_angle_deg * 3.141592653589793 / 180.0;
+  options.max_error = a.max_error;
+  options.max_cell = a.max_cell;
   options.cancel = interrupt.token();
 
   // Guard rail: refuse jobs whose estimated memory exceeds the machine's.
@@ -281,6 +285,12 @@ void register_mesh(CLI::App& app, cli::Context& ctx) {
                   "Normal spread in degrees above which a cell holds a sharp feature")
       ->capture_default_str()
       ->check(CLI::Range(1.0, 179.0));
+  sub->add_option("--max-error", args->max_error,
+                  "Adaptive resolution of solids: coarsen flat regions, every triangle within this distance of the "
+                  "true surface (scene units); sharp edges kept with --features")
+      ->check(CLI::PositiveNumber);
+  sub->add_option("--max-cell", args->max_cell, "With --max-error: the longest triangle edge allowed (scene units)")
+      ->check(CLI::PositiveNumber);
   sub->add_flag("--split", args->split, "One file per object (OUT-<object>.<ext>) even when the format has parts");
   sub->add_option("--threads", args->threads, "Worker threads (0 = all cores)")
       ->capture_default_str()

@@ -45,6 +45,9 @@ py::dict stats_dict(const TessellateStats& s) {
   d["time_cells"] = s.time_cells;
   d["time_merge"] = s.time_merge;
   d["time_total"] = s.time_total;
+  d["triangles_before_coarsening"] = s.triangles_before_coarsening;
+  d["collapses"] = s.collapses;
+  d["time_coarsen"] = s.time_coarsen;
   d["summary"] = s.summary();
   return d;
 }
@@ -56,7 +59,7 @@ void bind_tessellate(py::module_& m) {
       "mesh",
       [](const Solid& solid, py::object cell, py::object resolution, py::object bounds,
          py::object threads, py::object progress, bool polish, bool normals, bool features,
-         double feature_angle, bool return_stats) {
+         double feature_angle, double max_error, double max_cell, bool return_stats) {
         TessellateSettings s;
         if (!cell.is_none()) s.cell = cell.cast<double>();
         if (!resolution.is_none()) s.resolution = resolution.cast<int>();
@@ -66,6 +69,8 @@ void bind_tessellate(py::module_& m) {
         s.normals = normals;
         s.features = features;
         s.feature_angle = feature_angle;
+        s.max_error = max_error;
+        s.max_cell = max_cell;
         if (!progress.is_none()) {
           if (!PyCallable_Check(progress.ptr()))
             throw py::type_error("progress: expected a callable(phase, fraction) or None");
@@ -110,7 +115,8 @@ void bind_tessellate(py::module_& m) {
       py::arg("resolution") = py::none(), py::arg("bounds") = py::none(),
       py::arg("threads") = py::none(), py::arg("progress") = py::none(),
       py::arg("polish") = true, py::arg("normals") = true, py::arg("features") = false,
-      py::arg("feature_angle") = 0.5235987755982988, py::arg("return_stats") = false,
+      py::arg("feature_angle") = 0.5235987755982988, py::arg("max_error") = 0.0, py::arg("max_cell") = 0.0,
+      py::arg("return_stats") = false,
       R"doc(Mesh a solid: a closed, oriented, 2-manifold triangle Mesh.
 
 cell: lattice cell size; resolution: cells along the longest axis (default 128);
@@ -121,6 +127,10 @@ progress: callable(phase, fraction) -> bool, False (or an exception) cancels;
 polish: root-find vertices onto the exact surface; normals: gradient normals;
 features: place vertices on sharp edges and corners (cells whose normals spread
 by more than feature_angle radians) and flip edges along them;
+max_error: adaptive resolution: coarsen where the surface allows, every new
+triangle within max_error of the true surface, sharp edges and corners kept,
+still closed and manifold (cell is then the finest size); max_cell: longest
+edge allowed by the coarsening (0: unlimited);
 return_stats: return (mesh, stats dict). Releases the GIL.)doc");
 
   m.def(

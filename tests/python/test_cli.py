@@ -169,6 +169,20 @@ def test_mesh_several_objects_into_one_multi_part_file(tmp_path):
     assert "(part k2)" in r.stdout
 
 
+def test_mesh_adaptive_max_error(tmp_path):
+    plain = json.loads(geom("mesh", SCENES / "csg_part.json", "-o", tmp_path / "p.stl", "--cell", "0.05",
+                            "--json").stdout)["objects"][0]
+    r = geom("mesh", SCENES / "csg_part.json", "-o", tmp_path / "a.stl", "--cell", "0.05", "--features",
+             "--max-error", "0.02", "--max-cell", "1.0", "--check", "--json")
+    assert r.returncode == 0, r.stderr
+    adaptive = json.loads(r.stdout)["objects"][0]
+    assert adaptive["closed"] and adaptive["manifold"] and adaptive["oriented"]
+    assert adaptive["triangles"] * 3 <= plain["triangles"]
+    assert adaptive["volume"] == pytest.approx(plain["volume"], rel=0.01)
+    r = geom("mesh", SCENES / "csg_part.json", "-o", tmp_path / "b.stl", "--max-error", "-1")
+    assert r.returncode == 2
+
+
 def test_mesh_formats_bounds_decimate_check(tmp_path):
     scene = write(tmp_path / "part.json", BRACKET)
     for fmt in ["stl", "obj", "ply", "off", "3mf", "glb"]:

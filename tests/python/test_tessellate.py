@@ -176,3 +176,25 @@ def test_cli_features_flag(tmp_path):
     corners = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)])
     d = np.linalg.norm(m.vertices[None, :, :] - corners[:, None, :], axis=2).min(axis=1)
     assert d.max() < 1e-6
+
+
+def test_adaptive_max_error_fewer_triangles_same_error():
+
+    part = lg.difference(lg.box([2, 2, 2]), lg.sphere(1.2, center=(1, 1, 1)))
+    b = ([-1.05] * 3, [1.05] * 3)
+    plain = lg.mesh(part, cell=1 / 24, bounds=b)
+    f = lg.compile(part)
+    def err(m):
+        V, F = m.vertices, m.faces
+        pts = np.concatenate([V, V[F].mean(axis=1), 0.5 * (V[F[:, 0]] + V[F[:, 1]])])
+        return np.max(np.abs(f.evaluate(pts)) / np.linalg.norm(f.gradient(pts), axis=1))
+    e = err(plain)
+    ad, st = lg.mesh(part, cell=1 / 24, bounds=b, features=True, max_error=e, max_cell=0.5, return_stats=True)
+    assert ad.check().is_valid_solid
+    assert ad.num_faces * 3 <= plain.num_faces
+    assert err(ad) <= 1.05 * e
+    assert st["triangles_before_coarsening"] > ad.num_faces and st["collapses"] > 0
+    edges = np.linalg.norm(ad.vertices[ad.faces] - ad.vertices[np.roll(ad.faces, 1, axis=1)], axis=2)
+    assert edges.max() <= 0.5 + 1e-12
+    with pytest.raises(ValueError, match="max_error must be a number >= 0"):
+        lg.mesh(part, cell=0.1, max_error=-1)

@@ -267,6 +267,8 @@ Mesh mesh_object(const SceneObject& object, const SceneMeshOptions& options, Sce
       ts.threads = options.threads;
       ts.features = options.features;
       ts.feature_angle = options.feature_angle;
+      ts.max_error = options.max_error;
+      ts.max_cell = options.max_cell;
       ts.progress = options.progress;
       ts.cancel = options.cancel;
       TessellateStats tstats;

@@ -22,6 +22,7 @@
 #include <geom/implicit/tape.hpp>
 
 #include "brick_impl.hpp"
+#include "coarsen_impl.hpp"
 
 namespace geom {
 
@@ -213,7 +214,13 @@ std::string TessellateStats::summary() const {
                 nx, ny, nz, cell, nodes_visited, nodes_culled, bricks, surface_cells, tape_length,
                 mean_leaf_tape_length, time_total, time_bounds, time_octree, time_cells, time_merge,
                 clipped ? ", clipped by the bounds" : "");
-  return buf;
+  std::string out = buf;
+  if (triangles_before_coarsening > 0) {
+    std::snprintf(buf, sizeof buf, "; coarsened %zu -> fewer triangles by %zu collapses in %.3f s",
+                  triangles_before_coarsening, collapses, time_coarsen);
+    out += buf;
+  }
+  return out;
 }
 
 Mesh tessellate(const Solid& solid, const TessellateSettings& s, TessellateStats* stats_out) {
@@ -285,6 +292,15 @@ Mesh tessellate(const Solid& solid, const TessellateSettings& s, TessellateStats
   st.cell = h;
   st.bounds = region;
 
+  if (!(s.max_error >= 0.0) || !std::isfinite(s.max_error))
+    throw Error(ErrorCode::InvalidArgument,
+                "tessellate: max_error must be a number >= 0 (0: no coarsening), got " + num(s.max_error));
+  if (!(s.max_cell >= 0.0) || !std::isfinite(s.max_cell))
+    throw Error(ErrorCode::InvalidArgument,
+                "tessellate: max_cell must be a number >= 0 (0: unlimited), got " + num(s.max_cell));
+  if (s.max_cell > 0.0 && s.max_cell < h)
+    throw Error(ErrorCode::InvalidArgument, "tessellate: max_cell (" + num(s.max_cell) +
+                                                ") must not be smaller than the cell (" + num(h) + ")");
   if (!(s.feature_angle > 0.0 && s.feature_angle < 3.14159))
     throw Error(ErrorCode::InvalidArgument,
                 "tessellate: feature_angle must be in (0, pi) radians, got " + num(s.feature_angle));
@@ -431,6 +447,29 @@ Mesh tessellate(const Solid& solid, const TessellateSettings& s, TessellateStats
       if (st.clipped) break;
     }
     st.time_merge = seconds_since(t_merge);
+    if (s.max_error > 0.0 && !mesh.triangles.empty()) {
+      const auto t_coarsen = Clock::now();
+      progress.phase("coarsen", 0.9, 1.0);
+      detail::CoarsenOptions co;
+      co.max_error = s.max_error;
+      co.max_edge = s.max_cell;
+      co.cos_feature = std::cos(s.feature_angle);
+      co.cell = h;
+      detail::CoarsenStats cs;
+      st.triangles_before_coarsening = mesh.triangles.size();
+      mesh = detail::coarsen_checked(mesh, tape, co, h, progress, &cs);
+      st.collapses = cs.collapses;
+      if (s.normals) {
+        GradientEvaluator ge(tape);
+        mesh.normals.resize(mesh.positions.size());
+        ge.eval(mesh.positions, {}, mesh.normals);
+        for (auto& nrm : mesh.normals) {
+          const double l = glm::length(nrm);
+          nrm = l > 0.0 && std::isfinite(l) ? nrm / l : vec3(0.0, 0.0, 1.0);
+        }
+      }
+      st.time_coarsen = seconds_since(t_coarsen);
+    }
   });
   progress.finish();
   st.time_total = seconds_since(t_start);

@@ -81,6 +81,8 @@ struct SceneMeshOptions {
   int threads = 0;     ///< 0 = all cores
   bool features = false;  ///< feature-preserving tessellation of solids (TessellateSettings::features)
   double feature_angle = 0.5235987755982988;  ///< radians
+  double max_error = 0.0;  ///< > 0: adaptive resolution of solids (TessellateSettings::max_error)
+  double max_cell = 0.0;   ///< with max_error: longest edge (TessellateSettings::max_cell)
   ProgressFn progress;
   CancelToken cancel;
 };

@@ -48,6 +48,17 @@ struct TessellateSettings {
   bool features = false;
   /// Normal spread (radians) above which a cell holds a sharp feature.
   double feature_angle = 0.5235987755982988;
+  /// Adaptive resolution: > 0 coarsens the mesh where the surface allows it,
+  /// keeping every new triangle within this distance of the true surface
+  /// (|f| / |∇f| at its centroid and edge midpoints), sharp edges (dihedral
+  /// beyond feature_angle) and corners in place, normals within 30° and the
+  /// mesh closed and 2-manifold (edge collapses with the link condition; no
+  /// cracks or T-junctions by construction). Flat faces end with few large
+  /// triangles, curved regions keep many. `cell` is the finest size (min_cell).
+  double max_error = 0.0;
+  /// With max_error: no triangle edge longer than this (0: unlimited); the
+  /// largest cell size of the adaptive mesh (max_cell).
+  double max_cell = 0.0;
   /// Refuse lattices with more cells than this (a guard against typos; the
   /// work grows with the surface, but the index space must fit).
   std::uint64_t max_cells = std::uint64_t(1) << 42;
@@ -70,6 +81,9 @@ struct TessellateStats {
   bool clipped = false;             ///< the surface was cut by the bounds
   std::size_t feature_vertices = 0; ///< vertices placed on sharp features
   int feature_rounds = 0;           ///< feature passes (a pass re-triangulates loops that intersected)
+  std::size_t triangles_before_coarsening = 0;  ///< with max_error: the fine mesh's triangles
+  std::size_t collapses = 0;        ///< with max_error: edges collapsed
+  double time_coarsen = 0;
   double time_bounds = 0, time_octree = 0, time_cells = 0, time_merge = 0, time_total = 0;
   /// One line, e.g. "256x256x256 cells, 1234 bricks, ... 0.12 s".
   [[nodiscard]] std::string summary() const;

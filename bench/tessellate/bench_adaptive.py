@@ -1,0 +1,76 @@
+"""Adaptive tessellation (docs/benchmarks.md, "Adaptive tessellation").
+
+For each part, plain marching cubes at a cell h gives a mesh with maximum
+error E (measured: |f| / |grad f| at the vertices, edge midpoints and 12
+random points of every triangle, leaving out points where the gradient is
+degenerate, below a fifth of its median). Against it, at the same finest cell h:
+- libgeom features + max_error = E (adaptive coarsening against the field);
+- plain marching cubes decimated by OpenMesh's quadric decimater with the
+  same bound (Mesh.decimate, max_error = E) -- the usual "mesh, then simplify"
+  pipeline.
+Reported: triangles, measured maximum error, time, and the ratios.
+
+Usage: python bench/tessellate/bench_adaptive.py [--quick]
+"""
+
+import argparse
+import time
+
+import numpy as np
+
+import libgeom as lg
+
+
+def max_error(solid, mesh, random_points=12, seed=1):
+    f = lg.compile(solid)
+    V, F = mesh.vertices, mesh.faces
+    rng = np.random.default_rng(seed)
+    w = rng.dirichlet([1, 1, 1], size=(len(F), random_points))
+    pts = np.concatenate([V, np.einsum("fkc,fcd->fkd", w, V[F]).reshape(-1, 3),
+                          0.5 * (V[F[:, 0]] + V[F[:, 1]]), 0.5 * (V[F[:, 1]] + V[F[:, 2]]),
+                          0.5 * (V[F[:, 2]] + V[F[:, 0]])])
+    g = np.linalg.norm(f.gradient(pts), axis=1)
+    # |f| / |grad f| is the distance to first order only where the gradient is
+    # not degenerate (the drill's quadric fields vanish at the cone apex):
+    # points whose gradient is below a fifth of the median are left out.
+    ok = g > 0.2 * np.median(g)
+    e = np.abs(f.evaluate(pts[ok])) / g[ok]
+    return float(np.max(e)), float(np.quantile(e, 0.999))
+
+
+def timed(fn):
+    t = time.perf_counter()
+    out = fn()
+    return time.perf_counter() - t, out
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--quick", action="store_true")
+    a = ap.parse_args()
+    drill = lg.Scene.load("samples/scenes/drill.json").object("drill").solid
+    part = lg.difference(lg.box([2, 2, 2]), lg.sphere(1.2, center=(1, 1, 1))) - lg.cylinder(0.4)
+    cases = [("box 2x1.5x1", lg.box([2, 1.5, 1]), ([-1.1] * 3, [1.1] * 3), [1 / 32, 1 / 64]),
+             ("box - sphere - cylinder", part, ([-1.05] * 3, [1.05] * 3), [1 / 32, 1 / 64]),
+             ("drill (samples/scenes/drill.json)", drill, ([-6.5, -6.5, -11], [6.5, 6.5, 61]), [0.1, 0.05])]
+    if a.quick:
+        cases = [(n, s, b, c[:1]) for n, s, b, c in cases]
+    print("columns: triangles, max error, 99.9th percentile of the error, time, reduction against plain")
+    print("(the error estimate |f|/|grad f| is pessimistic where a CSG max switches branch, e.g. the drill's caps)")
+    print(f"{'part':<36} {'cell':>7} | {'plain MC':>31} | {'libgeom adaptive':>39} | {'MC + OpenMesh decimate':>41}")
+    for name, solid, bounds, cells in cases:
+        for h in cells:
+            tp, plain = timed(lambda: lg.mesh(solid, cell=h, bounds=bounds))
+            E, E9 = max_error(solid, plain)
+            ta, ad = timed(lambda: lg.mesh(solid, cell=h, bounds=bounds, features=True, max_error=E))
+            Ea, Ea9 = max_error(solid, ad)
+            assert ad.check().is_valid_solid
+            td, dec = timed(lambda: plain.decimate(max_error=E))
+            Ed, Ed9 = max_error(solid, dec)
+            print(f"{name:<36} {h:7.4f} | {plain.num_faces:>8} {E:.2e} {E9:.2e} {tp:5.2f}s | "
+                  f"{ad.num_faces:>7} {Ea:.2e} {Ea9:.2e} {ta:5.2f}s {plain.num_faces / ad.num_faces:6.0f}x | "
+                  f"{dec.num_faces:>7} {Ed:.2e} {Ed9:.2e} {td + tp:6.2f}s {plain.num_faces / dec.num_faces:6.0f}x")
+
+
+if __name__ == "__main__":
+    main()

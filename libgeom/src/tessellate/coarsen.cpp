@@ -1,0 +1,282 @@
+// Adaptive coarsening against the field (see coarsen_impl.hpp).
+//
+// Why collapses on the fine marching-cubes mesh rather than merging octree
+// cells before meshing: a collapse on a closed 2-manifold that passes the link
+// condition keeps it closed and 2-manifold, and it never creates a crack or a
+// T-junction (there are no hanging vertices, only fewer triangles), whatever
+// the sizes of the neighbouring triangles; the error is measured against the
+// exact field, not against the fine mesh, so it is a bound on the distance to
+// the true surface at the sample points.
+#include "coarsen_impl.hpp"
+
+#include <algorithm>
+#include <cstdint>
+#include <unordered_map>
+#include <cmath>
+#include <utility>
+#include <vector>
+
+#include <geom/mesh/check.hpp>
+#include <geom/mesh/openmesh.hpp>
+
+namespace geom::detail {
+
+namespace {
+
+using OpenMesh::FaceHandle;
+using OpenMesh::HalfedgeHandle;
+using OpenMesh::VertexHandle;
+
+vec3 P(const TriMesh& m, VertexHandle v) {
+  const auto& p = m.point(v);
+  return {p[0], p[1], p[2]};
+}
+
+enum Kind : unsigned char { Smooth = 0, Line = 1, Fixed = 2 };
+
+// Tapes simplified on the cubes of an octree over the mesh (interval
+// evaluation + simplify, computed on first use): the new triangles of a
+// collapse are tested with the tape of the smallest cube that holds them.
+class TapeCache {
+ public:
+  TapeCache(const Tape& full, const vec3& origin, double base) : full_(full), ie_(full), origin_(origin), base_(base) {}
+
+  const Tape& for_box(const Box3& b) {
+    if (!(base_ > 0.0)) return full_;
+    double size = base_;
+    for (int level = 0; level < 24; ++level, size *= 2.0) {
+      std::int64_t i0[3], i1[3];
+      bool same = true;
+      for (int k = 0; k < 3; ++k) {
+        i0[k] = static_cast<std::int64_t>(std::floor((b.min[k] - origin_[k]) / size));
+        i1[k] = static_cast<std::int64_t>(std::floor((b.max[k] - origin_[k]) / size));
+        same = same && i0[k] == i1[k];
+      }
+      if (!same) continue;
+      if (i0[0] < 0 || i0[1] < 0 || i0[2] < 0 || i0[0] >= (1 << 18) || i0[1] >= (1 << 18) || i0[2] >= (1 << 18))
+        return full_;
+      const std::uint64_t key = (static_cast<std::uint64_t>(level) << 54) | (static_cast<std::uint64_t>(i0[0]) << 36) |
+                                (static_cast<std::uint64_t>(i0[1]) << 18) | static_cast<std::uint64_t>(i0[2]);
+      auto it = cache_.find(key);
+      if (it == cache_.end()) {
+        const vec3 lo = origin_ + vec3(double(i0[0]), double(i0[1]), double(i0[2])) * size;
+        (void)ie_.eval(Box3(lo, lo + vec3(size)));
+        it = cache_.emplace(key, ie_.simplify()).first;
+      }
+      return it->second;
+    }
+    return full_;
+  }
+
+ private:
+  Tape full_;
+  IntervalEvaluator ie_;
+  vec3 origin_;
+  double base_;
+  std::unordered_map<std::uint64_t, Tape> cache_;
+};
+
+}  // namespace
+
+Mesh coarsen(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o, ProgressReporter& progress,
+             CoarsenStats* stats, const std::vector<char>* locked) {
+  CoarsenStats st;
+  if (mesh.triangles.empty() || !(o.max_error > 0.0)) {
+    if (stats) *stats = st;
+    return mesh;
+  }
+  TriMesh m = to_openmesh(mesh);
+  m.update_face_normals();
+  const std::size_t nv = m.n_vertices();
+
+  // Sharp edges: dihedral angle beyond the feature angle. A vertex on none is
+  // free, on exactly two it lies on a feature line (it may only slide along
+  // it), otherwise it is a corner or on the boundary (fixed).
+  const auto sharp = [&](OpenMesh::EdgeHandle e) {
+    const HalfedgeHandle h0 = m.halfedge_handle(e, 0), h1 = m.halfedge_handle(e, 1);
+    if (m.is_boundary(h0) || m.is_boundary(h1)) return true;
+    const auto n0 = m.normal(m.face_handle(h0)), n1 = m.normal(m.face_handle(h1));
+    return (n0 | n1) < o.cos_feature;
+  };
+  std::vector<unsigned char> kind(nv, Smooth);
+  std::vector<unsigned char> edge_sharp(m.n_edges(), 0);
+  for (const auto e : m.edges()) edge_sharp[static_cast<std::size_t>(e.idx())] = sharp(e) ? 1 : 0;
+  for (const auto v : m.vertices()) {
+    int count = 0;
+    for (const auto h : m.voh_range(v)) count += edge_sharp[static_cast<std::size_t>(m.edge_handle(h).idx())];
+    kind[static_cast<std::size_t>(v.idx())] = m.is_boundary(v) ? Fixed : count == 0 ? Smooth : count == 2 ? Line : Fixed;
+  }
+  if (locked)
+    for (std::size_t i = 0; i < nv && i < locked->size(); ++i)
+      if ((*locked)[i]) kind[i] = Fixed;
+
+  GradientEvaluator ge(tape);
+  std::vector<vec3> grads;
+  Box3 all;
+  for (const vec3& p : mesh.positions) all.expand(p);
+  TapeCache tapes(tape, all.min - vec3(o.cell), 8.0 * o.cell);
+  Box3 fan_box;
+  std::vector<vec3> samples;
+  std::vector<double> values;
+  struct NewFace {
+    FaceHandle f;
+    vec3 a, b, c;  // corners with v0 replaced by v1, in face order
+  };
+  std::vector<NewFace> fan;
+  const double max_edge2 = o.max_edge > 0.0 ? o.max_edge * o.max_edge : 0.0;
+  // Only halfedges leaving a vertex whose neighbourhood changed in the
+  // previous pass are tried again.
+  std::vector<char> dirty(nv, 1), next_dirty(nv, 0);
+
+  const auto try_collapse = [&](HalfedgeHandle h) {
+    const VertexHandle v0 = m.from_vertex_handle(h), v1 = m.to_vertex_handle(h);
+    const auto k0 = kind[static_cast<std::size_t>(v0.idx())];
+    if (k0 == Fixed) return false;
+    const bool along_sharp = edge_sharp[static_cast<std::size_t>(m.edge_handle(h).idx())] != 0;
+    if (k0 == Line && !along_sharp) return false;        // stay on the feature line
+    if (k0 == Smooth && along_sharp) return false;       // cannot happen; be safe
+    const vec3 p1 = P(m, v1);
+    fan.clear();
+    samples.clear();
+    for (const auto f : m.vf_range(v0)) {
+      vec3 q[3];
+      int i0 = -1;
+      bool has_v1 = false;
+      int i = 0;
+      for (const auto w : m.fv_range(f)) {
+        if (w == v1) has_v1 = true;
+        if (w == v0) i0 = i;
+        q[i] = P(m, w);
+        ++i;
+      }
+      if (has_v1) continue;  // removed by the collapse
+      q[i0] = p1;
+      const vec3 n = glm::cross(q[1] - q[0], q[2] - q[0]);
+      const double len = glm::length(n);
+      const double e2 = std::max({glm::dot(q[1] - q[0], q[1] - q[0]), glm::dot(q[2] - q[1], q[2] - q[1]),
+                                  glm::dot(q[0] - q[2], q[0] - q[2])});
+      if (!(len > 1e-12 * e2)) return false;  // degenerate
+      if (max_edge2 > 0.0 && e2 > max_edge2) return false;
+      const auto& old = m.normal(f);
+      if ((n.x * old[0] + n.y * old[1] + n.z * old[2]) < o.cos_normal * len) return false;  // turns too far
+      fan.push_back({f, q[0], q[1], q[2]});
+      // Centroid, the midpoints of the two edges through v1, the centres of
+      // the corner sub-triangles: the new parts of the surface.
+      const vec3& a = q[(i0 + 1) % 3];
+      const vec3& b = q[(i0 + 2) % 3];
+      samples.push_back((p1 + a + b) / 3.0);
+      samples.push_back(0.5 * (p1 + a));
+      samples.push_back(0.5 * (p1 + b));
+      samples.push_back(0.5 * p1 + 0.25 * (a + b));
+      samples.push_back(0.5 * a + 0.25 * (p1 + b));
+      samples.push_back(0.5 * b + 0.25 * (p1 + a));
+      // Just inside each edge (an edge on a feature line has its midpoint on
+      // the surface while the triangle next to it may leave it).
+      samples.push_back(0.45 * (p1 + a) + 0.1 * b);
+      samples.push_back(0.45 * (a + b) + 0.1 * p1);
+      samples.push_back(0.45 * (b + p1) + 0.1 * a);
+    }
+    if (fan.empty()) return false;
+    if (!m.is_collapse_ok(h)) return false;
+    // Keep every vertex at valence >= 3 (a tetrahedron must not fold into a
+    // doubled triangle): v1 ends with val(v0) + val(v1) − 4 neighbours, the
+    // two vertices opposite the edge lose one each.
+    if (m.valence(v0) + m.valence(v1) < 7) return false;
+    for (const HalfedgeHandle side : {h, m.opposite_halfedge_handle(h)})
+      if (!m.is_boundary(side) && m.valence(m.to_vertex_handle(m.next_halfedge_handle(side))) <= 3) return false;
+    fan_box = Box3();
+    for (const vec3& q : samples) fan_box.expand(q);
+    ge.set_tape(tapes.for_box(fan_box));
+    values.resize(samples.size());
+    grads.resize(samples.size());
+    ge.eval(samples, values, grads);
+    // Distance to first order: |f| / |∇f| with the gradient at the sample
+    // (fields that are not distances, such as quadrics or CSG of them, change
+    // their gradient between the vertices and the sample). A margin of 10 %:
+    // the samples bound the error where they are, not between them.
+    const double limit = 0.9 * o.max_error;
+    for (std::size_t s = 0; s < samples.size(); ++s)
+      if (!(std::fabs(values[s]) <= limit * glm::length(grads[s]))) {
+        ++st.rejected_error;
+        return false;
+      }
+    m.collapse(h);
+    for (const auto f : m.vf_range(v1)) m.update_normal(f);
+    next_dirty[static_cast<std::size_t>(v1.idx())] = 1;
+    for (const auto w : m.vv_range(v1)) next_dirty[static_cast<std::size_t>(w.idx())] = 1;
+    // A feature edge removed with a face continues in the edge that stays.
+    for (const auto e : m.ve_range(v1)) edge_sharp[static_cast<std::size_t>(e.idx())] |= sharp(e) ? 1 : 0;
+    return true;
+  };
+
+  // Passes over the halfedges, shortest first, until nothing collapses.
+  std::vector<std::pair<double, int>> order;
+  for (int pass = 0; pass < 16; ++pass) {
+    progress.check();
+    order.clear();
+    for (const auto h : m.halfedges()) {
+      if (m.status(m.edge_handle(h)).deleted()) continue;  // (no halfedge status in TriMesh)
+      if (!dirty[static_cast<std::size_t>(m.from_vertex_handle(h).idx())]) continue;
+      const vec3 d = P(m, m.to_vertex_handle(h)) - P(m, m.from_vertex_handle(h));
+      order.emplace_back(glm::dot(d, d), h.idx());
+    }
+    std::sort(order.begin(), order.end());
+    std::size_t done = 0, k = 0;
+    for (const auto& [len2, idx] : order) {
+      if ((++k & 4095) == 0) {
+        progress.check();
+        progress.update(std::min(1.0, (pass + static_cast<double>(k) / order.size()) / 4.0));
+      }
+      const HalfedgeHandle h(idx);
+      if (m.status(m.edge_handle(h)).deleted()) continue;
+      if (try_collapse(h)) ++done;
+    }
+    st.collapses += done;
+    st.passes = pass + 1;
+    if (done == 0) break;
+    dirty.swap(next_dirty);
+    std::fill(next_dirty.begin(), next_dirty.end(), 0);
+  }
+  m.garbage_collection();
+  if (stats) *stats = st;
+  return from_openmesh(m, false, false);
+}
+
+Mesh coarsen_checked(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o, double cell,
+                     ProgressReporter& progress, CoarsenStats* stats) {
+  std::vector<char> locked(mesh.positions.size(), 0);
+  CheckOptions co;
+  co.self_intersections = true;
+  co.max_reported = 100000;
+  for (int round = 0; round < 4; ++round) {
+    Mesh c = coarsen(mesh, tape, o, progress, stats, &locked);
+    const MeshReport r = check_mesh(c, co);
+    if (r.intersecting_pairs.empty() && r.duplicate_triangles.empty() && r.closed && r.edge_manifold &&
+        r.vertex_manifold)
+      return c;
+    if (round == 3) break;
+    // Lock the fine vertices near every offending triangle (its box grown by
+    // two cells) and redo the coarsening.
+    std::vector<Box3> boxes;
+    const auto add = [&](index_t t) {
+      Box3 b;
+      for (index_t v : c.triangles[t]) b.expand(c.positions[v]);
+      boxes.push_back(b.padded(2.0 * cell));
+    };
+    for (const auto& pr : r.intersecting_pairs) {
+      add(pr[0]);
+      add(pr[1]);
+    }
+    for (index_t t : r.duplicate_triangles) add(t);
+    for (std::size_t i = 0; i < mesh.positions.size(); ++i)
+      for (const Box3& b : boxes)
+        if (b.contains(mesh.positions[i])) {
+          locked[i] = 1;
+          break;
+        }
+  }
+  if (stats) *stats = {};
+  return mesh;  // the fine mesh is free of self-intersections
+}
+
+}  // namespace geom::detail

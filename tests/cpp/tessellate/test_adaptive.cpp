@@ -1,0 +1,147 @@
+// Adaptive resolution (TessellateSettings::max_error): fewer triangles at the
+// same error, sharp features kept, still closed, manifold and free of
+// self-intersections.
+#include <algorithm>
+#include <cmath>
+#include <random>
+
+#include <geom/implicit/implicit.hpp>
+#include <geom/mesh/check.hpp>
+#include <geom/tessellate/tessellate.hpp>
+
+#include "support/test_support.hpp"
+
+using namespace geom;
+
+namespace {
+
+// Largest |f| / |∇f| over the vertices, edge midpoints and random points of
+// every triangle: the distance to the true surface for a distance field.
+double max_error(const Solid& s, const Mesh& m, int random_points = 3, std::uint64_t seed = 1) {
+  const Tape t = compile(s.field());
+  PointEvaluator pe(t);
+  GradientEvaluator ge(t);
+  std::mt19937_64 g(seed);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::vector<vec3> pts;
+  for (const auto& tri : m.triangles) {
+    const vec3 a = m.positions[tri[0]], b = m.positions[tri[1]], c = m.positions[tri[2]];
+    pts.insert(pts.end(), {a, 0.5 * (a + b), 0.5 * (b + c), 0.5 * (c + a), (a + b + c) / 3.0});
+    for (int k = 0; k < random_points; ++k) {
+      double x = u(g), y = u(g);
+      if (x + y > 1) x = 1 - x, y = 1 - y;
+      pts.push_back(a + x * (b - a) + y * (c - a));
+    }
+  }
+  std::vector<double> v(pts.size());
+  std::vector<vec3> gr(pts.size());
+  pe.eval(pts, v);
+  ge.eval(pts, {}, gr);
+  double e = 0.0;
+  for (std::size_t i = 0; i < pts.size(); ++i) e = std::max(e, std::fabs(v[i]) / std::max(glm::length(gr[i]), 1e-12));
+  return e;
+}
+
+void require_valid(const Mesh& m) {
+  const MeshReport r = check_mesh(m);
+  INFO(r.summary());
+  REQUIRE(r.is_valid_solid());
+}
+
+TessellateSettings settings(double cell, const Box3& b, bool features, double err) {
+  TessellateSettings s;
+  s.cell = cell;
+  s.bounds = b;
+  s.features = features;
+  s.max_error = err;
+  return s;
+}
+
+}  // namespace
+
+TEST_CASE("adaptive: a box coarsens to its 12 triangles with exact corners", "[tessellate]") {
+  const Solid b = box(vec3(2.0, 1.5, 1.0));
+  const Box3 region(vec3(-1.1), vec3(1.1));
+  TessellateStats st;
+  const Mesh m = tessellate(b, settings(1.0 / 32, region, true, 1e-3), &st);
+  require_valid(m);
+  CHECK(m.num_triangles() == 12);
+  CHECK(m.num_vertices() == 8);
+  for (const vec3& p : m.positions)
+    for (int k = 0; k < 3; ++k) CHECK(std::fabs(std::fabs(p[k]) - 0.5 * vec3(2.0, 1.5, 1.0)[k]) < 1e-9);
+  CHECK(st.triangles_before_coarsening > 20000);
+  CHECK(st.collapses > 10000);
+  CHECK(m.has_normals());
+}
+
+TEST_CASE("adaptive: at most the plain error with at least 3x fewer triangles", "[tessellate]") {
+  const Solid part = difference(box(vec3(2.0)), sphere(1.2, vec3(1.0))) - cylinder(0.4);
+  const Box3 region(vec3(-1.05), vec3(1.05));
+  for (double cell : {1.0 / 24, 1.0 / 40}) {
+    INFO("cell " << cell);
+    const Mesh plain = tessellate(part, settings(cell, region, false, 0.0));
+    const double e_plain = max_error(part, plain, 12);  // dense: the plain mesh's own worst error
+    const Mesh adaptive = tessellate(part, settings(cell, region, true, e_plain));
+    require_valid(adaptive);
+    const double e_adaptive = max_error(part, adaptive);
+    CHECK(e_adaptive <= 1.05 * e_plain);
+    CHECK(adaptive.num_triangles() * 3 <= plain.num_triangles());
+    // Smooth mode (no feature vertices) also coarsens and stays valid.
+    const Mesh smooth = tessellate(part, settings(cell, region, false, e_plain));
+    require_valid(smooth);
+    CHECK(smooth.num_triangles() * 3 <= plain.num_triangles());
+    CHECK(max_error(part, smooth) <= 1.05 * e_plain);
+  }
+}
+
+TEST_CASE("adaptive: max_cell bounds the edge length", "[tessellate]") {
+  const Solid b = box(vec3(2.0, 1.5, 1.0));
+  TessellateSettings s = settings(1.0 / 16, Box3(vec3(-1.1), vec3(1.1)), true, 1e-3);
+  s.max_cell = 0.3;
+  const Mesh m = tessellate(b, s);
+  require_valid(m);
+  double longest = 0.0;
+  for (const auto& t : m.triangles)
+    for (int k = 0; k < 3; ++k) longest = std::max(longest, glm::length(m.positions[t[k]] - m.positions[t[(k + 1) % 3]]));
+  CHECK(longest <= 0.3 + 1e-12);
+  CHECK(m.num_triangles() > 12);
+  CHECK(m.num_triangles() < 2000);
+}
+
+TEST_CASE("adaptive: random CSG trees stay closed, manifold and free of self-intersections", "[tessellate]") {
+  std::mt19937_64 g(20261213);
+  std::uniform_real_distribution<double> c(-0.5, 0.5), s(0.2, 0.6), a(0.0, 3.0);
+  const auto prim = [&]() -> Solid {
+    switch (g() % 3) {
+      case 0: return box(vec3(s(g), s(g), s(g)) * 2.0, vec3(c(g), c(g), c(g)));
+      case 1: return sphere(s(g), vec3(c(g), c(g), c(g)));
+      default: return cylinder(s(g) * 0.6, s(g) * 2.5).rotate(vec3(c(g), c(g), 1.0), a(g)).translate(vec3(c(g), c(g), c(g)));
+    }
+  };
+  int meshed = 0;
+  for (int i = 0; i < 40; ++i) {
+    Solid t = prim();
+    for (int k = 0; k < 3; ++k) {
+      const Solid o = prim();
+      t = g() % 3 == 0 ? unite(t, o) : g() % 2 ? intersect(t, o) : difference(t, o);
+    }
+    t = t.rotate(vec3(c(g), c(g), c(g) + 1.0), a(g));
+    const Mesh m = tessellate(t, settings(0.05, Box3(vec3(-1.6), vec3(1.6)), i % 2 == 0, 0.01));
+    if (m.triangles.empty()) continue;
+    INFO("tree " << i);
+    require_valid(m);
+    ++meshed;
+  }
+  CHECK(meshed >= 25);
+}
+
+TEST_CASE("adaptive: settings are validated", "[tessellate]") {
+  const Solid b = box(vec3(1.0));
+  TessellateSettings s = settings(0.1, Box3(vec3(-1), vec3(1)), false, -1.0);
+  CHECK_GEOM_ERROR(tessellate(b, s), InvalidArgument, "max_error must be a number >= 0");
+  s.max_error = 0.01;
+  s.max_cell = 0.05;
+  CHECK_GEOM_ERROR(tessellate(b, s), InvalidArgument, "must not be smaller than the cell");
+  s.max_cell = NAN;
+  CHECK_GEOM_ERROR(tessellate(b, s), InvalidArgument, "max_cell must be a number >= 0");
+}
