@@ -179,7 +179,6 @@ def test_cli_features_flag(tmp_path):
 
 
 def test_adaptive_max_error_fewer_triangles_same_error():
-
     part = lg.difference(lg.box([2, 2, 2]), lg.sphere(1.2, center=(1, 1, 1)))
     b = ([-1.05] * 3, [1.05] * 3)
     plain = lg.mesh(part, cell=1 / 24, bounds=b)
