@@ -370,7 +370,7 @@ direction_variance in [0, 1): the unit direction plus a random vector of the uni
             ps.step(dt, n);
             return ps;
           },
-          py::kw_only(), py::arg("dt") = 1.0 / 30.0, py::arg("n") = 1, py::return_value_policy::reference_internal,
+          py::arg("dt") = 1.0 / 30.0, py::arg("n") = 1, py::return_value_policy::reference_internal,
           "Advance n steps of dt seconds (in place); returns self.")
       .def_property_readonly("points", [](const ParticleSystem& ps) { return gather3(ps, [](const Particle& q) { return q.position; }); },
                              "(n, 3) positions of the live particles, in birth order.")

@@ -380,3 +380,12 @@ def test_sample_steam_frames_and_metaballs(tmp_path):
     assert report.closed and report.edge_manifold and report.vertex_manifold and report.oriented
     assert report.outward
     assert np.all(ps.velocities[:, 2] > -1.0)  # buoyancy and drag keep the steam rising or hovering
+
+
+def test_particle_step_takes_dt_positionally():
+    a = lg.ParticleSystem(births=3, seed=2)
+    b = lg.ParticleSystem(births=3, seed=2)
+    a.step(0.05, 4)
+    b.step(dt=0.05, n=4)
+    np.testing.assert_array_equal(a.points, b.points)
+    assert len(a) == 12
