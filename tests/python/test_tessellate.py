@@ -100,6 +100,17 @@ def test_gyroid_and_spheres(res):
     for cavity in (p for p in parts if p.volume < 0):
         point = cavity.vertices[0]
         assert any(inside_by_parity(point, o.triangles) for o in outer)
+    if res == 128:
+        # The true number of separate bodies: the clusters of the spheres'
+        # overlap graph (exact). At 64 cells one nearly tangent pair fuses.
+        from scipy.sparse.csgraph import connected_components
+
+        rng = np.random.default_rng(50)
+        c = rng.uniform(-1, 1, (50, 3))
+        r = rng.uniform(0.1, 0.4, 50)
+        overlap = np.linalg.norm(c[:, None] - c[None], axis=2) < r[:, None] + r[None]
+        clusters, _ = connected_components(overlap, directed=False)
+        assert len(outer) == clusters == 7
 
 
 def test_threads_give_identical_meshes():
