@@ -153,8 +153,8 @@ void register_terrain(CLI::App& app, cli::Context& ctx) {
   sub->add_option("--method", args->method, "midpoint: recursive midpoint displacement; fbm: fBm noise on a grid")
       ->capture_default_str()
       ->check(CLI::IsMember({"midpoint", "fbm"}));
-  sub->add_option("--levels", args->levels, "Midpoint subdivision levels (default 7: 2·4^7 = 32768 triangles)");
-  sub->add_option("--resolution", args->resolution, "fBm grid cells per side (default 128: 2·128² triangles)");
+  sub->add_option("--levels", args->levels, "Midpoint subdivision levels (default 7: 2*4^7 = 32768 triangles)");
+  sub->add_option("--resolution", args->resolution, "fBm grid cells per side (default 128: 2*128^2 triangles)");
   sub->add_option("--size", args->size, "Side of the footprint (model units)")->capture_default_str();
   sub->add_option("--amplitude", args->amplitude,
                   "Height scale: first-level displacement (midpoint) or fBm multiplier (model units)")

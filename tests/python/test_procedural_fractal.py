@@ -284,7 +284,7 @@ def test_particles_metaball_solid_meshes_closed():
 
 
 def test_particles_errors():
-    with pytest.raises(ValueError, match=r"lifetime_mean − lifetime_variance must be > 0"):
+    with pytest.raises(ValueError, match=r"lifetime_mean - lifetime_variance must be > 0"):
         lg.ParticleSystem(lifetime=1, lifetime_variance=1)
     with pytest.raises(ValueError, match=r"emitter: expected one of 'point', 'sphere', 'box', 'disc', got 'cone'"):
         lg.ParticleSystem(emitter="cone")
@@ -307,7 +307,7 @@ needs_geom = pytest.mark.skipif(GEOM is None, reason="the geom tool is not on PA
 
 
 def geom_run(*args):
-    return subprocess.run([GEOM, *args], check=False, capture_output=True, text=True, timeout=60)
+    return subprocess.run([GEOM, *args], check=False, capture_output=True, text=True, encoding="utf-8", timeout=60)
 
 
 @needs_geom

@@ -23,7 +23,7 @@ void check_count(const char* fn, std::size_t m, std::size_t g, int level, std::s
   if (count > static_cast<double>(max_segments)) {
     const std::string n = count < 0x1.0p63 ? fmt::format("{}", static_cast<std::uint64_t>(count))
                                            : fmt::format("{:.3g}", count);
-    fail(fmt::format("{}: level {} would give {} segments ({} · {}^{}), more than max_segments = {}", fn, level, n,
+    fail(fmt::format("{}: level {} would give {} segments ({} * {}^{}), more than max_segments = {}", fn, level, n,
                      m, g, level, max_segments));
   }
 }

@@ -37,7 +37,7 @@ void check_positive_range(const char* what, double mean, double var) {
   check_nonneg(m.c_str(), mean);
   check_nonneg(v.c_str(), var);
   if (!(mean - var > 0.0))
-    fail(fmt::format("ParticleSystem: {} − {} must be > 0 ({} = {}, {} = {})", m, v, m, mean, v, var));
+    fail(fmt::format("ParticleSystem: {} - {} must be > 0 ({} = {}, {} = {})", m, v, m, mean, v, var));
 }
 
 double clamp01(double x) { return x < 0.0 ? 0.0 : (x > 1.0 ? 1.0 : x); }

@@ -35,7 +35,7 @@ void check_midpoint_options(const char* fn, const MidpointTerrainOptions& o, std
   if (count > static_cast<double>(o.max_triangles)) {
     const std::string n = count < 0x1.0p63 ? fmt::format("{}", static_cast<std::uint64_t>(count))
                                            : fmt::format("{:.3g}", count);
-    fail(fmt::format("{}: levels = {} would give {} triangles ({} · 4^{}), more than max_triangles = {}",
+    fail(fmt::format("{}: levels = {} would give {} triangles ({} * 4^{}), more than max_triangles = {}",
                      fn, o.levels, n, base_triangles, o.levels, o.max_triangles));
   }
   // Vertices stay below V0 + 3/2 T (each triangle adds at most 3/2 new edges

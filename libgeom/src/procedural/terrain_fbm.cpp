@@ -35,7 +35,7 @@ Mesh fbm_terrain(const FbmTerrainOptions& o) {
   const double n = o.resolution;
   const double triangles = 2.0 * n * n;
   if (triangles > static_cast<double>(o.max_triangles))
-    fail(fmt::format("fbm_terrain: resolution = {} would give {} triangles (2 · {}²), more than max_triangles = {}",
+    fail(fmt::format("fbm_terrain: resolution = {} would give {} triangles (2 * {}^2), more than max_triangles = {}",
                      o.resolution, static_cast<std::uint64_t>(triangles), o.resolution, o.max_triangles));
 
   if ((n + 1.0) * (n + 1.0) >= 0x1.0p32)

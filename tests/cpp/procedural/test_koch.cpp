@@ -97,7 +97,7 @@ TEST_CASE("substitute: general generators and mirror", "[procedural]") {
 TEST_CASE("koch: errors", "[procedural]") {
   CHECK_GEOM_ERROR(koch_curve(-1), InvalidArgument, "koch_curve: level must be >= 0 (level = -1)");
   CHECK_GEOM_ERROR(koch_curve(13), InvalidArgument,
-                   "koch_curve: level 13 would give 67108864 segments (1 · 4^13), more than max_segments = 16777216");
+                   "koch_curve: level 13 would give 67108864 segments (1 * 4^13), more than max_segments = 16777216");
   CHECK_GEOM_ERROR(koch_snowflake(40), InvalidArgument, "koch_snowflake: level 40 would give 3.63e+24 segments");
   CHECK_GEOM_ERROR(koch_snowflake(2, -1.0), InvalidArgument, "koch_snowflake: side must be finite and > 0 (side = -1)");
   CHECK_GEOM_ERROR(koch_snowflake(2, std::nan("")), InvalidArgument, "side must be finite and > 0 (side = nan)");

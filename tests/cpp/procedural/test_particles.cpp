@@ -303,9 +303,9 @@ TEST_CASE("ParticleSystem: errors", "[procedural]") {
   CHECK_GEOM_ERROR(make([](ParticleSettings& s) { s.births_variance = NAN; }), InvalidArgument,
                    "ParticleSystem: births_variance must be finite and >= 0 (births_variance = nan)");
   CHECK_GEOM_ERROR(make([](ParticleSettings& s) { s.lifetime_variance = 1.0; }), InvalidArgument,
-                   "ParticleSystem: lifetime_mean − lifetime_variance must be > 0 (lifetime_mean = 1, lifetime_variance = 1)");
+                   "ParticleSystem: lifetime_mean - lifetime_variance must be > 0 (lifetime_mean = 1, lifetime_variance = 1)");
   CHECK_GEOM_ERROR(make([](ParticleSettings& s) { s.size_mean = 0.0; }), InvalidArgument,
-                   "ParticleSystem: size_mean − size_variance must be > 0 (size_mean = 0, size_variance = 0)");
+                   "ParticleSystem: size_mean - size_variance must be > 0 (size_mean = 0, size_variance = 0)");
   CHECK_GEOM_ERROR(make([](ParticleSettings& s) { s.direction = vec3(0); }), InvalidArgument,
                    "ParticleSystem: direction must be non-zero");
   CHECK_GEOM_ERROR(make([](ParticleSettings& s) { s.direction_variance = 1.0; }), InvalidArgument,

@@ -239,7 +239,7 @@ TEST_CASE("terrain: errors", "[procedural]") {
   MidpointTerrainOptions o;
   o.levels = 13;
   CHECK_GEOM_ERROR(midpoint_terrain(o), InvalidArgument,
-                   "midpoint_terrain: levels = 13 would give 134217728 triangles (2 · 4^13), more than "
+                   "midpoint_terrain: levels = 13 would give 134217728 triangles (2 * 4^13), more than "
                    "max_triangles = 16777216");
   o.levels = 200;
   CHECK_GEOM_ERROR(midpoint_terrain(o), InvalidArgument, "midpoint_terrain: levels = 200 would give 5.16e+120 triangles");
@@ -277,7 +277,7 @@ TEST_CASE("terrain: errors", "[procedural]") {
   tri.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
   tri.triangles = {{0, 1, 2}};
   CHECK_GEOM_ERROR(midpoint_displace(tri, o), InvalidArgument,
-                   "midpoint_displace: levels = 6 would give 4096 triangles (1 · 4^6), more than max_triangles = 100");
+                   "midpoint_displace: levels = 6 would give 4096 triangles (1 * 4^6), more than max_triangles = 100");
 
   const Mesh m = midpoint_terrain({.levels = 2, .amplitude = 0.0});
   CHECK_GEOM_ERROR(terrain_slab(m, 0.0), InvalidArgument,
@@ -351,7 +351,7 @@ TEST_CASE("fbm_terrain: errors", "[procedural]") {
   CHECK_GEOM_ERROR(bad([](FbmTerrainOptions& o) { o.resolution = 0; }), InvalidArgument,
                    "fbm_terrain: resolution must be >= 1 (resolution = 0)");
   CHECK_GEOM_ERROR(bad([](FbmTerrainOptions& o) { o.resolution = 4000; }), InvalidArgument,
-                   "fbm_terrain: resolution = 4000 would give 32000000 triangles (2 · 4000²), more than "
+                   "fbm_terrain: resolution = 4000 would give 32000000 triangles (2 * 4000^2), more than "
                    "max_triangles = 16777216");
   CHECK_GEOM_ERROR(bad([](FbmTerrainOptions& o) {
                      o.resolution = 70000;
