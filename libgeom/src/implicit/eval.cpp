@@ -152,9 +152,12 @@ void run_block(const TapeInstruction* code, std::size_t ncode, double* slots, st
         for (std::size_t i = 0; i < n; ++i) o[i] = a[i] < 0.0 ? b[i] : c[i];
         break;
       case TapeOp::Noise: {
-        const NoiseKind kind = detail::noise_kind(imm);
+        // In place (o aliasing an operand) is safe: element-wise.
         const std::uint32_t seed = detail::noise_seed(imm);
-        for (std::size_t i = 0; i < n; ++i) o[i] = detail::noise_at(kind, seed, a[i], b[i], c[i]);
+        if (detail::noise_kind(imm) == NoiseKind::Gradient)
+          detail::noise_batch<true>(seed, a, b, c, o, n);
+        else
+          detail::noise_batch<false>(seed, a, b, c, o, n);
         break;
       }
     }

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
 #include <limits>
 
@@ -114,6 +115,82 @@ inline double noise_at(NoiseKind kind, std::uint32_t seed, double x, double y, d
     }
   }
   return r;
+}
+
+/// Perlin's gradient selection without the table: the same 12 (16) edge
+/// directions as kGrad[h & 15], dotted with (x, y, z), branch-free.
+inline double grad_dot(std::uint32_t h, double x, double y, double z) noexcept {
+  const std::uint32_t b = h & 15u;
+  const double u = b < 8u ? x : y;
+  const double v = b < 4u ? y : ((b == 12u || b == 14u) ? x : z);
+  return ((b & 1u) ? -u : u) + ((b & 2u) ? -v : v);
+}
+
+/// Batch kernel of the point evaluator: out[i] = noise(xs[i], ys[i], zs[i]),
+/// written so that the compiler vectorizes it (branch-free, 32-bit lattice
+/// indices). A batch with a point beyond ±2³⁰ or not finite goes to the
+/// scalar kernel.
+template <bool Perlin>
+inline void noise_batch(std::uint32_t seed, const double* xs, const double* ys, const double* zs, double* out,
+                        std::size_t n) noexcept {
+  // Far or non-finite points (rare) send the whole batch to the scalar
+  // kernel; checked first because out may alias an input.
+  bool any_far = false;
+  for (std::size_t i = 0; i < n; ++i)
+    any_far |= !(std::fabs(xs[i]) + std::fabs(ys[i]) + std::fabs(zs[i]) < 1073741824.0);
+  if (any_far) {
+    for (std::size_t i = 0; i < n; ++i)
+      out[i] = noise_at(Perlin ? NoiseKind::Gradient : NoiseKind::Value, seed, xs[i], ys[i], zs[i]);
+    return;
+  }
+  const std::uint32_t key = seed_key(seed);
+#pragma GCC ivdep
+  for (std::size_t i = 0; i < n; ++i) {
+    const double x = xs[i], y = ys[i], z = zs[i];
+    const double fx = std::floor(x), fy = std::floor(y), fz = std::floor(z);
+    const double u = x - fx, v = y - fy, w = z - fz;
+    const std::uint32_t ix = static_cast<std::uint32_t>(static_cast<std::int32_t>(fx)) & 63u;
+    const std::uint32_t iy = static_cast<std::uint32_t>(static_cast<std::int32_t>(fy)) & 63u;
+    const std::uint32_t iz = static_cast<std::uint32_t>(static_cast<std::int32_t>(fz)) & 63u;
+    const std::uint32_t jx = (ix + 1u) & 63u, jy = ((iy + 1u) & 63u) << 6, jz = ((iz + 1u) & 63u) << 12;
+    const std::uint32_t ky = iy << 6, kz = iz << 12;
+    const std::uint32_t h0 = mix32((ix | ky | kz) ^ key), h1 = mix32((jx | ky | kz) ^ key);
+    const std::uint32_t h2 = mix32((ix | jy | kz) ^ key), h3 = mix32((jx | jy | kz) ^ key);
+    const std::uint32_t h4 = mix32((ix | ky | jz) ^ key), h5 = mix32((jx | ky | jz) ^ key);
+    const std::uint32_t h6 = mix32((ix | jy | jz) ^ key), h7 = mix32((jx | jy | jz) ^ key);
+    double c0, c1, c2, c3, c4, c5, c6, c7, su, sv, sw;
+    if constexpr (Perlin) {
+      const double u1 = u - 1.0, v1 = v - 1.0, w1 = w - 1.0;
+      c0 = grad_dot(h0, u, v, w);
+      c1 = grad_dot(h1, u1, v, w);
+      c2 = grad_dot(h2, u, v1, w);
+      c3 = grad_dot(h3, u1, v1, w);
+      c4 = grad_dot(h4, u, v, w1);
+      c5 = grad_dot(h5, u1, v, w1);
+      c6 = grad_dot(h6, u, v1, w1);
+      c7 = grad_dot(h7, u1, v1, w1);
+      su = fade(u);
+      sv = fade(v);
+      sw = fade(w);
+    } else {
+      constexpr double s = 2.0 / 16777216.0;
+      c0 = static_cast<double>(static_cast<std::int32_t>(h0 >> 8)) * s - 1.0;
+      c1 = static_cast<double>(static_cast<std::int32_t>(h1 >> 8)) * s - 1.0;
+      c2 = static_cast<double>(static_cast<std::int32_t>(h2 >> 8)) * s - 1.0;
+      c3 = static_cast<double>(static_cast<std::int32_t>(h3 >> 8)) * s - 1.0;
+      c4 = static_cast<double>(static_cast<std::int32_t>(h4 >> 8)) * s - 1.0;
+      c5 = static_cast<double>(static_cast<std::int32_t>(h5 >> 8)) * s - 1.0;
+      c6 = static_cast<double>(static_cast<std::int32_t>(h6 >> 8)) * s - 1.0;
+      c7 = static_cast<double>(static_cast<std::int32_t>(h7 >> 8)) * s - 1.0;
+      su = u;
+      sv = v;
+      sw = w;
+    }
+    const double x00 = c0 + su * (c1 - c0), x10 = c2 + su * (c3 - c2);
+    const double x01 = c4 + su * (c5 - c4), x11 = c6 + su * (c7 - c6);
+    const double y0 = x00 + sv * (x10 - x00), y1 = x01 + sv * (x11 - x01);
+    out[i] = y0 + sw * (y1 - y0);
+  }
 }
 
 /// Global range of a noise kind.
