@@ -10,7 +10,7 @@ if [ ! -f "$build/build.ninja" ]; then
   cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
     -DCMAKE_CXX_COMPILER=clang++ -DLIBGEOM_FUZZ=ON -DLIBGEOM_SANITIZE=ON \
     -DLIBGEOM_BUILD_TESTS=OFF -DLIBGEOM_BUILD_CLI=OFF -DLIBGEOM_BUILD_PYTHON=OFF \
-    -DLIBGEOM_MODULES="core;mesh;curve;surface;subdiv;implicit;tessellate;scene" >/dev/null
+    -DLIBGEOM_MODULES="core;mesh;curve;surface;subdiv;implicit;tessellate;procedural;scene" >/dev/null
 fi
 cmake --build "$build" -j "${LIBGEOM_JOBS:-2}" --target fuzz_scene fuzz_expression
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1

@@ -260,7 +260,11 @@ def test_procedural_nodes_lsystem_particles_terrain():
            ({"particles": {"steps": 3}}, "/objects/0/solid/particles: missing key \"dt\""),
            ({"particles": {"steps": 3, "dt": 0.1, "emitter": {"shape": "cone"}}},
             "/objects/0/solid/particles/emitter/shape: expected one of point, sphere, box, disc"),
-           ({"particles": {"steps": 3, "dt": 0.1, "births": 0}}, "no particle is alive after 3 steps")]
+           ({"particles": {"steps": 3, "dt": 0.1, "births": 0}}, "no particle is alive after 3 steps"),
+           ({"particles": {"steps": 100000, "dt": 0.1, "births": 1000}},
+            "/objects/0/solid/particles/births: at most 10000000 births over the whole simulation"),
+           ({"lsystem": {"axiom": "F", "rules": ["F -> FFFFFFFFFF"], "steps": 7}},
+            "longer than max_length 2000000 modules")]
     for node, msg in bad:
         with pytest.raises(ValueError, match=re.escape(msg)):
             lg.Scene.parse(_one(node))

@@ -38,6 +38,8 @@ constexpr std::size_t kMaxSmoothOperands = 1000;
 constexpr std::size_t kMaxSkeletons = 10000;
 constexpr std::size_t kMaxExpressionText = 100000;
 constexpr std::size_t kMaxDagDepth = 4000;
+constexpr std::size_t kMaxLSystemModules = 2'000'000;  // longest L-system word a scene may derive
+constexpr double kMaxParticleBirths = 1e7;             // births over a scene's particle simulation
 
 const std::vector<std::string>& primitive_kinds() {
   static const std::vector<std::string> k = {
@@ -515,6 +517,7 @@ class Loader {
     }
     LSystemOptions lo;
     lo.seed = seed_of(v, pk);
+    lo.max_length = kMaxLSystemModules;  // loading a scene stays quick
     if (const json* ig = optional(v, "ignore")) lo.ignore = string(*ig, pk + "/ignore");
     if (const json* c = optional(v, "constants")) {
       object_at(*c, pk + "/constants", "named constants");
@@ -602,6 +605,9 @@ class Loader {
     s.seed = seed_of(v, pk);
     const int steps = integer(member(v, pk, "steps"), pk + "/steps", 1, 100000);
     const double dt = positive(member(v, pk, "dt"), pk + "/dt");
+    if ((s.births_mean + s.births_variance) * steps > kMaxParticleBirths)
+      fail(pk + "/births", fmt::format("at most {} births over the whole simulation (steps * (mean + variance)), got {}",
+                                       kMaxParticleBirths, (s.births_mean + s.births_variance) * steps));
     const double influence = optional(v, "influence") ? positive(v["influence"], pk + "/influence") : 2.0;
     const double iso = opt_number(v, pk, "iso", 0.5);
     ParticleSystem sys(s);
