@@ -24,6 +24,7 @@ std::vector<NamedMesh> read_meshes(const std::string& path, const InputOptions& 
 #ifdef LIBGEOM_HAS_scene
   return read_scene_meshes(path, options);
 #else
+  (void)options;
   throw geom::Error(geom::ErrorCode::Unsupported,
                     fmt::format("'{}' is a scene file, but this geom was built without the scene module", path));
 #endif
