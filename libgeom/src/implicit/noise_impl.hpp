@@ -47,13 +47,23 @@ inline std::uint32_t lattice_hash(std::int64_t i, std::int64_t j, std::int64_t k
 }
 /// Lattice value in [−1, 1).
 inline double lattice_value(std::uint32_t h) noexcept {
-  return static_cast<double>(h >> 8) * (2.0 / 16777216.0) - 1.0;
+  // Through int32 (exact: h >> 8 < 2^24) so that the conversion vectorizes.
+  return static_cast<double>(static_cast<std::int32_t>(h >> 8)) * (2.0 / 16777216.0) - 1.0;
 }
 /// The 12 edge directions of the cube (16 entries: four repeated, as in
 /// Perlin's improved noise, so that h & 15 picks one).
 inline constexpr signed char kGrad[16][3] = {
     {1, 1, 0}, {-1, 1, 0}, {1, -1, 0}, {-1, -1, 0}, {1, 0, 1}, {-1, 0, 1}, {1, 0, -1}, {-1, 0, -1},
     {0, 1, 1}, {0, -1, 1}, {0, 1, -1}, {0, -1, -1}, {1, 1, 0}, {0, -1, 1}, {-1, 1, 0}, {0, -1, -1}};
+
+/// Perlin's gradient selection without the table: the same 12 (16) edge
+/// directions as kGrad[h & 15], dotted with (x, y, z), branch-free.
+inline double grad_dot(std::uint32_t h, double x, double y, double z) noexcept {
+  const std::uint32_t b = h & 15u;
+  const double u = b < 8u ? x : y;
+  const double v = b < 4u ? y : ((b == 12u || b == 14u) ? x : z);
+  return ((b & 1u) ? -u : u) + ((b & 2u) ? -v : v);
+}
 
 inline double fade(double t) noexcept { return t * t * t * (t * (t * 6.0 - 15.0) + 10.0); }
 inline double fade_d(double t) noexcept { return 30.0 * t * t * (t - 1.0) * (t - 1.0); }
@@ -81,8 +91,7 @@ inline double noise_at(NoiseKind kind, std::uint32_t seed, double x, double y, d
   } else {
     for (int n = 0; n < 8; ++n) {
       const int bx = n & 1, by = (n >> 1) & 1, bz = (n >> 2) & 1;
-      const auto* g = kGrad[lattice_hash(i + bx, j + by, k + bz, key) & 15];
-      c[n] = g[0] * (u - bx) + g[1] * (v - by) + g[2] * (w - bz);
+      c[n] = grad_dot(lattice_hash(i + bx, j + by, k + bz, key), u - bx, v - by, w - bz);
     }
   }
   const bool perlin = kind == NoiseKind::Gradient;
@@ -115,15 +124,6 @@ inline double noise_at(NoiseKind kind, std::uint32_t seed, double x, double y, d
     }
   }
   return r;
-}
-
-/// Perlin's gradient selection without the table: the same 12 (16) edge
-/// directions as kGrad[h & 15], dotted with (x, y, z), branch-free.
-inline double grad_dot(std::uint32_t h, double x, double y, double z) noexcept {
-  const std::uint32_t b = h & 15u;
-  const double u = b < 8u ? x : y;
-  const double v = b < 4u ? y : ((b == 12u || b == 14u) ? x : z);
-  return ((b & 1u) ? -u : u) + ((b & 2u) ? -v : v);
 }
 
 /// Batch kernel of the point evaluator: out[i] = noise(xs[i], ys[i], zs[i]),
@@ -173,15 +173,14 @@ inline void noise_batch(std::uint32_t seed, const double* xs, const double* ys, 
       sv = fade(v);
       sw = fade(w);
     } else {
-      constexpr double s = 2.0 / 16777216.0;
-      c0 = static_cast<double>(static_cast<std::int32_t>(h0 >> 8)) * s - 1.0;
-      c1 = static_cast<double>(static_cast<std::int32_t>(h1 >> 8)) * s - 1.0;
-      c2 = static_cast<double>(static_cast<std::int32_t>(h2 >> 8)) * s - 1.0;
-      c3 = static_cast<double>(static_cast<std::int32_t>(h3 >> 8)) * s - 1.0;
-      c4 = static_cast<double>(static_cast<std::int32_t>(h4 >> 8)) * s - 1.0;
-      c5 = static_cast<double>(static_cast<std::int32_t>(h5 >> 8)) * s - 1.0;
-      c6 = static_cast<double>(static_cast<std::int32_t>(h6 >> 8)) * s - 1.0;
-      c7 = static_cast<double>(static_cast<std::int32_t>(h7 >> 8)) * s - 1.0;
+      c0 = lattice_value(h0);
+      c1 = lattice_value(h1);
+      c2 = lattice_value(h2);
+      c3 = lattice_value(h3);
+      c4 = lattice_value(h4);
+      c5 = lattice_value(h5);
+      c6 = lattice_value(h6);
+      c7 = lattice_value(h7);
       su = u;
       sv = v;
       sw = w;

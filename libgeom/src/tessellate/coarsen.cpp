@@ -23,7 +23,6 @@ namespace geom::detail {
 
 namespace {
 
-using OpenMesh::FaceHandle;
 using OpenMesh::HalfedgeHandle;
 using OpenMesh::VertexHandle;
 
@@ -118,11 +117,6 @@ Mesh coarsen(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o, Progre
   Box3 fan_box;
   std::vector<vec3> samples;
   std::vector<double> values;
-  struct NewFace {
-    FaceHandle f;
-    vec3 a, b, c;  // corners with v0 replaced by v1, in face order
-  };
-  std::vector<NewFace> fan;
   const double max_edge2 = o.max_edge > 0.0 ? o.max_edge * o.max_edge : 0.0;
   // Only halfedges leaving a vertex whose neighbourhood changed in the
   // previous pass are tried again.
@@ -136,7 +130,7 @@ Mesh coarsen(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o, Progre
     if (k0 == Line && !along_sharp) return false;        // stay on the feature line
     if (k0 == Smooth && along_sharp) return false;       // cannot happen; be safe
     const vec3 p1 = P(m, v1);
-    fan.clear();
+    std::size_t new_faces = 0;
     samples.clear();
     for (const auto f : m.vf_range(v0)) {
       vec3 q[3];
@@ -159,7 +153,7 @@ Mesh coarsen(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o, Progre
       if (max_edge2 > 0.0 && e2 > max_edge2) return false;
       const auto& old = m.normal(f);
       if ((n.x * old[0] + n.y * old[1] + n.z * old[2]) < o.cos_normal * len) return false;  // turns too far
-      fan.push_back({f, q[0], q[1], q[2]});
+      ++new_faces;
       // Centroid, the midpoints of the two edges through v1, the centres of
       // the corner sub-triangles: the new parts of the surface.
       const vec3& a = q[(i0 + 1) % 3];
@@ -176,7 +170,7 @@ Mesh coarsen(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o, Progre
       samples.push_back(0.45 * (a + b) + 0.1 * p1);
       samples.push_back(0.45 * (b + p1) + 0.1 * a);
     }
-    if (fan.empty()) return false;
+    if (new_faces == 0) return false;
     if (!m.is_collapse_ok(h)) return false;
     // Keep every vertex at valence >= 3 (a tetrahedron must not fold into a
     // doubled triangle): v1 ends with val(v0) + val(v1) − 4 neighbours, the
