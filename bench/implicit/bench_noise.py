@@ -52,13 +52,15 @@ def main():
     X, Y, Z = np.meshgrid(ax, ax, ax, indexing="ij")
     pts = np.stack([X.ravel(), Y.ravel(), Z.ravel()], axis=1)
     N = len(pts)
-    print(f"(a) gradient noise on a {n}^3 grid ({N:,} points); last column: libgeom's threaded field is that many"
-          " times faster than the row")
-    t_lg1, v1 = best_of(lambda: lg.noise(pts), rep)
+    print(f"(a) gradient noise on a {n}^3 grid ({N:,} points); last column: libgeom on ONE thread is that many"
+          " times faster than the row (the other libraries use one thread)")
     field = lg.noise()
-    t_lgT, vT = best_of(lambda: field.evaluate(pts), rep)
+    t_lgT, vT = best_of(lambda: field.evaluate(pts, threads=1), rep)
+    t_lg1, v1 = best_of(lambda: lg.noise(pts), rep)
+    t_all, _ = best_of(lambda: field.evaluate(pts), rep)
     assert np.allclose(v1, vT, atol=1e-12)
-    rows = [("libgeom lg.noise(points), 1 thread", t_lg1), ("libgeom lg.noise().evaluate, all threads", t_lgT)]
+    rows = [("libgeom lg.noise().evaluate, 1 thread", t_lgT), ("libgeom lg.noise(points), all threads", t_lg1),
+            ("libgeom lg.noise().evaluate, all threads", t_all)]
     try:
         import vnoise
         vn = vnoise.Noise(1)
@@ -81,13 +83,13 @@ def main():
     except ImportError:
         pass
     for name, t in rows:
-        row(name, t, N, None if name.startswith("libgeom lg.noise().") else t_lgT)
+        row(name, t, N, None if name.startswith("libgeom") else t_lgT)
 
     print("(b) fBm, 6 octaves, same grid")
     f6 = lg.fbm(octaves=6)
-    t_f, _ = best_of(lambda: f6.evaluate(pts), rep)
-    t_f1, _ = best_of(lambda: lg.fbm(pts, octaves=6), rep)
-    rows = [("libgeom fbm field .evaluate, all threads", t_f), ("libgeom lg.fbm(points), 1 thread", t_f1)]
+    t_f, _ = best_of(lambda: f6.evaluate(pts, threads=1), rep)
+    t_f2, _ = best_of(lambda: f6.evaluate(pts), rep)
+    rows = [("libgeom fbm field .evaluate, 1 thread", t_f), ("libgeom fbm field .evaluate, all threads", t_f2)]
     try:
         import vnoise
         t, _ = best_of(lambda: vnoise.Noise(1).noise3(ax, ax, ax, grid_mode=True, octaves=6), 1)
@@ -102,15 +104,17 @@ def main():
     except ImportError:
         pass
     for name, t in rows:
-        row(name, t, N, None if name.startswith("libgeom fbm field") else t_f)
+        row(name, t, N, None if name.startswith("libgeom") else t_f)
 
     print("(c) meshing a rock: sphere(1) + 0.18 turbulence(1.6 p, 3 octaves), 256 cells per axis")
     rock = lg.displace(lg.sphere(1.0), 0.18 * lg.turbulence(lg.x * 1.6, lg.y * 1.6, lg.z * 1.6, octaves=3))
     lo, hi = -1.05, 1.05
     cells = 256
     h = (hi - lo) / cells
+    t_mesh1, _ = best_of(lambda: lg.mesh(rock, cell=h, bounds=([lo] * 3, [hi] * 3), threads=1), rep)
     t_mesh, m = best_of(lambda: lg.mesh(rock, cell=h, bounds=([lo] * 3, [hi] * 3)), rep)
-    print(f"  libgeom lg.mesh (octree, interval pruning)      {t_mesh * 1e3:10.1f} ms  {m.num_faces:,} triangles,"
+    print(f"  libgeom lg.mesh, 1 thread                       {t_mesh1 * 1e3:10.1f} ms")
+    print(f"  libgeom lg.mesh (octree, interval pruning), all threads {t_mesh * 1e3:10.1f} ms  {m.num_faces:,} triangles,"
           f" {m.check().summary()}")
     try:
         from skimage import measure
@@ -119,7 +123,7 @@ def main():
         gp = np.stack([GX.ravel(), GY.ravel(), GZ.ravel()], axis=1)
         comp = lg.compile(rock)
         def dense():
-            vol = comp.evaluate(gp).reshape(GX.shape)
+            vol = comp.evaluate(gp).reshape(GX.shape)  # all threads
             return measure.marching_cubes(vol, 0.0, spacing=(h, h, h))
         t_sk, (verts, faces, _, _) = best_of(dense, rep)
         print(f"  dense libgeom samples + skimage marching_cubes  {t_sk * 1e3:10.1f} ms  {len(faces):,} triangles"

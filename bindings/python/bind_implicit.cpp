@@ -431,11 +431,14 @@ void bind_implicit(py::module_& m) {
           double* v = values.mutable_data();
           {
             py::gil_scoped_release nogil;
-            for (std::size_t i = 0; i < p.size(); ++i) {
-              if (mode == 1) v[i] = geom::turbulence(p[i], octaves, k, seed);
-              else if (mode == 2) v[i] = geom::fbm(p[i], octaves, lacunarity, gain, k, seed);
-              else if (with_gradients) v[i] = geom::noise(p[i], grads[i], k, seed);
-              else v[i] = geom::noise(p[i], k, seed);
+            if (with_gradients) {
+              for (std::size_t i = 0; i < p.size(); ++i) v[i] = geom::noise(p[i], grads[i], k, seed);
+            } else {
+              // The compiled field: the batch kernel, on all cores.
+              const Expr e = mode == 1   ? geom::turbulence(x(), y(), z(), octaves, k, seed)
+                             : mode == 2 ? geom::fbm(x(), y(), z(), octaves, lacunarity, gain, k, seed)
+                                         : geom::noise(x(), y(), z(), k, seed);
+              evaluate_parallel(compile(e), p, std::span<double>(v, p.size()), 0);
             }
           }
           if (!with_gradients) return values;
