@@ -17,11 +17,7 @@
 
 namespace {
 
-struct CheckArgs {
-  std::string input, object;
-  double cell = 0.0;
-  int resolution = 0;
-  int threads = 0;
+struct CheckArgs : cli::InputArgs {
   bool no_self_intersections = false;
   std::size_t max_listed = 10;
 };
@@ -49,13 +45,7 @@ int run(const CheckArgs& a, const cli::Context& ctx) {
   const auto start = std::chrono::steady_clock::now();
   cli::InterruptScope interrupt;
   cli::ProgressBar bar(ctx);
-  cli::InputOptions in;
-  in.object = a.object;
-  in.cell = a.cell;
-  in.resolution = a.resolution;
-  in.threads = a.threads;
-  in.cancel = interrupt.token();
-  in.bar = &bar;
+  const cli::InputOptions in = a.options(interrupt.token(), &bar);
   const std::vector<cli::NamedMesh> meshes = cli::read_meshes(a.input, in);
   geom::CheckOptions co;
   co.self_intersections = !a.no_self_intersections;
@@ -111,13 +101,7 @@ void register_check(CLI::App& app, cli::Context& ctx) {
       "Full check of a mesh file or of the meshed objects of a scene: closed, manifold, oriented, outward, degenerate "
       "and duplicate triangles, self-intersections; lists the offending elements; exit status 3 on defects");
   cli::add_common_flags(sub, ctx);
-  sub->add_option("file", args->input, "Mesh or scene file")->required();
-  sub->add_option("--object", args->object, "Scene files: only this object");
-  auto* cell = sub->add_option("--cell", args->cell, "Scene files: lattice cell for solids")->check(CLI::PositiveNumber);
-  auto* res = sub->add_option("--resolution", args->resolution, "Scene files: cells along the longest axis for solids")
-                  ->check(CLI::Range(1, 100000));
-  cell->excludes(res);
-  sub->add_option("--threads", args->threads, "Worker threads (0 = all cores)")->check(CLI::Range(0, 1024));
+  cli::add_input_options(sub, *args);
   sub->add_flag("--no-self-intersections", args->no_self_intersections, "Skip the (slower) self-intersection test");
   sub->add_option("--max-listed", args->max_listed, "Offending elements listed per kind")
       ->capture_default_str()

@@ -16,24 +16,13 @@
 
 namespace {
 
-struct InfoArgs {
-  std::string input, object;
-  double cell = 0.0;
-  int resolution = 0;
-  int threads = 0;
-};
+struct InfoArgs : cli::InputArgs {};
 
 int run(const InfoArgs& a, const cli::Context& ctx) {
   const auto start = std::chrono::steady_clock::now();
   cli::InterruptScope interrupt;
   cli::ProgressBar bar(ctx);
-  cli::InputOptions in;
-  in.object = a.object;
-  in.cell = a.cell;
-  in.resolution = a.resolution;
-  in.threads = a.threads;
-  in.cancel = interrupt.token();
-  in.bar = &bar;
+  const cli::InputOptions in = a.options(interrupt.token(), &bar);
   const std::vector<cli::NamedMesh> meshes = cli::read_meshes(a.input, in);
   geom::CheckOptions co;
   co.self_intersections = false;
@@ -79,12 +68,6 @@ void register_info(CLI::App& app, cli::Context& ctx) {
       "Counts, bounds, area, volume, components, genus, closed/manifold of a mesh file (STL, OBJ, PLY, OFF, 3MF, glTF) "
       "or of the objects of a scene file (.json, meshed with their own settings)");
   cli::add_common_flags(sub, ctx);
-  sub->add_option("file", args->input, "Mesh or scene file")->required();
-  sub->add_option("--object", args->object, "Scene files: only this object");
-  auto* cell = sub->add_option("--cell", args->cell, "Scene files: lattice cell for solids")->check(CLI::PositiveNumber);
-  auto* res = sub->add_option("--resolution", args->resolution, "Scene files: cells along the longest axis for solids")
-                  ->check(CLI::Range(1, 100000));
-  cell->excludes(res);
-  sub->add_option("--threads", args->threads, "Worker threads (0 = all cores)")->check(CLI::Range(0, 1024));
+  cli::add_input_options(sub, *args);
   sub->callback([args, &ctx] { ctx.action = [args, &ctx] { return run(*args, ctx); }; });
 }

@@ -20,14 +20,11 @@
 
 namespace {
 
-struct RenderArgs {
-  std::string input, output, object;
+struct RenderArgs : cli::InputArgs {
+  std::string output;
   std::string view = "iso", projection = "perspective", size = "800x600", filter = "lanczos3";
   int samples = 4;
   bool wireframe = false, jitter = false, ground_shadow = false, flat = false, cull = false;
-  double cell = 0.0;
-  int resolution = 0;
-  int threads = 0;
 };
 
 // "800x600" -> width, height; an error text for CLI11 ("" if fine).
@@ -65,13 +62,7 @@ int run(const RenderArgs& a, const cli::Context& ctx) {
 
   cli::InterruptScope interrupt;
   cli::ProgressBar bar(ctx);
-  cli::InputOptions in;
-  in.object = a.object;
-  in.cell = a.cell;
-  in.resolution = a.resolution;
-  in.threads = a.threads;
-  in.cancel = interrupt.token();
-  in.bar = &bar;
+  const cli::InputOptions in = a.options(interrupt.token(), &bar);
   const std::vector<cli::NamedMesh> meshes = cli::read_meshes(a.input, in);
   // All objects in one picture.
   geom::Mesh all;
@@ -120,7 +111,7 @@ void register_render(CLI::App& app, cli::Context& ctx) {
       "Preview picture (PNG or binary PPM) of a mesh file (STL, OBJ, PLY, OFF, 3MF, glTF) or of the objects of a "
       "scene file (.json, meshed with their own settings): Phong shading, antialiasing");
   cli::add_common_flags(sub, ctx);
-  sub->add_option("file", args->input, "Mesh or scene file")->required();
+  cli::add_input_options(sub, *args);
   sub->add_option("-o,--output", args->output, "Picture to write (.png or .ppm)")
       ->required()
       ->check([](const std::string& path) {
@@ -147,11 +138,5 @@ void register_render(CLI::App& app, cli::Context& ctx) {
   sub->add_flag("--ground-shadow", args->ground_shadow, "Shadow of the key light on the plane below the object");
   sub->add_flag("--flat", args->flat, "Flat shading (one normal per triangle)");
   sub->add_flag("--cull", args->cull, "Cull back faces (closed meshes only)");
-  sub->add_option("--object", args->object, "Scene files: only this object");
-  auto* cell = sub->add_option("--cell", args->cell, "Scene files: lattice cell for solids")->check(CLI::PositiveNumber);
-  auto* res = sub->add_option("--resolution", args->resolution, "Scene files: cells along the longest axis for solids")
-                  ->check(CLI::Range(1, 100000));
-  cell->excludes(res);
-  sub->add_option("--threads", args->threads, "Worker threads (0 = all cores)")->check(CLI::Range(0, 1024));
   sub->callback([args, &ctx] { ctx.action = [args, &ctx] { return run(*args, ctx); }; });
 }

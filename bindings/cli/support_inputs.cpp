@@ -11,6 +11,27 @@ namespace cli {
 
 bool is_scene_path(const std::string& path) { return lower_extension(path) == "json"; }
 
+InputOptions InputArgs::options(const geom::CancelToken& cancel, ProgressBar* bar) const {
+  InputOptions in;
+  in.object = object;
+  in.cell = cell;
+  in.resolution = resolution;
+  in.threads = threads;
+  in.cancel = cancel;
+  in.bar = bar;
+  return in;
+}
+
+void add_input_options(CLI::App* sub, InputArgs& a) {
+  sub->add_option("file", a.input, "Mesh or scene file")->required();
+  sub->add_option("--object", a.object, "Scene files: only this object");
+  auto* cell = sub->add_option("--cell", a.cell, "Scene files: lattice cell for solids")->check(CLI::PositiveNumber);
+  auto* res = sub->add_option("--resolution", a.resolution, "Scene files: cells along the longest axis for solids")
+                  ->check(CLI::Range(1, 100000));
+  cell->excludes(res);
+  sub->add_option("--threads", a.threads, "Worker threads (0 = all cores)")->check(CLI::Range(0, 1024));
+}
+
 std::vector<NamedMesh> read_meshes(const std::string& path, const InputOptions& options) {
   std::vector<NamedMesh> out;
   if (!is_scene_path(path)) {

@@ -25,6 +25,20 @@ struct InputOptions {
   ProgressBar* bar = nullptr;
 };
 
+/// The arguments naming a mesh-or-scene input, shared by info, check and
+/// render: FILE, --object, --cell, --resolution, --threads.
+struct InputArgs {
+  std::string input, object;
+  double cell = 0.0;
+  int resolution = 0;
+  int threads = 0;
+  /// The options of read_meshes, cancelled by `cancel`, reporting to `bar`.
+  [[nodiscard]] InputOptions options(const geom::CancelToken& cancel, ProgressBar* bar) const;
+};
+
+/// Register the InputArgs options on a subcommand.
+void add_input_options(CLI::App* sub, InputArgs& args);
+
 /// True for scene files (.json).
 [[nodiscard]] bool is_scene_path(const std::string& path);
 
