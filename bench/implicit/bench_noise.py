@@ -18,22 +18,13 @@ Usage: python bench/implicit/bench_noise.py [--n N] [--repeat R]
 
 import argparse
 import os
-import time
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import numpy as np
 
 import libgeom as lg
-
-
-def best_of(fn, repeat):
-    best, out = float("inf"), None
-    for _ in range(repeat):
-        t = time.perf_counter()
-        out = fn()
-        best = min(best, time.perf_counter() - t)
-    return best, out
+from bench_implicit import best_of  # same folder: the timing helper of the implicit benchmarks
 
 
 def row(name, seconds, points, ref=None):
