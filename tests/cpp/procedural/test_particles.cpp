@@ -13,6 +13,7 @@
 #include <geom/mesh/check.hpp>
 #include <geom/tessellate/tessellate.hpp>
 
+#include "support/mesh_checks.hpp"
 #include "support/test_support.hpp"
 
 using namespace geom;
@@ -223,15 +224,7 @@ TEST_CASE("ParticleSystem: the metaball solid of a small cloud meshes closed", "
   TessellateSettings ts;
   ts.cell = 0.02;
   const Mesh m = tessellate(ps.solid(), ts);
-  CheckOptions o;
-  o.self_intersections = false;
-  const MeshReport r = check_mesh(m, o);
-  INFO(r.summary());
-  CHECK(r.closed);
-  CHECK(r.edge_manifold);
-  CHECK(r.vertex_manifold);
-  CHECK(r.oriented);
-  CHECK(r.outward);
+  const MeshReport r = test::check_closed_outward(m, false);
   // One isolated particle is a ball of radius `size`.
   ParticleSettings one;
   one.births_mean = 1;
@@ -240,7 +233,9 @@ TEST_CASE("ParticleSystem: the metaball solid of a small cloud meshes closed", "
   ParticleSystem single(one);
   single.step(0.1);
   ts.cell = 0.01;
-  const double v = check_mesh(tessellate(single.solid(), ts), o).volume;
+  CheckOptions no_si;
+  no_si.self_intersections = false;
+  const double v = check_mesh(tessellate(single.solid(), ts), no_si).volume;
   CHECK(v == Approx(4.0 / 3.0 * M_PI * 0.25 * 0.25 * 0.25).epsilon(2e-3));
 }
 

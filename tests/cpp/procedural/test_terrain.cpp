@@ -10,6 +10,7 @@
 
 #include <geom/mesh/check.hpp>
 
+#include "support/mesh_checks.hpp"
 #include "support/test_support.hpp"
 
 using namespace geom;
@@ -43,15 +44,8 @@ double lowest(const Mesh& m) {
 
 void check_slab(const Mesh& terrain, double base, bool self_intersections) {
   const Mesh slab = terrain_slab(terrain, base);
-  CheckOptions o;
-  o.self_intersections = self_intersections;
-  const MeshReport r = check_mesh(slab, o);
+  const MeshReport r = test::check_closed_outward(slab, self_intersections);
   INFO(r.summary());
-  CHECK(r.closed);
-  CHECK(r.edge_manifold);
-  CHECK(r.vertex_manifold);
-  CHECK(r.oriented);
-  CHECK(r.outward);
   CHECK(r.is_valid_solid());
   CHECK(r.components == 1);
   CHECK(r.genus == 0);

@@ -8,6 +8,7 @@
 #include <geom/mesh/check.hpp>
 #include <geom/mesh/mesh_ops.hpp>
 
+#include "support/mesh_checks.hpp"
 #include "support/test_support.hpp"
 
 using namespace geom;
@@ -40,15 +41,8 @@ double part_b_volume() {
 
 void check_solid_mesh(const Mesh& m, double volume, double rel_tol, std::size_t components,
                       int genus, bool self_intersections = true) {
-  CheckOptions opt;
-  opt.self_intersections = self_intersections;
-  const MeshReport r = check_mesh(m, opt);
+  const MeshReport r = test::check_closed_outward(m, self_intersections);
   INFO(r.summary());
-  CHECK(r.closed);
-  CHECK(r.edge_manifold);
-  CHECK(r.vertex_manifold);
-  CHECK(r.oriented);
-  CHECK(r.outward);
   CHECK_FALSE(r.has_degenerate);
   CHECK_FALSE(r.has_duplicates);
   if (self_intersections) CHECK_FALSE(r.self_intersecting);
