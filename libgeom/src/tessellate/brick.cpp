@@ -2,6 +2,7 @@
 #include <cmath>
 #include <cstddef>
 #include <limits>
+#include <optional>
 #include <unordered_map>
 
 #include <tbb/parallel_for.h>
@@ -164,6 +165,69 @@ void symmetric_eigen(double a[3][3], double w[3], double v[3][3]) {
   for (int i = 0; i < 3; ++i) w[i] = a[i][i];
 }
 
+// Refine a sharp edge's point p (edge direction d) with the field: on each of
+// the two faces (normals na, nb, the loop vertices telling which side is
+// which), project a point a distance delta from p onto the surface by Newton
+// steps along the gradient, take the tangent plane there, and move p to the
+// point of both planes nearest it; twice, with delta = h/4 then h/16. Returns
+// false (p unchanged) when a projection fails (degenerate gradient, a jump
+// to another surface, a normal that does not match its face).
+bool refine_edge_point(const BlockMesh& m, const std::uint32_t* ids, int len, const vec3& na, const vec3& nb,
+                       const vec3& d, double h, double cos_angle, const Tape& tape, vec3& p) {
+  // One evaluator per thread, rebound when the tape changes (features are
+  // rare: a few evaluations per feature cell).
+  thread_local std::optional<GradientEvaluator> evaluator;
+  thread_local const void* current = nullptr;
+  if (!evaluator) evaluator.emplace(tape);
+  else if (current != tape.code().data()) evaluator->set_tape(tape);
+  current = tape.code().data();
+  GradientEvaluator& ge = *evaluator;
+  vec3 q = p;
+  for (const double delta : {0.25 * h, 0.0625 * h}) {
+    vec3 s[2], nrm[2];
+    const vec3 faces[2] = {na, nb};
+    for (int k = 0; k < 2; ++k) {
+      vec3 u = glm::cross(d, faces[k]);
+      const double lu = glm::length(u);
+      if (!(lu > 1e-12)) return false;
+      u /= lu;
+      // Towards the loop vertices whose normals belong to this face.
+      double side = 0.0;
+      for (int i = 0; i < len; ++i) {
+        const vec3& n = m.normals[ids[i]];
+        if (glm::dot(n, faces[k]) > glm::dot(n, faces[1 - k])) side += glm::dot(m.positions[ids[i]] - q, u);
+      }
+      if (side < 0.0) u = -u;
+      vec3 x = q + delta * u;
+      const vec3 start = x;
+      double f = 0.0;
+      vec3 g(0.0);
+      for (int it = 0; it < 4; ++it) {
+        g = ge.gradient(x, &f);
+        const double g2 = glm::dot(g, g);
+        if (!(g2 > 1e-24) || !std::isfinite(f)) return false;
+        x -= (f / g2) * g;
+      }
+      g = ge.gradient(x, &f);
+      const double gl = glm::length(g);
+      if (!(gl > 1e-12) || !(std::fabs(f) <= 1e-9 * h * gl) || glm::length(x - start) > 0.5 * h) return false;
+      nrm[k] = g / gl;
+      if (glm::dot(nrm[k], faces[k]) < cos_angle) return false;
+      s[k] = x;
+    }
+    // Nearest point to q on both planes: q + la n0 + lb n1.
+    const double a00 = 1.0, a01 = glm::dot(nrm[0], nrm[1]), a11 = 1.0;
+    const double r0 = glm::dot(nrm[0], s[0] - q), r1 = glm::dot(nrm[1], s[1] - q);
+    const double det = a00 * a11 - a01 * a01;
+    if (!(det > 1e-6)) return false;  // nearly parallel faces: no edge to find
+    const double la = (r0 * a11 - r1 * a01) / det, lb = (r1 * a00 - r0 * a01) / det;
+    q += la * nrm[0] + lb * nrm[1];
+  }
+  if (!(glm::length(q - p) <= 0.5 * h)) return false;
+  p = q;
+  return true;
+}
+
 // Feature point of a loop, or false when the loop is smooth or the point is
 // not usable (outside the cell, or the fan around it would fold).
 bool feature_point(const BlockMesh& m, const LoopRecord& r, const Lattice& lat,
@@ -227,6 +291,22 @@ bool feature_point(const BlockMesh& m, const LoopRecord& r, const Lattice& lat,
     }
     if (!(smin <= smax)) return false;
     p += std::clamp(0.0, smin, smax) * d;
+    if (f.tape) {
+      // The two faces: the pair of loop normals furthest apart.
+      int ia = 0, ib = 1;
+      double best = 2.0;
+      for (int i = 0; i < len; ++i)
+        for (int j = i + 1; j < len; ++j) {
+          const double dd = glm::dot(m.normals[ids[i]], m.normals[ids[j]]);
+          if (dd < best) best = dd, ia = i, ib = j;
+        }
+      vec3 q = p;
+      if (refine_edge_point(m, ids, len, m.normals[ids[ia]], m.normals[ids[ib]], d, lat.h.x, f.cos_angle, *f.tape, q)) {
+        bool inside = true;
+        for (int a = 0; a < 3; ++a) inside = inside && q[a] >= lo[a] && q[a] <= hi[a];
+        if (inside) p = q;
+      }
+    }
   }
   // The fan around p must not fold: each triangle faces the way its loop
   // edge's normals do, and has a non-vanishing area.

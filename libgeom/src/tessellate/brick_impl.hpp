@@ -1,4 +1,5 @@
 #pragma once
+#include <geom/implicit/tape.hpp>
 // Marching cubes over one block of lattice corners, shared by the octree
 // (tessellate.cpp) and dense-grid (dense.cpp) paths.
 
@@ -90,6 +91,10 @@ struct FeatureOptions {
   /// Sorted keys (centre-vertex keys: cell and loop) of loops that must not
   /// get a feature vertex (they caused self-intersections in an earlier pass).
   const std::vector<std::uint64_t>* disabled = nullptr;
+  /// The field: a sharp edge's point is then re-linearized at surface points
+  /// a fraction of a cell from it on either face (second-order accurate on
+  /// curved edges, where the loop's tangent planes are up to a cell away).
+  const Tape* tape = nullptr;
 };
 
 /// Key of the vertex inside cell `cell` for its loop number `loop`.

@@ -308,6 +308,7 @@ Mesh tessellate(const Solid& solid, const TessellateSettings& s, TessellateStats
   features.cos_angle = std::cos(s.feature_angle);
   const Tape tape = compile(max(solid.field(), bounds_field(region)));
   st.tape_length = tape.size();
+  features.tape = &tape;
 
   tbb::task_arena arena(s.threads > 0 ? s.threads : tbb::task_arena::automatic);
   Mesh mesh;

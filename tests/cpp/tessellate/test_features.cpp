@@ -153,3 +153,33 @@ TEST_CASE("features: smooth solids are unchanged", "[tessellate]") {
   s.feature_angle = 0.0;
   CHECK_GEOM_ERROR(tessellate(sphere(1.0), s), InvalidArgument, "feature_angle");
 }
+
+TEST_CASE("features: points on a curved concave edge are re-linearized onto it", "[tessellate]") {
+  // Box minus a sphere centred at a corner: three concave circles of radius
+  // 1.2 in the faces x, y, z = 1. The feature vertices on them used to sit
+  // about kappa h^2 / 8 off (the loop's tangent planes are up to a cell away).
+  const Solid part = difference(box(vec3(2.0)), sphere(1.2, vec3(1.0)));
+  for (int cells : {32, 64}) {
+    INFO(cells << " cells");
+    TessellateSettings s;
+    const double h = 2.0 / cells;
+    s.cell = h;
+    s.bounds = Box3(vec3(-1.05), vec3(1.05));
+    s.features = true;
+    const Mesh m = tessellate(part, s);
+    require_valid(m);
+    std::vector<double> near;
+    for (const vec3& p : m.positions) {
+      const vec3 w = p - vec3(1.0);
+      double d = 1e300;
+      for (int a = 0; a < 3; ++a) {
+        const int b = (a + 1) % 3, c = (a + 2) % 3;
+        d = std::min(d, std::hypot(w[a], std::hypot(w[b], w[c]) - 1.2));
+      }
+      if (d < 0.1 * h) near.push_back(d);
+    }
+    REQUIRE(near.size() >= static_cast<std::size_t>(cells * 3 / 2));
+    std::sort(near.begin(), near.end());
+    CHECK(near[near.size() / 2] < 1e-4 * (32.0 / cells));  // median: on the circle to 1e-4 at 1/32
+  }
+}
