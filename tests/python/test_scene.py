@@ -278,3 +278,17 @@ def test_procedural_nodes_lsystem_particles_terrain():
     high_base = lg.Scene.parse(terr({"amplitude": 0.5, "levels": 3, "slab": {"base": 5}}))
     with pytest.raises(ValueError, match=r"/objects/0/terrain: .*base"):
         high_base.mesh()
+
+
+def test_scene_mesh_features_and_adaptive_options():
+    s = lg.Scene.parse(json.dumps(BRACKET))
+    plain = s.mesh(cell=0.5)
+    adaptive = s.mesh(cell=0.5, features=True, max_error=0.05)
+    rep = adaptive.check()
+    assert rep.is_valid_solid
+    assert adaptive.num_faces * 3 <= plain.num_faces
+    assert rep.volume == pytest.approx(plain.check().volume, rel=0.01)
+    # The box's corners are exact with features (40 x 20 x 10 box, bracket).
+    assert np.isclose(adaptive.vertices[:, 0].max(), 20.0, atol=1e-9)
+    obj = s.object("bracket")
+    assert obj.mesh(cell=0.5, features=True).num_faces > adaptive.num_faces
