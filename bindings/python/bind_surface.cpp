@@ -346,8 +346,9 @@ void bind_surface(py::module_& m) {
   m.def("extrude", [](const BSplineCurve& c, const py::object& v) { return extrude(c, pygeom::to_vec3(v, "vector")); },
         py::arg("curve"), py::arg("vector"));
   m.def("ruled", &ruled, py::arg("c0"), py::arg("c1"), "Ruled surface: S(u,0) = c0, S(u,1) = c1, straight in v.");
-  m.def("coons", &coons, py::arg("c0"), py::arg("c1"), py::arg("d0"), py::arg("d1"),
-        "Bilinear Coons patch: S(u,0)=c0, S(u,1)=c1, S(0,v)=d0, S(1,v)=d1.");
+  m.def("coons", &coons, py::arg("c0"), py::arg("c1"), py::arg("d0"), py::arg("d1"), py::arg("tolerance") = 0.0,
+        "Bilinear Coons patch: S(u,0)=c0, S(u,1)=c1, S(0,v)=d0, S(1,v)=d1. Rational (NURBS) curves need "
+        "tolerance > 0: they are first approximated by polynomial cubics within it.");
   m.def("sweep",
         [](const BSplineCurve& profile, const BSplineCurve& path, const std::string& frame, int sections,
            double twist) {

@@ -163,7 +163,7 @@ def test_errors():
         lg.BezierPatch(np.zeros((1, 3, 3)))
     with pytest.raises(ValueError, match=r"revolve: angle must satisfy 0 < angle <= 2\*pi"):
         lg.revolve(lg.BSplineCurve([[1, 0, 0], [1, 0, 1]], 1), angle=7.0)
-    with pytest.raises(lg.GeomError, match="needs polynomial boundary curves"):
+    with pytest.raises(lg.GeomError, match="pass a tolerance > 0"):
         c = lg.circle([0, 0, 0], 1)
         lg.coons(c, c, c, c)
     with pytest.raises(ValueError, match=r"points: expected shape \(nu, nv, 3\)"):
@@ -226,3 +226,18 @@ def test_bezier_patch_grid_closest_point_and_knots():
     np.testing.assert_array_equal(p.knots_u, [0, 0, 0, 0, 1, 1, 1, 1])
     np.testing.assert_array_equal(p.knots_v, [0, 0, 0, 1, 1, 1])
     assert p.to_bezier()[0][0].degree_u == 3
+
+
+def test_coons_of_rational_arcs_within_tolerance():
+    c0 = lg.arc([0, 0, 0], 1.0, 0.0, math.pi / 2)
+    c1 = lg.arc([0, 0, 1], 2.0, 0.0, math.pi / 2)
+    d0 = lg.BSplineCurve([[1, 0, 0], [2, 0, 1]], 1)
+    d1 = lg.BSplineCurve([[0, 1, 0], [0, 2, 1]], 1)
+    s = lg.coons(c0, c1, d0, d1, tolerance=1e-8)
+    t = np.linspace(0, 1, 201)
+    a = s.evaluate(t, np.zeros_like(t))
+    b = s.evaluate(t, np.ones_like(t))
+    assert np.abs(np.linalg.norm(a[:, :2], axis=1) - 1).max() <= 1e-8
+    assert np.abs(np.linalg.norm(b[:, :2], axis=1) - 2).max() <= 1e-8
+    m = s.tessellate(tolerance=1e-3)
+    assert m.num_faces > 0

@@ -6,6 +6,7 @@
 #include <numbers>
 
 #include <geom/curve/basis.hpp>
+#include <geom/curve/fitting.hpp>
 
 #include "../curve/curve_impl.hpp"
 
@@ -143,10 +144,48 @@ BSplineSurface revolve(const BSplineCurve& profile, const vec3& axis_point, cons
   return tensor(std::move(g), nu, nv, 2, profile.degree(), std::move(U), profile.knots(), std::move(w), true);
 }
 
-BSplineSurface coons(const BSplineCurve& c0, const BSplineCurve& c1, const BSplineCurve& d0, const BSplineCurve& d1) {
-  for (const auto* c : {&c0, &c1, &d0, &d1})
-    if (c->is_rational())
-      fail(ErrorCode::Unsupported, "coons: the bilinear Coons patch needs polynomial boundary curves (got a rational curve)");
+namespace {
+
+// A polynomial cubic within `tol` of a rational curve at the same (uniformly
+// mapped) parameters; its ends are the curve's ends.
+BSplineCurve polynomial_within(const BSplineCurve& c, double tol) {
+  const Interval dom = c.domain();
+  const auto at = [&](double s) { return c.evaluate(dom.lo + s * (dom.hi - dom.lo)); };
+  for (int n = std::max(8, 4 * static_cast<int>(c.control_points().size())); n <= 2048; n *= 2) {
+    const int samples = 4 * n;
+    std::vector<vec3> pts(static_cast<std::size_t>(samples) + 1);
+    for (int k = 0; k <= samples; ++k) pts[static_cast<std::size_t>(k)] = at(static_cast<double>(k) / samples);
+    const BSplineCurve f = approximate(pts, n, 3, Parametrization::Uniform);
+    double err = 0.0;
+    const int check = 8 * samples;
+    for (int k = 0; k <= check && err <= tol; ++k) {
+      const double s = static_cast<double>(k) / check;
+      err = std::max(err, glm::length(f.evaluate(f.domain().lo + s * (f.domain().hi - f.domain().lo)) - at(s)));
+    }
+    if (err <= tol) return f;
+  }
+  fail(ErrorCode::Unsupported, "coons: a rational boundary curve could not be approximated within {} by a polynomial "
+                               "cubic of 2048 control points; give a larger tolerance", tol);
+  return c;
+}
+
+}  // namespace
+
+BSplineSurface coons(const BSplineCurve& c0_in, const BSplineCurve& c1_in, const BSplineCurve& d0_in,
+                     const BSplineCurve& d1_in, double tolerance) {
+  if (!(tolerance >= 0.0) || !std::isfinite(tolerance))
+    fail(ErrorCode::InvalidArgument, "coons: tolerance must be a finite number >= 0, got {}", tolerance);
+  const BSplineCurve* in[4] = {&c0_in, &c1_in, &d0_in, &d1_in};
+  BSplineCurve poly[4] = {c0_in, c1_in, d0_in, d1_in};
+  for (int k = 0; k < 4; ++k)
+    if (in[k]->is_rational()) {
+      if (tolerance == 0.0)
+        fail(ErrorCode::Unsupported,
+             "coons: the bilinear Coons patch of rational boundary curves is not a NURBS surface; pass a tolerance "
+             "> 0 to approximate them by polynomial curves first");
+      poly[k] = polynomial_within(*in[k], tolerance);
+    }
+  const BSplineCurve &c0 = poly[0], &c1 = poly[1], &d0 = poly[2], &d1 = poly[3];
   const auto ends = [](const BSplineCurve& c) {
     return std::pair{c.evaluate(c.domain().lo), c.evaluate(c.domain().hi)};
   };

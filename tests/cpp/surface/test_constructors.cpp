@@ -122,7 +122,7 @@ TEST_CASE("surface constructors: invalid input", "[surface]") {
   CHECK_GEOM_ERROR(revolve(c, {0, 0, 0}, {0, 0, 1}, 0.0), InvalidArgument, "revolve: angle must satisfy 0 < angle <= 2*pi (angle=0)");
   const BSplineCurve far({{5, 5, 5}, {6, 5, 5}}, 1);
   CHECK_GEOM_ERROR(coons(c, far, c, far), InvalidArgument, "coons: boundary curves must meet at the corners (c0(1) vs d1(0): (1, 0, 0) != (5, 5, 5))");
-  CHECK_GEOM_ERROR(coons(circle({0, 0, 0}, 1), c, c, c), Unsupported, "coons: the bilinear Coons patch needs polynomial boundary curves");
+  CHECK_GEOM_ERROR(coons(circle({0, 0, 0}, 1), c, c, c), Unsupported, "coons: the bilinear Coons patch of rational boundary curves is not a NURBS surface");
   const auto g = surftest::wavy_grid(3, 3);
   CHECK_GEOM_ERROR(interpolate_surface(g, 3, 2), InvalidArgument,
                    "interpolate_surface: points must have rows_u*cols_v entries (rows_u=3, cols_v=2, points=9)");
@@ -223,4 +223,31 @@ TEST_CASE("sweep with a rotation-minimizing frame: pipes, no spurious twist, twi
   bad.twist = 1.0;
   bad.frame = SweepOptions::Frame::Translation;
   CHECK_GEOM_ERROR(sweep(profile, path, bad), InvalidArgument, "a twist needs the rotation-minimizing frame");
+}
+
+TEST_CASE("coons of rational boundaries within a tolerance", "[surface]") {
+  // A patch bounded by two quarter circles (rational) and two segments.
+  const BSplineCurve c0 = arc({0, 0, 0}, 1.0, 0.0, kPi / 2);          // (1,0,0) -> (0,1,0)
+  const BSplineCurve c1 = arc({0, 0, 1}, 2.0, 0.0, kPi / 2);          // (2,0,1) -> (0,2,1)
+  const BSplineCurve d0({{1, 0, 0}, {2, 0, 1}}, 1);
+  const BSplineCurve d1({{0, 1, 0}, {0, 2, 1}}, 1);
+  CHECK_GEOM_ERROR(coons(c0, c1, d0, d1), Unsupported, "pass a tolerance > 0");
+  CHECK_GEOM_ERROR(coons(c0, c1, d0, d1, -1.0), InvalidArgument, "tolerance must be a finite number >= 0");
+  for (double tol : {1e-5, 1e-9}) {
+    INFO("tolerance " << tol);
+    const BSplineSurface s = coons(c0, c1, d0, d1, tol);
+    CHECK_FALSE(s.is_rational());
+    double worst = 0.0;
+    for (double t : test::linspace(0, 1, 101)) {
+      // Boundaries: on the circles (radius 1 at z = 0, radius 2 at z = 1), and the exact segments.
+      const vec3 a = s.evaluate(t, 0.0), b = s.evaluate(t, 1.0);
+      worst = std::max({worst, std::fabs(glm::length(vec2(a)) - 1.0), std::fabs(a.z),
+                        std::fabs(glm::length(vec2(b)) - 2.0), std::fabs(b.z - 1.0)});
+      test::require_near(s.evaluate(0.0, t), d0.evaluate(t), 1e-12);
+      test::require_near(s.evaluate(1.0, t), d1.evaluate(t), 1e-12);
+    }
+    CHECK(worst <= tol);
+    test::require_near(s.evaluate(0.0, 0.0), vec3(1, 0, 0), 1e-12);
+    test::require_near(s.evaluate(1.0, 1.0), vec3(0, 2, 1), 1e-12);
+  }
 }

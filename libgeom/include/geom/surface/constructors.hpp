@@ -25,12 +25,19 @@ namespace geom {
 /// +axis direction on the side of the axis gives outward normals (Su × Sv).
 [[nodiscard]] BSplineSurface revolve(const BSplineCurve& profile, const vec3& axis_point,
                                      const vec3& axis_dir, double angle = 2 * std::numbers::pi);
-/// Bilinear Coons patch: S(u,0) = c0, S(u,1) = c1, S(0,v) = d0, S(1,v) = d1.
-/// Polynomial curves whose corners meet (to 1e-9 relative).
-/// @throws Error(InvalidArgument) if corners do not match, Error(Unsupported)
-/// for rational curves.
+/// Bilinear Coons patch: S(u,0) = c0, S(u,1) = c1, S(0,v) = d0, S(1,v) = d1,
+/// for curves whose corners meet (to 1e-9 relative). The patch of NURBS
+/// boundaries is not a NURBS surface of the same degrees, so rational curves
+/// need a `tolerance` > 0: each is first replaced by a polynomial cubic
+/// B-spline within that distance of it at the same parameters (least squares
+/// on uniform samples, control points doubled until the bound holds at 8×
+/// denser samples; corners kept exactly), and the patch then reproduces the
+/// approximations exactly. Polynomial curves are used as they are.
+/// @throws Error(InvalidArgument) if corners do not match or the tolerance is
+/// negative or not finite; Error(Unsupported) for rational curves without a
+/// tolerance, or when 2048 control points do not reach it.
 [[nodiscard]] BSplineSurface coons(const BSplineCurve& c0, const BSplineCurve& c1, const BSplineCurve& d0,
-                                   const BSplineCurve& d1);
+                                   const BSplineCurve& d1, double tolerance = 0.0);
 /// Translational sweep: S(u, v) = profile(u) + path(v) - path(start), exact
 /// for rational curves too (weights multiply). u along the profile.
 [[nodiscard]] BSplineSurface sweep(const BSplineCurve& profile, const BSplineCurve& path);
