@@ -139,16 +139,7 @@ int run(const LSystemArgs& a, const cli::Context& ctx) {
     ts.threads = a.threads;
     ts.progress = bar.callback("lsystem");
     ts.cancel = interrupt.token();
-    try {
-      mesh = geom::tessellate(solid, ts, &stats);
-    } catch (const geom::Error& e) {
-      bar.clear();
-      if (e.code() == geom::ErrorCode::Cancelled || interrupt.interrupted()) {
-        std::cerr << "geom: cancelled (Ctrl-C); nothing was written and existing files are untouched\n";
-        return cli::kInterrupted;
-      }
-      throw;
-    }
+    mesh = geom::tessellate(solid, ts, &stats);  // Ctrl-C: Error(Cancelled), status 130 from main()
     bar.clear();
   } else {
     mesh = geom::tubes(segments, {.sides = a.sides, .max_joint_angle = a.max_joint_angle});

@@ -137,42 +137,34 @@ int run(const MeshArgs& a, const cli::Context& ctx) {
                       a.max_memory_gib > 0.0 ? "given by --max-memory" : "of this machine"));
   }
 
+  // Ctrl-C ends in Error(Cancelled), reported by main() with status 130.
   std::vector<Result> results;
-  try {
-    for (std::size_t i = 0; i < objects.size(); ++i) {
-      const auto& o = *objects[i];
-      const auto t0 = std::chrono::steady_clock::now();
-      Result r;
-      r.name = o.name;
-      r.path = paths[i];
-      r.memory_estimate = estimates[i];
-      geom::SceneMeshOptions oo = options;
-      oo.progress = bar.callback(objects.size() > 1 ? o.name : std::string());
-      r.mesh = geom::mesh_object(o, oo, &r.stats);
-      if (a.decimate >= 0.0) {
-        if (bar.enabled()) bar.draw(o.name + ": decimate", 1.0);
-        geom::DecimateOptions d;
-        d.max_error = a.decimate;
-        d.cancel = interrupt.token();
-        r.mesh = geom::decimate(r.mesh, d);
-      }
-      interrupt.token().throw_if_cancelled("geom mesh");
-      if (bar.enabled()) bar.draw(o.name + ": check", 1.0);
-      geom::CheckOptions co;
-      co.self_intersections = a.check;
-      r.report = geom::check_mesh(r.mesh, co);
-      r.seconds = cli::seconds_since(t0);
-      results.push_back(std::move(r));
+  for (std::size_t i = 0; i < objects.size(); ++i) {
+    const auto& o = *objects[i];
+    const auto t0 = std::chrono::steady_clock::now();
+    Result r;
+    r.name = o.name;
+    r.path = paths[i];
+    r.memory_estimate = estimates[i];
+    geom::SceneMeshOptions oo = options;
+    oo.progress = bar.callback(objects.size() > 1 ? o.name : std::string());
+    r.mesh = geom::mesh_object(o, oo, &r.stats);
+    if (a.decimate >= 0.0) {
+      if (bar.enabled()) bar.draw(o.name + ": decimate", 1.0);
+      geom::DecimateOptions d;
+      d.max_error = a.decimate;
+      d.cancel = interrupt.token();
+      r.mesh = geom::decimate(r.mesh, d);
     }
     interrupt.token().throw_if_cancelled("geom mesh");
-  } catch (const geom::Error& e) {
-    bar.clear();
-    if (e.code() == geom::ErrorCode::Cancelled || interrupt.interrupted()) {
-      std::cerr << "geom: cancelled (Ctrl-C); nothing was written and existing files are untouched\n";
-      return cli::kInterrupted;
-    }
-    throw;
+    if (bar.enabled()) bar.draw(o.name + ": check", 1.0);
+    geom::CheckOptions co;
+    co.self_intersections = a.check;
+    r.report = geom::check_mesh(r.mesh, co);
+    r.seconds = cli::seconds_since(t0);
+    results.push_back(std::move(r));
   }
+  interrupt.token().throw_if_cancelled("geom mesh");
 
   // Every mesh is ready: write them (each atomically).
   if (bar.enabled()) bar.draw("write", 1.0);
