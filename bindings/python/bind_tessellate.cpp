@@ -47,6 +47,7 @@ py::dict stats_dict(const TessellateStats& s) {
   d["time_total"] = s.time_total;
   d["triangles_before_coarsening"] = s.triangles_before_coarsening;
   d["collapses"] = s.collapses;
+  d["flat_nodes"] = s.flat_nodes;
   d["time_coarsen"] = s.time_coarsen;
   d["summary"] = s.summary();
   return d;

@@ -110,6 +110,7 @@ Mesh coarsen(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o, Progre
       if ((*locked)[i]) kind[i] = Fixed;
 
   GradientEvaluator ge(tape);
+  const Tape* last_tape = nullptr;
   std::vector<vec3> grads;
   Box3 all;
   for (const vec3& p : mesh.positions) all.expand(p);
@@ -169,6 +170,12 @@ Mesh coarsen(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o, Progre
       samples.push_back(0.45 * (p1 + a) + 0.1 * b);
       samples.push_back(0.45 * (a + b) + 0.1 * p1);
       samples.push_back(0.45 * (b + p1) + 0.1 * a);
+      // Large triangles: a barycentric grid of about two cells' spacing too.
+      const int g = std::min(8, static_cast<int>(std::ceil(std::sqrt(e2) / (2.0 * o.cell))));
+      if (g > 2)
+        for (int i = 1; i < g; ++i)
+          for (int j = 1; i + j < g; ++j)
+            samples.push_back(p1 + (double(i) / g) * (a - p1) + (double(j) / g) * (b - p1));
     }
     if (new_faces == 0) return false;
     if (!m.is_collapse_ok(h)) return false;
@@ -180,14 +187,19 @@ Mesh coarsen(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o, Progre
       if (!m.is_boundary(side) && m.valence(m.to_vertex_handle(m.next_halfedge_handle(side))) <= 3) return false;
     fan_box = Box3();
     for (const vec3& q : samples) fan_box.expand(q);
-    ge.set_tape(tapes.for_box(fan_box));
+    const Tape& local = tapes.for_box(fan_box);
+    if (&local != last_tape) {
+      ge.set_tape(local);
+      last_tape = &local;
+    }
     values.resize(samples.size());
     grads.resize(samples.size());
     ge.eval(samples, values, grads);
     // Distance to first order: |f| / |∇f| with the gradient at the sample
     // (fields that are not distances, such as quadrics or CSG of them, change
-    // their gradient between the vertices and the sample). A margin of 10 %:
-    // the samples bound the error where they are, not between them.
+    // their gradient between the vertices and the sample: a cap's plane next
+    // to a cylinder's quadric). A margin of 10 %: the samples bound the
+    // error where they are, not between them.
     const double limit = 0.9 * o.max_error;
     for (std::size_t s = 0; s < samples.size(); ++s)
       if (!(std::fabs(values[s]) <= limit * glm::length(grads[s]))) {
@@ -237,7 +249,7 @@ Mesh coarsen(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o, Progre
 }
 
 Mesh coarsen_checked(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o, double cell,
-                     ProgressReporter& progress, CoarsenStats* stats) {
+                     ProgressReporter& progress, CoarsenStats* stats, const Mesh* fallback) {
   std::vector<char> locked(mesh.positions.size(), 0);
   CheckOptions co;
   co.self_intersections = true;
@@ -270,7 +282,7 @@ Mesh coarsen_checked(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o
         }
   }
   if (stats) *stats = {};
-  return mesh;  // the fine mesh is free of self-intersections
+  return fallback ? *fallback : mesh;  // the fine mesh is free of self-intersections
 }
 
 }  // namespace geom::detail

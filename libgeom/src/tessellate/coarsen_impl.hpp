@@ -40,9 +40,10 @@ struct CoarsenStats {
 /// coarsen() with the guarantee kept: the result is checked for
 /// self-intersections and duplicate triangles (CGAL, exact predicates); the
 /// fine vertices around offending triangles are locked and the coarsening
-/// redone (up to 3 times), and the fine mesh is returned if that does not
-/// clear them. `cell` sizes the locked neighbourhoods.
+/// redone (up to 3 times), and `fallback` (default: the input mesh) is
+/// returned if that does not clear them. `cell` sizes the locked neighbourhoods.
 [[nodiscard]] Mesh coarsen_checked(const Mesh& mesh, const Tape& tape, const CoarsenOptions& options,
-                                   double cell, ProgressReporter& progress, CoarsenStats* stats = nullptr);
+                                   double cell, ProgressReporter& progress, CoarsenStats* stats = nullptr,
+                                   const Mesh* fallback = nullptr);
 
 }  // namespace geom::detail

@@ -23,6 +23,7 @@
 
 #include "brick_impl.hpp"
 #include "coarsen_impl.hpp"
+#include "flatten_impl.hpp"
 
 namespace geom {
 
@@ -216,8 +217,8 @@ std::string TessellateStats::summary() const {
                 clipped ? ", clipped by the bounds" : "");
   std::string out = buf;
   if (triangles_before_coarsening > 0) {
-    std::snprintf(buf, sizeof buf, "; coarsened %zu -> fewer triangles by %zu collapses in %.3f s",
-                  triangles_before_coarsening, collapses, time_coarsen);
+    std::snprintf(buf, sizeof buf, "; coarsened %zu triangles (%zu flat nodes re-triangulated, %zu collapses) in %.3f s",
+                  triangles_before_coarsening, flat_nodes, collapses, time_coarsen);
     out += buf;
   }
   return out;
@@ -421,7 +422,7 @@ Mesh tessellate(const Solid& solid, const TessellateSettings& s, TessellateStats
         });
       }
       mesh = detail::merge_blocks(blocks, s.normals, s.features ? &flags : nullptr,
-                                  s.features ? &keys : nullptr);
+                                  s.features || s.max_error > 0.0 ? &keys : nullptr);
       if (!s.features) break;
       detail::flip_feature_edges(mesh, flags);
       // The guarantee: features never make the mesh self-intersect. Loops
@@ -458,7 +459,22 @@ Mesh tessellate(const Solid& solid, const TessellateSettings& s, TessellateStats
       co.cell = h;
       detail::CoarsenStats cs;
       st.triangles_before_coarsening = mesh.triangles.size();
-      mesh = detail::coarsen_checked(mesh, tape, co, h, progress, &cs);
+      // Flat bricks first (cheap, on whole bricks), then collapses on what
+      // is left; the fine mesh is the fallback of the self-intersection check.
+      detail::FlattenOptions fo;
+      fo.max_error = s.max_error;
+      fo.max_edge = s.max_cell;
+      fo.brick = kBrick;
+      fo.bricks = bricks;
+      const auto tape_of = [&](std::int64_t id) -> const Tape* {
+        auto it = std::lower_bound(order.begin(), order.end(), id,
+                                   [](const Leaf& l, std::int64_t v) { return l.order < v; });
+        return it != order.end() && it->order == id ? &it->tape : &tape;
+      };
+      detail::FlattenStats fs;
+      Mesh flat = detail::flatten_bricks(mesh, keys, lat, fo, tape_of, progress, &fs);
+      st.flat_nodes = fs.flat;
+      mesh = detail::coarsen_checked(flat, tape, co, h, progress, &cs, &mesh);
       st.collapses = cs.collapses;
       if (s.normals) {
         GradientEvaluator ge(tape);

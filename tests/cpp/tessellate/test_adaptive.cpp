@@ -7,6 +7,7 @@
 
 #include <geom/implicit/implicit.hpp>
 #include <geom/mesh/check.hpp>
+#include <geom/mesh/mesh_ops.hpp>
 #include <geom/tessellate/tessellate.hpp>
 
 #include "support/test_support.hpp"
@@ -70,7 +71,7 @@ TEST_CASE("adaptive: a box coarsens to its 12 triangles with exact corners", "[t
   for (const vec3& p : m.positions)
     for (int k = 0; k < 3; ++k) CHECK(std::fabs(std::fabs(p[k]) - 0.5 * vec3(2.0, 1.5, 1.0)[k]) < 1e-9);
   CHECK(st.triangles_before_coarsening > 20000);
-  CHECK(st.collapses > 10000);
+  CHECK(st.flat_nodes + st.collapses > 100);  // whole flat bricks, then collapses
   CHECK(m.has_normals());
 }
 
@@ -80,7 +81,7 @@ TEST_CASE("adaptive: at most the plain error with at least 3x fewer triangles", 
   for (double cell : {1.0 / 24, 1.0 / 40}) {
     INFO("cell " << cell);
     const Mesh plain = tessellate(part, settings(cell, region, false, 0.0));
-    const double e_plain = max_error(part, plain, 12);  // dense: the plain mesh's own worst error
+    const double e_plain = max_error(part, plain, 48);  // dense: the plain mesh's own worst error
     const Mesh adaptive = tessellate(part, settings(cell, region, true, e_plain));
     require_valid(adaptive);
     const double e_adaptive = max_error(part, adaptive);
@@ -118,21 +119,48 @@ TEST_CASE("adaptive: random CSG trees stay closed, manifold and free of self-int
       default: return cylinder(s(g) * 0.6, s(g) * 2.5).rotate(vec3(c(g), c(g), 1.0), a(g)).translate(vec3(c(g), c(g), c(g)));
     }
   };
-  int meshed = 0;
-  for (int i = 0; i < 40; ++i) {
+  int meshed = 0, flattened = 0;
+  for (int i = 0; i < 200; ++i) {
     Solid t = prim();
     for (int k = 0; k < 3; ++k) {
       const Solid o = prim();
       t = g() % 3 == 0 ? unite(t, o) : g() % 2 ? intersect(t, o) : difference(t, o);
     }
     t = t.rotate(vec3(c(g), c(g), c(g) + 1.0), a(g));
-    const Mesh m = tessellate(t, settings(0.05, Box3(vec3(-1.6), vec3(1.6)), i % 2 == 0, 0.01));
-    if (m.triangles.empty()) continue;
     INFO("tree " << i);
+    TessellateStats st;
+    const Mesh m = tessellate(t, settings(0.05, Box3(vec3(-1.6), vec3(1.6)), i % 2 == 0, 0.01), &st);
+    if (m.triangles.empty()) continue;
     require_valid(m);
     ++meshed;
+    flattened += st.flat_nodes > 0 ? 1 : 0;
   }
-  CHECK(meshed >= 25);
+  CHECK(meshed >= 120);
+  CHECK(flattened >= meshed / 2);  // the flat-brick stage took part
+}
+
+TEST_CASE("adaptive: flat bricks of a sphere are re-triangulated without cracks, within the error", "[tessellate]") {
+  // Every brick of a sphere is a curved disc: bricks (or their octants) flat
+  // within max_error get a triangulation of their boundary loop, the others
+  // stay fine; the mesh stays a closed manifold (a crack or T-junction would
+  // leave edges with one triangle) at the requested error, for any threads.
+  const Solid s = sphere(1.0);
+  const Box3 region(vec3(-1.1), vec3(1.1));
+  for (double err : {2e-3, 1e-2}) {
+    INFO("max_error " << err);
+    TessellateSettings set = settings(1.0 / 48, region, false, err);
+    TessellateStats st;
+    const Mesh m = tessellate(s, set, &st);
+    require_valid(m);
+    CHECK(st.flat_nodes > 100);
+    CHECK(m.num_triangles() * 10 < st.triangles_before_coarsening);
+    CHECK(max_error(s, m, 24) <= 1.05 * err);
+    CHECK(std::fabs(signed_volume(m) - 4.0 / 3.0 * M_PI) < 4.0 * M_PI * err);  // within err of the area
+    set.threads = 1;
+    const Mesh one = tessellate(s, set);
+    CHECK(one.positions == m.positions);
+    CHECK(one.triangles == m.triangles);
+  }
 }
 
 TEST_CASE("adaptive: settings are validated", "[tessellate]") {

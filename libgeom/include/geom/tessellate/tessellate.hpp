@@ -82,6 +82,7 @@ struct TessellateStats {
   std::size_t feature_vertices = 0; ///< vertices placed on sharp features
   int feature_rounds = 0;           ///< feature passes (a pass re-triangulates loops that intersected)
   std::size_t triangles_before_coarsening = 0;  ///< with max_error: the fine mesh's triangles
+  std::size_t flat_nodes = 0;       ///< with max_error: bricks (or octants of them) re-triangulated from their boundary
   std::size_t collapses = 0;        ///< with max_error: edges collapsed
   double time_coarsen = 0;
   double time_bounds = 0, time_octree = 0, time_cells = 0, time_merge = 0, time_total = 0;

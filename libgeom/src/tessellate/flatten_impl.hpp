@@ -1,0 +1,44 @@
+#pragma once
+// Adaptive resolution, first stage: bricks whose piece of surface is a flat
+// disc are re-triangulated from their boundary (see flatten.cpp).
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <functional>
+#include <vector>
+
+#include <geom/core/progress.hpp>
+#include <geom/implicit/tape.hpp>
+#include <geom/mesh/mesh.hpp>
+
+#include "brick_impl.hpp"
+
+namespace geom::detail {
+
+struct FlattenOptions {
+  double max_error = 0.0;      ///< distance bound to the true surface
+  double max_edge = 0.0;       ///< > 0: no longer edge is created
+  double cos_cone = 0.766;     ///< every fine normal within acos of this of the brick's mean normal
+  int brick = 8;               ///< cells per brick side
+  std::array<std::int64_t, 3> bricks{};  ///< bricks per axis
+};
+
+struct FlattenStats {
+  std::size_t candidates = 0;  ///< bricks whose surface is one disc inside a normal cone
+  std::size_t flat = 0;        ///< bricks re-triangulated
+  int rounds = 0;
+};
+
+/// The mesh with every flat brick's triangles replaced by a triangulation of
+/// the brick's boundary loop, keeping the loop's vertices on brick edges and
+/// those shared with bricks that stay fine. `keys` are the vertices' lattice
+/// edge keys (merge_blocks); `tape_of(brick)` gives the simplified tape of a
+/// brick (or null: the field is not sampled there). Vertex order is kept
+/// (unused vertices dropped), so the result is deterministic.
+[[nodiscard]] Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys,
+                                  const Lattice& lat, const FlattenOptions& options,
+                                  const std::function<const Tape*(std::int64_t)>& tape_of,
+                                  ProgressReporter& progress, FlattenStats* stats = nullptr);
+
+}  // namespace geom::detail
