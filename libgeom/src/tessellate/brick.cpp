@@ -230,8 +230,30 @@ bool refine_edge_point(const BlockMesh& m, const std::uint32_t* ids, int len, co
 
 // Feature point of a loop, or false when the loop is smooth or the point is
 // not usable (outside the cell, or the fan around it would fold).
+// A sharp edge found in a cell: a point on it, its direction, and the
+// normals of its two faces (for extending chains into neighbouring cells).
+struct EdgeLine {
+  vec3 p{0.0}, d{0.0}, na{0.0}, nb{0.0};
+  bool valid = false;
+};
+
+// The fan around p must not fold: each triangle faces the way its loop edge's
+// normals do, and has a non-vanishing area.
+bool fan_ok(const BlockMesh& m, const std::uint32_t* ids, int len, const vec3& p, double h) {
+  const double h2 = h * h;
+  for (int i = 0; i < len; ++i) {
+    const vec3& a = m.positions[ids[i]];
+    const vec3& b = m.positions[ids[(i + 1) % len]];
+    const vec3 tn = glm::cross(a - p, b - p);
+    const double area2 = glm::length(tn);
+    if (!(area2 > 1e-12 * h2)) return false;
+    if (!(glm::dot(tn, m.normals[ids[i]] + m.normals[ids[(i + 1) % len]]) > 0.0)) return false;
+  }
+  return true;
+}
+
 bool feature_point(const BlockMesh& m, const LoopRecord& r, const Lattice& lat,
-                   const FeatureOptions& f, vec3& out) {
+                   const FeatureOptions& f, vec3& out, EdgeLine* line = nullptr) {
   const std::uint32_t* ids = m.loop_verts.data() + r.first;
   const int len = r.length;
   double min_dot = 1.0;
@@ -300,25 +322,99 @@ bool feature_point(const BlockMesh& m, const LoopRecord& r, const Lattice& lat,
           const double dd = glm::dot(m.normals[ids[i]], m.normals[ids[j]]);
           if (dd < best) best = dd, ia = i, ib = j;
         }
+      const auto inside = [&](const vec3& x) {
+        for (int a = 0; a < 3; ++a)
+          if (!(x[a] >= lo[a] && x[a] <= hi[a])) return false;
+        return true;
+      };
       vec3 q = p;
       if (refine_edge_point(m, ids, len, m.normals[ids[ia]], m.normals[ids[ib]], d, lat.h.x, f.cos_angle, *f.tape, q)) {
-        bool inside = true;
-        for (int a = 0; a < 3; ++a) inside = inside && q[a] >= lo[a] && q[a] <= hi[a];
-        if (inside) p = q;
+        if (inside(q)) {
+          p = q;
+        } else {
+          // The edge crosses only a corner of the cell: slide along it into
+          // the cell and re-linearize there once more.
+          double t0 = -1e300, t1 = 1e300;
+          for (int a = 0; a < 3 && t0 <= t1; ++a) {
+            if (std::fabs(d[a]) < 1e-300) {
+              if (q[a] < lo[a] || q[a] > hi[a]) t0 = 1e300;
+              continue;
+            }
+            double s0 = (lo[a] - q[a]) / d[a], s1 = (hi[a] - q[a]) / d[a];
+            if (s0 > s1) std::swap(s0, s1);
+            t0 = std::max(t0, s0);
+            t1 = std::min(t1, s1);
+          }
+          if (t0 <= t1) {
+            vec3 q2 = q + std::clamp(0.0, t0, t1) * d;
+            for (int a = 0; a < 3; ++a) q2[a] = std::clamp(q2[a], lo[a], hi[a]);
+            if (refine_edge_point(m, ids, len, m.normals[ids[ia]], m.normals[ids[ib]], d, lat.h.x, f.cos_angle,
+                                  *f.tape, q2) && inside(q2))
+              p = q2;
+          }
+        }
       }
+      if (line) *line = {p, d, m.normals[ids[ia]], m.normals[ids[ib]], true};
     }
   }
-  // The fan around p must not fold: each triangle faces the way its loop
-  // edge's normals do, and has a non-vanishing area.
-  const double h2 = lat.h.x * lat.h.x;
-  for (int i = 0; i < len; ++i) {
-    const vec3& a = m.positions[ids[i]];
-    const vec3& b = m.positions[ids[(i + 1) % len]];
-    const vec3 tn = glm::cross(a - p, b - p);
-    const double area2 = glm::length(tn);
-    if (!(area2 > 1e-12 * h2)) return false;
-    if (!(glm::dot(tn, m.normals[ids[i]] + m.normals[ids[(i + 1) % len]]) > 0.0)) return false;
+  if (!fan_ok(m, ids, len, p, lat.h.x)) {
+    if (line) line->valid = false;
+    return false;
   }
+  out = p;
+  return true;
+}
+
+// A point of a sharp edge found in a neighbouring cell (its line through
+// this cell, then re-linearized with the field on the edge's two faces) for
+// a loop whose own crossings all lie on one face: the chain of feature
+// vertices along a curved or unaligned edge then has no gap there.
+bool extended_point(const BlockMesh& m, const LoopRecord& r, const Lattice& lat, const FeatureOptions& f,
+                    const EdgeLine& e, const LoopRecord& source, vec3& out) {
+  const std::uint32_t* ids = m.loop_verts.data() + r.first;
+  const int len = r.length;
+  const double h = lat.h.x;
+  vec3 lo, hi;
+  for (int a = 0; a < 3; ++a) {
+    lo[a] = lat.coord(a, r.cell[static_cast<std::size_t>(a)]);
+    hi[a] = lat.coord(a, r.cell[static_cast<std::size_t>(a)] + 1);
+  }
+  // The part of the line inside the cell grown by a quarter cell (the edge
+  // curves away from its tangent line).
+  double smin = -1e300, smax = 1e300;
+  for (int a = 0; a < 3; ++a) {
+    const double l = lo[a] - 0.25 * h, u = hi[a] + 0.25 * h;
+    if (std::fabs(e.d[a]) < 1e-300) {
+      if (e.p[a] < l || e.p[a] > u) return false;
+      continue;
+    }
+    double s0 = (l - e.p[a]) / e.d[a], s1 = (u - e.p[a]) / e.d[a];
+    if (s0 > s1) std::swap(s0, s1);
+    smin = std::max(smin, s0);
+    smax = std::min(smax, s1);
+  }
+  if (!(smin <= smax)) return false;
+  vec3 p = e.p + 0.5 * (smin + smax) * e.d;
+  for (int a = 0; a < 3; ++a) p[a] = std::clamp(p[a], lo[a], hi[a]);
+  // The loop's vertices all face one way: the side of each of the edge's
+  // faces is taken from the loop that found the edge.
+  if (!refine_edge_point(m, m.loop_verts.data() + source.first, source.length, e.na, e.nb, e.d, h,
+                         f.cos_angle, *f.tape, p))
+    return false;
+  for (int a = 0; a < 3; ++a)
+    if (!(p[a] >= lo[a] && p[a] <= hi[a])) return false;
+  // The point must be on the surface the loop sees: close to the plane of
+  // the loop's own crossings (a cell's crossings approximate its surface
+  // to a fraction of a cell).
+  vec3 c(0.0), n(0.0);
+  for (int i = 0; i < len; ++i) {
+    c += m.positions[ids[i]];
+    n += m.normals[ids[i]];
+  }
+  c /= double(len);
+  const double nl = glm::length(n);
+  if (!(nl > 0.0) || !(std::fabs(glm::dot(p - c, n / nl)) <= 0.5 * h)) return false;
+  if (!fan_ok(m, ids, len, p, h)) return false;
   out = p;
   return true;
 }
@@ -343,16 +439,46 @@ void triangulate_block(BlockMesh& m, const Lattice& lat, const FeatureOptions* f
       if (r.center != 0xffffffffu) m.positions[r.center] = m.saved_centers[q++];
   }
   m.feature.assign(m.verts.size(), 0);
-  for (std::size_t li = 0; li < m.loops.size(); ++li) {
+  // Feature points: from each loop's own crossings, then (with the field) in
+  // loops next to a sharp edge found in a face-adjacent cell of the block.
+  const std::size_t nloops = m.loops.size();
+  std::vector<char> has_fp(features ? nloops : 0, 0);
+  std::vector<vec3> fps(features ? nloops : 0);
+  if (features) {
+    std::vector<EdgeLine> lines(nloops);
+    std::vector<char> allowed(nloops, 0);
+    for (std::size_t li = 0; li < nloops; ++li) {
+      const LoopRecord& r = m.loops[li];
+      allowed[li] = (!features->disabled ||
+                     !std::binary_search(features->disabled->begin(), features->disabled->end(),
+                                         center_key(r.cell, r.index))) ? 1 : 0;
+      if (allowed[li] && r.length >= 3) has_fp[li] = feature_point(m, r, lat, *features, fps[li], &lines[li]) ? 1 : 0;
+    }
+    if (features->tape) {
+      std::vector<std::pair<std::array<std::int64_t, 3>, std::uint32_t>> by_cell;
+      for (std::size_t li = 0; li < nloops; ++li)
+        if (has_fp[li] && lines[li].valid) by_cell.emplace_back(m.loops[li].cell, static_cast<std::uint32_t>(li));
+      std::sort(by_cell.begin(), by_cell.end());
+      if (!by_cell.empty())
+        for (std::size_t li = 0; li < nloops; ++li) {
+          const LoopRecord& r = m.loops[li];
+          if (has_fp[li] || !allowed[li] || r.length < 3 || r.apex == kCenterApex) continue;
+          for (int nb = 0; nb < 6 && !has_fp[li]; ++nb) {
+            std::array<std::int64_t, 3> c = r.cell;
+            c[static_cast<std::size_t>(nb / 2)] += nb % 2 ? 1 : -1;
+            auto it = std::lower_bound(by_cell.begin(), by_cell.end(), std::make_pair(c, std::uint32_t(0)));
+            for (; it != by_cell.end() && it->first == c && !has_fp[li]; ++it)
+              if (extended_point(m, r, lat, *features, lines[it->second], m.loops[it->second], fps[li])) has_fp[li] = 1;
+          }
+        }
+    }
+  }
+  for (std::size_t li = 0; li < nloops; ++li) {
     LoopRecord& r = m.loops[li];
     const std::uint32_t* vid = m.loop_verts.data() + r.first;
     const int len = r.length;
-    vec3 fp;
-    const bool allowed =
-        features && (!features->disabled ||
-                     !std::binary_search(features->disabled->begin(), features->disabled->end(),
-                                         center_key(r.cell, r.index)));
-    if (allowed && len >= 3 && feature_point(m, r, lat, *features, fp)) {
+    if (features && has_fp[li]) {
+      const vec3 fp = fps[li];
       std::uint32_t c = r.center;
       if (c == 0xffffffffu) {
         // A new vertex inside the cell; its key follows the centre scheme.

@@ -15,6 +15,29 @@ using namespace geom;
 
 namespace {
 
+// Exact distance from p to triangle abc (closest-point regions, Ericson).
+double point_triangle_distance(const vec3& p, const vec3& a, const vec3& b, const vec3& c) {
+  const vec3 ab = b - a, ac = c - a, ap = p - a;
+  const double d1 = glm::dot(ab, ap), d2 = glm::dot(ac, ap);
+  if (d1 <= 0 && d2 <= 0) return glm::length(ap);
+  const vec3 bp = p - b;
+  const double d3 = glm::dot(ab, bp), d4 = glm::dot(ac, bp);
+  if (d3 >= 0 && d4 <= d3) return glm::length(bp);
+  const double vc = d1 * d4 - d3 * d2;
+  if (vc <= 0 && d1 >= 0 && d3 <= 0) return glm::length(p - (a + d1 / (d1 - d3) * ab));
+  const vec3 cp = p - c;
+  const double d5 = glm::dot(ab, cp), d6 = glm::dot(ac, cp);
+  if (d6 >= 0 && d5 <= d6) return glm::length(cp);
+  const double vb = d5 * d2 - d1 * d6;
+  if (vb <= 0 && d2 >= 0 && d6 <= 0) return glm::length(p - (a + d2 / (d2 - d6) * ac));
+  const double va = d3 * d6 - d5 * d4;
+  if (va <= 0 && d4 - d3 >= 0 && d5 - d6 >= 0)
+    return glm::length(p - (b + (d4 - d3) / ((d4 - d3) + (d5 - d6)) * (c - b)));
+  const double den = 1.0 / (va + vb + vc);
+  return glm::length(p - (a + ab * (vb * den) + ac * (vc * den)));
+}
+
+
 double nearest_vertex(const Mesh& m, const vec3& p) {
   double best = 1e300;
   for (const vec3& v : m.positions) best = std::min(best, glm::length(v - p));
@@ -181,5 +204,23 @@ TEST_CASE("features: points on a curved concave edge are re-linearized onto it",
     REQUIRE(near.size() >= static_cast<std::size_t>(cells * 3 / 2));
     std::sort(near.begin(), near.end());
     CHECK(near[near.size() / 2] < 1e-4 * (32.0 / cells));  // median: on the circle to 1e-4 at 1/32
+    if (cells == 32) {
+      // The target: every point of the three circles within 1e-4 of the mesh
+      // at a cell of 1/32 of the part (exact distance to the triangles).
+      double worst = 0.0;
+      for (int a = 0; a < 3; ++a)
+        for (int i = 1; i < 200; ++i) {
+          const double t = M_PI + 0.5 * M_PI * i / 200.0;
+          vec3 q(1.0);
+          q[(a + 1) % 3] = 1.0 + 1.2 * std::cos(t);
+          q[(a + 2) % 3] = 1.0 + 1.2 * std::sin(t);
+          double best = 1e300;
+          for (const auto& tri : m.triangles)
+            if (glm::length(m.positions[tri[0]] - q) < 2.0 * h)
+              best = std::min(best, point_triangle_distance(q, m.positions[tri[0]], m.positions[tri[1]], m.positions[tri[2]]));
+          worst = std::max(worst, best);
+        }
+      CHECK(worst < 1e-4);
+    }
   }
 }
