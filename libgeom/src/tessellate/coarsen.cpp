@@ -16,6 +16,8 @@
 #include <utility>
 #include <vector>
 
+#include <tbb/parallel_for.h>
+
 #include <geom/mesh/check.hpp>
 #include <geom/mesh/openmesh.hpp>
 
@@ -77,8 +79,14 @@ class TapeCache {
 
 }  // namespace
 
-Mesh coarsen(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o, ProgressReporter& progress,
-             CoarsenStats* stats, const std::vector<char>* locked) {
+namespace {
+
+// One sequential coarsening (see coarsen()); `start` (null: all) marks the
+// vertices whose halfedges are tried first; `survivors` receives, per output
+// vertex, its index in the input.
+Mesh coarsen_serial(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o, ProgressReporter& progress,
+                    CoarsenStats* stats, const std::vector<char>* locked, const std::vector<char>* start,
+                    std::vector<index_t>* survivors) {
   CoarsenStats st;
   if (mesh.triangles.empty() || !(o.max_error > 0.0)) {
     if (stats) *stats = st;
@@ -122,6 +130,8 @@ Mesh coarsen(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o, Progre
   // Only halfedges leaving a vertex whose neighbourhood changed in the
   // previous pass are tried again.
   std::vector<char> dirty(nv, 1), next_dirty(nv, 0);
+  if (start)
+    for (std::size_t i = 0; i < nv; ++i) dirty[i] = i < start->size() && (*start)[i] ? 1 : 0;
 
   const auto try_collapse = [&](HalfedgeHandle h) {
     const VertexHandle v0 = m.from_vertex_handle(h), v1 = m.to_vertex_handle(h);
@@ -243,9 +253,121 @@ Mesh coarsen(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o, Progre
     dirty.swap(next_dirty);
     std::fill(next_dirty.begin(), next_dirty.end(), 0);
   }
-  m.garbage_collection();
   if (stats) *stats = st;
-  return from_openmesh(m, false, false);
+  // The surviving vertices in their input order, and the faces in theirs.
+  Mesh out;
+  std::vector<index_t> map(nv, static_cast<index_t>(-1));
+  if (survivors) survivors->clear();
+  for (std::size_t i = 0; i < nv; ++i) {
+    const VertexHandle v(static_cast<int>(i));
+    if (m.status(v).deleted()) continue;
+    map[i] = static_cast<index_t>(out.positions.size());
+    out.positions.push_back(P(m, v));
+    if (survivors) survivors->push_back(static_cast<index_t>(i));
+  }
+  out.triangles.reserve(m.n_faces());
+  for (const auto f : m.all_faces()) {
+    if (m.status(f).deleted()) continue;
+    Mesh::Triangle t{};
+    int k = 0;
+    for (const auto v : m.fv_range(f)) t[static_cast<std::size_t>(k++)] = map[static_cast<std::size_t>(v.idx())];
+    out.triangles.push_back(t);
+  }
+  return out;
+}
+
+}  // namespace
+
+Mesh coarsen(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o, ProgressReporter& progress,
+             CoarsenStats* stats, const std::vector<char>* locked) {
+  // Large meshes: slabs along the longest axis (equal numbers of triangles,
+  // a fixed count, so the result does not depend on the threads) are
+  // coarsened in parallel with their cut vertices fixed (they are boundary
+  // vertices of the slab's open mesh), then the whole mesh once more starting
+  // from the cut vertices.
+  constexpr std::size_t kSlabs = 8, kMinParallel = 5000;
+  const std::size_t nt = mesh.triangles.size(), nv = mesh.positions.size();
+  if (nt < kMinParallel || !(o.max_error > 0.0))
+    return coarsen_serial(mesh, tape, o, progress, stats, locked, nullptr, nullptr);
+  Box3 all;
+  for (const vec3& p : mesh.positions) all.expand(p);
+  const int axis = all.longest_axis();
+  std::vector<std::pair<double, index_t>> by_axis(nt);
+  for (std::size_t t = 0; t < nt; ++t) {
+    const auto& tr = mesh.triangles[t];
+    by_axis[t] = {mesh.positions[tr[0]][axis] + mesh.positions[tr[1]][axis] + mesh.positions[tr[2]][axis],
+                  static_cast<index_t>(t)};
+  }
+  std::sort(by_axis.begin(), by_axis.end());
+  std::vector<unsigned char> slab_of(nt);
+  for (std::size_t q = 0; q < nt; ++q) slab_of[by_axis[q].second] = static_cast<unsigned char>(q * kSlabs / nt);
+  std::vector<unsigned char> first_slab(nv, 0xff);
+  std::vector<char> cut(nv, 0);
+  for (std::size_t t = 0; t < nt; ++t)
+    for (index_t v : mesh.triangles[t]) {
+      if (first_slab[v] == 0xff) first_slab[v] = slab_of[t];
+      else if (first_slab[v] != slab_of[t]) cut[v] = 1;
+    }
+  std::vector<Mesh> parts(kSlabs);
+  std::vector<std::vector<index_t>> global(kSlabs);  // part vertex -> mesh vertex
+  std::vector<CoarsenStats> part_stats(kSlabs);
+  ProgressReporter quiet(nullptr, progress.token());  // workers report no progress
+  tbb::parallel_for(std::size_t(0), kSlabs, [&](std::size_t k) {
+    std::vector<index_t> local(nv, static_cast<index_t>(-1));
+    std::vector<index_t> ids;
+    Mesh sub;
+    for (std::size_t t = 0; t < nt; ++t)
+      if (slab_of[t] == k)
+        for (index_t v : mesh.triangles[t]) local[v] = 0;
+    for (std::size_t v = 0; v < nv; ++v)
+      if (local[v] == 0) {
+        local[v] = static_cast<index_t>(ids.size());
+        ids.push_back(static_cast<index_t>(v));
+        sub.positions.push_back(mesh.positions[v]);
+      }
+    for (std::size_t t = 0; t < nt; ++t)
+      if (slab_of[t] == k) {
+        const auto& tr = mesh.triangles[t];
+        sub.triangles.push_back({local[tr[0]], local[tr[1]], local[tr[2]]});
+      }
+    std::vector<char> sub_locked;
+    if (locked) {
+      sub_locked.resize(ids.size());
+      for (std::size_t i = 0; i < ids.size(); ++i) sub_locked[i] = ids[i] < locked->size() ? (*locked)[ids[i]] : 0;
+    }
+    std::vector<index_t> survivors;
+    parts[k] = coarsen_serial(sub, tape, o, quiet, &part_stats[k], locked ? &sub_locked : nullptr, nullptr, &survivors);
+    global[k].resize(survivors.size());
+    for (std::size_t i = 0; i < survivors.size(); ++i) global[k][i] = ids[survivors[i]];
+  });
+  progress.check();
+  // Stitch: vertices by their index in the input (deterministic order).
+  std::vector<index_t> out_index(nv, static_cast<index_t>(-1));
+  for (const auto& g : global)
+    for (index_t v : g) out_index[v] = 0;
+  Mesh stitched;
+  std::vector<char> start, sub_locked;
+  for (std::size_t v = 0; v < nv; ++v)
+    if (out_index[v] == 0) {
+      out_index[v] = static_cast<index_t>(stitched.positions.size());
+      stitched.positions.push_back(mesh.positions[v]);
+      start.push_back(cut[v]);
+      if (locked) sub_locked.push_back(v < locked->size() ? (*locked)[v] : 0);
+    }
+  for (std::size_t k = 0; k < kSlabs; ++k)
+    for (const auto& t : parts[k].triangles)
+      stitched.triangles.push_back({out_index[global[k][t[0]]], out_index[global[k][t[1]]], out_index[global[k][t[2]]]});
+  CoarsenStats last;
+  Mesh out = coarsen_serial(stitched, tape, o, progress, &last, locked ? &sub_locked : nullptr, &start, nullptr);
+  if (stats) {
+    *stats = last;
+    for (const auto& ps : part_stats) {
+      stats->collapses += ps.collapses;
+      stats->rejected_error += ps.rejected_error;
+      stats->passes = std::max(stats->passes, ps.passes);
+    }
+  }
+  return out;
 }
 
 Mesh coarsen_checked(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o, double cell,
