@@ -180,6 +180,10 @@ Mesh coarsen_serial(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o,
       samples.push_back(0.45 * (p1 + a) + 0.1 * b);
       samples.push_back(0.45 * (a + b) + 0.1 * p1);
       samples.push_back(0.45 * (b + p1) + 0.1 * a);
+      // Near each corner (a sliver's error can sit next to one corner).
+      samples.push_back(0.9 * p1 + 0.05 * (a + b));
+      samples.push_back(0.9 * a + 0.05 * (p1 + b));
+      samples.push_back(0.9 * b + 0.05 * (p1 + a));
       // Large triangles: a barycentric grid of about two cells' spacing too.
       const int g = std::min(8, static_cast<int>(std::ceil(std::sqrt(e2) / (2.0 * o.cell))));
       if (g > 2)

@@ -352,15 +352,17 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
             if (boundary_edge(t[k], t[(k + 1) % 3]) ? both != 1 : both != 0) return fail();
           }
           // The centroid, the edge midpoints, the centres of the corner
-          // sub-triangles, points just inside each edge, and a barycentric grid
+          // sub-triangles, points just inside each edge and next to each
+          // corner, and a barycentric grid
           // of about two cells' spacing on large triangles.
           s.samples.push_back((pa + pb + pc) / 3.0);
           for (const auto& [p, q, r] : {std::tie(pa, pb, pc), std::tie(pb, pc, pa), std::tie(pc, pa, pb)}) {
             s.samples.push_back(0.5 * (p + q));
             s.samples.push_back(0.5 * p + 0.25 * (q + r));
             s.samples.push_back(0.45 * (p + q) + 0.1 * r);
+            s.samples.push_back(0.9 * p + 0.05 * (q + r));
           }
-          const int g = std::min(8, static_cast<int>(std::ceil(std::sqrt(e2) / (2.0 * cell))));
+          const int g = std::min(8, static_cast<int>(std::ceil(std::sqrt(e2) / cell)));
           if (g > 2)
             for (int i = 1; i < g; ++i)
               for (int j = 1; i + j < g; ++j)
