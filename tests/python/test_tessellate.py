@@ -204,6 +204,7 @@ def test_adaptive_max_error_fewer_triangles_same_error():
     assert ad.num_faces * 3 <= plain.num_faces
     assert err(ad) <= 1.05 * e
     assert st["triangles_before_coarsening"] > ad.num_faces and st["collapses"] > 0
+    assert st["flat_nodes"] > 0  # whole flat bricks re-triangulated before the collapses
     edges = np.linalg.norm(ad.vertices[ad.faces] - ad.vertices[np.roll(ad.faces, 1, axis=1)], axis=2)
     assert edges.max() <= 0.5 + 1e-12
     with pytest.raises(ValueError, match="max_error must be a number >= 0"):
