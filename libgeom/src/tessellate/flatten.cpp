@@ -26,6 +26,7 @@
 
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_sort.h>
 
 #include <geom/core/error.hpp>
 #include <geom/mesh/triangulate.hpp>
@@ -90,7 +91,8 @@ struct Node {
 
 struct Scratch {
   std::unique_ptr<GradientEvaluator> ge;
-  std::vector<std::array<index_t, 4>> edges;  // (lo, hi, from, to)
+  std::vector<std::uint32_t> stamp;  // per vertex: the last analysis that saw it
+  std::uint32_t mark = 0;
   std::vector<std::pair<index_t, index_t>> boundary;
   std::vector<vec2> pts2;
   std::vector<vec3> samples, grads;
@@ -148,7 +150,8 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
                                       nb[static_cast<std::size_t>(d)] - 1);
     by_brick[t] = {(b[2] * nb[1] + b[1]) * nb[0] + b[0], static_cast<index_t>(t)};
   });
-  std::sort(by_brick.begin(), by_brick.end());
+  // Nearly sorted already (bricks are merged in this order).
+  if (!std::is_sorted(by_brick.begin(), by_brick.end())) tbb::parallel_sort(by_brick.begin(), by_brick.end());
   std::vector<Node> nodes;
   for (std::size_t t = 0; t < nt;) {
     std::size_t e = t;
@@ -173,7 +176,10 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
   const auto analyze = [&](Node& n) {
     n.candidate = false;
     Scratch& s = scratch.local();
-    s.edges.clear();
+    if (s.stamp.size() != nv) s.stamp.assign(nv, 0);
+    const std::uint32_t mark = ++s.mark;
+    auto& boundary = s.boundary;
+    boundary.clear();
     n.verts.clear();
     vec3 nrm(0.0);
     for (index_t t : n.tris) {
@@ -186,9 +192,15 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
           const std::int64_t hi = w.c[d] + (d == w.axis ? 1 : 0);
           if (w.c[d] < n.lo[d] || hi > n.lo[d] + n.size) return;  // not inside the node
         }
-        n.verts.push_back(v);
-        const index_t a = tr[k], c = tr[(k + 1) % 3];
-        s.edges.push_back({std::min(a, c), std::max(a, c), a, c});
+        if (s.stamp[v] != mark) {
+          s.stamp[v] = mark;
+          n.verts.push_back(v);
+        }
+        // A marching-cubes edge lies in a face of the node exactly when it
+        // is on the boundary of the node's triangles (it then belongs to a
+        // cell face shared with a cell outside; no triangle lies in a face).
+        const index_t c = tr[(k + 1) % 3];
+        if (common_planes(v, c, n) > 0) boundary.emplace_back(v, c);
       }
       const vec3 &p0 = mesh.positions[tr[0]], &p1 = mesh.positions[tr[1]], &p2 = mesh.positions[tr[2]];
       nrm += glm::cross(p1 - p0, p2 - p0);
@@ -202,24 +214,9 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
       const vec3 m = glm::cross(p1 - p0, p2 - p0);
       if (!(glm::dot(m, nrm) >= o.cos_cone * glm::length(m))) return;
     }
-    std::sort(n.verts.begin(), n.verts.end());
-    n.verts.erase(std::unique(n.verts.begin(), n.verts.end()), n.verts.end());
-    std::sort(s.edges.begin(), s.edges.end());
-    auto& boundary = s.boundary;
-    boundary.clear();
-    std::size_t n_edges = 0;
-    for (std::size_t i = 0; i < s.edges.size();) {
-      std::size_t j = i;
-      while (j < s.edges.size() && s.edges[j][0] == s.edges[i][0] && s.edges[j][1] == s.edges[i][1]) ++j;
-      ++n_edges;
-      if (j - i == 1) {
-        if (planes(s.edges[i][2], n) == 0 || planes(s.edges[i][3], n) == 0) return;  // open inside
-        boundary.emplace_back(s.edges[i][2], s.edges[i][3]);
-      } else if (j - i != 2 || s.edges[i][2] == s.edges[i + 1][2]) {
-        return;  // non-manifold or inconsistently oriented
-      }
-      i = j;
-    }
+    // Every interior edge is shared by two triangles (the marching-cubes
+    // mesh is a closed 2-manifold), so E = (3F + boundary) / 2.
+    const std::size_t n_edges = (3 * n.tris.size() + boundary.size()) / 2;
     // A disc: V - E + F = 1, and one loop through all boundary edges.
     if (static_cast<std::int64_t>(n.verts.size()) - static_cast<std::int64_t>(n_edges) +
             static_cast<std::int64_t>(n.tris.size()) != 1 || boundary.size() < 3)
