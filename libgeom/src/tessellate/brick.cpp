@@ -604,8 +604,32 @@ std::vector<std::array<index_t, 2>> feature_intersections(const Mesh& mesh,
       for_cells(t, [&](std::uint64_t c) { cells.emplace(c, 1); });
     }
   if (!any) return {};
-  for (std::size_t t = 0; t < T.size(); ++t)
-    if (!take[t]) for_cells(t, [&](std::uint64_t c) { if (cells.count(c)) take[t] = 1; });
+  // The others that touch those cells: a coarse grid (8 cells) first, so
+  // that most triangles, far from any feature, cost one lookup; in parallel.
+  const auto down = [](std::int64_t i) { return i >= 0 ? i / 8 : -((-i + 7) / 8); };  // floor(i / 8)
+  const auto coarse_of = [&](double v) { return down(cell_of(v)); };
+  std::unordered_map<std::uint64_t, char, CellHash> coarse;
+  for (const auto& [c, unused] : cells) {
+    (void)unused;
+    const auto unpack = [](std::uint64_t k, int shift) {
+      std::int64_t v = static_cast<std::int64_t>((k >> shift) & 0x1FFFFF);
+      return v >= 0x100000 ? v - 0x200000 : v;  // sign of the 21-bit field
+    };
+    coarse.emplace(pack(down(unpack(c, 42)), down(unpack(c, 21)), down(unpack(c, 0))), 1);
+  }
+  tbb::parallel_for(std::size_t(0), T.size(), [&](std::size_t t) {
+    if (take[t]) return;
+    vec3 lo = P[T[t][0]], hi = lo;
+    for (int k = 1; k < 3; ++k) {
+      lo = glm::min(lo, P[T[t][k]]);
+      hi = glm::max(hi, P[T[t][k]]);
+    }
+    bool near = false;
+    for (std::int64_t i = coarse_of(lo.x); i <= coarse_of(hi.x) && !near; ++i)
+      for (std::int64_t j = coarse_of(lo.y); j <= coarse_of(hi.y) && !near; ++j)
+        for (std::int64_t k = coarse_of(lo.z); k <= coarse_of(hi.z) && !near; ++k) near = coarse.count(pack(i, j, k)) != 0;
+    if (near) for_cells(t, [&](std::uint64_t c) { if (cells.count(c)) take[t] = 1; });
+  });
   // Sub-mesh of the taken triangles, checked with exact predicates.
   Mesh sub;
   std::vector<index_t> tri_of;
