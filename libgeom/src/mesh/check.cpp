@@ -29,6 +29,24 @@ std::string MeshReport::summary() const {
   return s.str();
 }
 
+std::vector<std::array<index_t, 2>> intersecting_triangles(const Mesh& mesh, const std::vector<char>* seed) {
+  mesh.validate();
+  const auto& P = mesh.positions;
+  const auto& T = mesh.triangles;
+  if (seed && seed->size() != T.size())
+    throw Error(ErrorCode::InvalidArgument, "intersecting_triangles: seed has " + std::to_string(seed->size()) +
+                                                " flags for " + std::to_string(T.size()) + " triangles");
+  std::vector<char> degenerate(T.size(), 0);
+  for (std::size_t t = 0; t < T.size(); ++t) {
+    const auto& f = T[t];
+    degenerate[t] = f[0] == f[1] || f[1] == f[2] || f[0] == f[2] ||
+                    !(glm::length(glm::cross(P[f[1]] - P[f[0]], P[f[2]] - P[f[0]])) > 0.0);
+  }
+  std::vector<std::array<index_t, 2>> pairs;
+  (void)detail::self_intersections(mesh, degenerate, static_cast<std::size_t>(-1), pairs, seed);
+  return pairs;
+}
+
 MeshReport check_mesh(const Mesh& mesh, const CheckOptions& options) {
   mesh.validate();
   if (!(options.area_tolerance >= 0.0))

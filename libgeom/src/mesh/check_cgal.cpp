@@ -65,7 +65,8 @@ bool intersect(const Mesh& mesh, const std::vector<Point>& pts, index_t ta, inde
 
 std::size_t self_intersections(const Mesh& mesh, const std::vector<char>& skip,
                                std::size_t max_reported,
-                               std::vector<std::array<index_t, 2>>& pairs) {
+                               std::vector<std::array<index_t, 2>>& pairs,
+                               const std::vector<char>* seed) {
   std::vector<Point> pts;
   pts.reserve(mesh.positions.size());
   for (const auto& p : mesh.positions) pts.emplace_back(p.x, p.y, p.z);
@@ -80,6 +81,7 @@ std::size_t self_intersections(const Mesh& mesh, const std::vector<char>& skip,
   CGAL::box_self_intersection_d<CGAL::Sequential_tag>(
       boxes.begin(), boxes.end(), [&](const Box& a, const Box& b) {
         const auto ta = static_cast<index_t>(a.info()), tb = static_cast<index_t>(b.info());
+        if (seed && !(*seed)[ta] && !(*seed)[tb]) return;
         if (intersect(mesh, pts, ta, tb)) found.push_back({std::min(ta, tb), std::max(ta, tb)});
       });
   std::sort(found.begin(), found.end());

@@ -142,11 +142,13 @@ std::vector<ComponentInfo> component_info(const Mesh& mesh, const Components& co
                                           const EdgeTable& et);
 
 /// Self-intersecting triangle pairs (CGAL box intersection + exact
-/// predicates; check_cgal.cpp). Triangles in `skip` (degenerate) are ignored.
+/// predicates; check_cgal.cpp). Triangles in `skip` (degenerate) are ignored;
+/// with `seed`, only pairs with at least one seed triangle are tested.
 /// Returns the number of pairs; at most max_reported are stored in `pairs`
 /// (sorted).
 std::size_t self_intersections(const Mesh& mesh, const std::vector<char>& skip,
                                std::size_t max_reported,
-                               std::vector<std::array<index_t, 2>>& pairs);
+                               std::vector<std::array<index_t, 2>>& pairs,
+                               const std::vector<char>* seed = nullptr);
 
 }  // namespace geom::detail

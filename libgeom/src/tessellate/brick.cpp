@@ -633,9 +633,11 @@ std::vector<std::array<index_t, 2>> feature_intersections(const Mesh& mesh,
   // Sub-mesh of the taken triangles, checked with exact predicates.
   Mesh sub;
   std::vector<index_t> tri_of;
+  std::vector<char> seed;  // the triangles at feature vertices: the others are plain and never meet
   std::unordered_map<index_t, index_t> vmap;
   for (std::size_t t = 0; t < T.size(); ++t) {
     if (!take[t]) continue;
+    seed.push_back(feature[T[t][0]] || feature[T[t][1]] || feature[T[t][2]] ? 1 : 0);
     Mesh::Triangle nt;
     for (int k = 0; k < 3; ++k) {
       auto [it, fresh] = vmap.emplace(T[t][k], static_cast<index_t>(sub.positions.size()));
@@ -645,12 +647,8 @@ std::vector<std::array<index_t, 2>> feature_intersections(const Mesh& mesh,
     sub.triangles.push_back(nt);
     tri_of.push_back(static_cast<index_t>(t));
   }
-  CheckOptions opt;
-  opt.self_intersections = true;
-  opt.max_reported = 1u << 20;
-  const MeshReport r = check_mesh(sub, opt);
   std::vector<std::array<index_t, 2>> out;
-  for (const auto& p : r.intersecting_pairs) out.push_back({tri_of[p[0]], tri_of[p[1]]});
+  for (const auto& p : intersecting_triangles(sub, &seed)) out.push_back({tri_of[p[0]], tri_of[p[1]]});
   return out;
 }
 

@@ -125,6 +125,24 @@ TEST_CASE("check_mesh: two intersecting triangles", "[mesh]") {
   CHECK_FALSE(f.self_intersections_checked);
 }
 
+TEST_CASE("intersecting_triangles: all pairs, or only those with a seed triangle", "[mesh]") {
+  // Triangles 0 and 1 cross; 2 crosses neither (far away) and 3 crosses 0.
+  Mesh m;
+  m.positions = {vec3(0, 0, 0),      vec3(2, 0, 0),      vec3(0, 2, 0),     vec3(0.5, 0.5, -1),
+                 vec3(0.5, 0.5, 1),  vec3(3, 3, 0.5),    vec3(9, 9, 9),     vec3(10, 9, 9),
+                 vec3(9, 10, 9),     vec3(1.2, 0.2, -1), vec3(1.2, 0.2, 1), vec3(1.5, -2, 0.2)};
+  m.triangles = {{0, 1, 2}, {3, 4, 5}, {6, 7, 8}, {9, 10, 11}};
+  using Pair = std::array<index_t, 2>;
+  CHECK(intersecting_triangles(m) == std::vector<Pair>{{0, 1}, {0, 3}});
+  CHECK(intersecting_triangles(m) == check_mesh(m).intersecting_pairs);
+  const std::vector<char> only1{0, 1, 0, 0}, only2{0, 0, 1, 0}, only0{1, 0, 0, 0};
+  CHECK(intersecting_triangles(m, &only1) == std::vector<Pair>{{0, 1}});
+  CHECK(intersecting_triangles(m, &only2).empty());
+  CHECK(intersecting_triangles(m, &only0) == std::vector<Pair>{{0, 1}, {0, 3}});
+  const std::vector<char> wrong{1, 0};
+  CHECK_GEOM_ERROR((void)intersecting_triangles(m, &wrong), InvalidArgument, "seed has 2 flags for 4 triangles");
+}
+
 TEST_CASE("check_mesh: triangles sharing a vertex or an edge", "[mesh]") {
   // Shared vertex, the other crosses through: intersecting.
   Mesh m;

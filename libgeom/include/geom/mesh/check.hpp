@@ -88,4 +88,15 @@ struct MeshReport {
 /// @throws Error(InvalidArgument) if the mesh fails Mesh::validate().
 [[nodiscard]] MeshReport check_mesh(const Mesh& mesh, const CheckOptions& options = {});
 
+/// The pairs of triangles that intersect other than along their shared
+/// edges and corners (exact predicates, as check_mesh's self-intersection
+/// test), sorted; degenerate triangles (zero area, repeated corners) are left
+/// out. With `seed` (one flag per triangle), only pairs involving a seed
+/// triangle are tested: the check of a local change to a mesh known to be
+/// free of self-intersections.
+/// @throws Error(InvalidArgument) if the mesh fails Mesh::validate() or seed
+/// has the wrong size.
+[[nodiscard]] std::vector<std::array<index_t, 2>> intersecting_triangles(
+    const Mesh& mesh, const std::vector<char>* seed = nullptr);
+
 }  // namespace geom
