@@ -224,3 +224,103 @@ TEST_CASE("features: points on a curved concave edge are re-linearized onto it",
     }
   }
 }
+
+namespace {
+
+TessellateSettings feature_settings(double cell, const Box3& bounds) {
+  TessellateSettings s;
+  s.cell = cell;
+  s.bounds = bounds;
+  s.features = true;
+  return s;
+}
+
+}  // namespace
+
+TEST_CASE("features: a cube with a cylinder hole keeps its corners and the hole's rims", "[tessellate]") {
+  const Solid part = box(vec3(2.0)) - cylinder(0.5, 4.0);
+  for (int cells : {16, 32}) {
+    INFO(cells << " cells");
+    const double h = 2.0 / cells;
+    const Mesh m = tessellate(part, feature_settings(h, Box3(vec3(-1.3), vec3(1.3))));
+    require_valid(m);
+    const MeshReport r = check_mesh(m);
+    CHECK(r.components == 1);
+    CHECK(r.genus == 1);
+    for (double x : {-1.0, 1.0})
+      for (double y : {-1.0, 1.0})
+        for (double z : {-1.0, 1.0}) CHECK(nearest_vertex(m, vec3(x, y, z)) < 1e-9);
+    const double exact = 8.0 - M_PI * 0.25 * 2.0;
+    CHECK(std::fabs(r.volume - exact) < (cells == 16 ? 5e-3 : 1e-3) * exact);
+    // The two circular rims: most of each lies on the mesh (the chain of
+    // feature vertices breaks where the rim steps diagonally between cells).
+    std::vector<double> d;
+    for (double z : {-1.0, 1.0})
+      for (int i = 0; i < 200; ++i) {
+        const double t = 2.0 * M_PI * i / 200.0;
+        const vec3 q(0.5 * std::cos(t), 0.5 * std::sin(t), z);
+        double best = 1e300;
+        for (const auto& tri : m.triangles)
+          if (glm::length(m.positions[tri[0]] - q) < 2.0 * h)
+            best = std::min(best, point_triangle_distance(q, m.positions[tri[0]], m.positions[tri[1]], m.positions[tri[2]]));
+        d.push_back(best);
+      }
+    std::sort(d.begin(), d.end());
+    CHECK(d[d.size() / 2] < 1e-9);
+    CHECK(d[d.size() * 7 / 10] < 1e-4);
+    CHECK(d.back() < 0.2 * h);
+  }
+}
+
+TEST_CASE("features: two boxes sharing a face mesh as one solid, a step keeps its edges", "[tessellate]") {
+  const Box3 region(vec3(-1.3), vec3(1.3));
+  for (int cells : {16, 32}) {
+    INFO(cells << " cells");
+    const double h = 2.0 / cells;
+    // Side by side: one box, no inner wall.
+    const Solid two = box(vec3(1.0, 2.0, 2.0), vec3(-0.5, 0.0, 0.0)) | box(vec3(1.0, 2.0, 2.0), vec3(0.5, 0.0, 0.0));
+    const Mesh m = tessellate(two, feature_settings(h, region));
+    require_valid(m);
+    const MeshReport r = check_mesh(m);
+    CHECK(r.components == 1);
+    CHECK(r.volume == Approx(8.0).epsilon(1e-12));
+    for (double x : {-1.0, 1.0})
+      for (double y : {-1.0, 1.0})
+        for (double z : {-1.0, 1.0}) CHECK(nearest_vertex(m, vec3(x, y, z)) < 1e-9);
+    // Every vertex on the outer box (an inner wall at x = 0 would not be).
+    double off = 0.0;
+    for (const vec3& p : m.positions)
+      off = std::max(off, std::min({std::fabs(std::fabs(p.x) - 1.0), std::fabs(std::fabs(p.y) - 1.0),
+                                    std::fabs(std::fabs(p.z) - 1.0)}));
+    CHECK(off < 1e-9);
+    // A smaller box on the shared face: a step with concave edges.
+    const Solid step = box(vec3(1.0, 2.0, 2.0), vec3(-0.5, 0.0, 0.0)) | box(vec3(1.0), vec3(0.5, 0.0, 0.0));
+    const Mesh s = tessellate(step, feature_settings(h, region));
+    require_valid(s);
+    CHECK(check_mesh(s).volume == Approx(5.0).epsilon(1e-12));
+    for (double y : {-0.5, 0.5})
+      for (double z : {-0.5, 0.5}) {
+        CHECK(nearest_vertex(s, vec3(0.0, y, z)) < 1e-9);  // concave corners of the step
+        CHECK(nearest_vertex(s, vec3(1.0, y, z)) < 1e-9);
+      }
+  }
+}
+
+TEST_CASE("features: a plate one cell thick and a cone apex", "[tessellate]") {
+  for (int cells : {16, 32}) {
+    INFO(cells << " cells");
+    const double h = 2.0 / cells;
+    // Both faces of the plate fall in one layer of cells.
+    const Mesh p = tessellate(box(vec3(2.0, 2.0, h)), feature_settings(h, Box3(vec3(-1.3), vec3(1.3))));
+    require_valid(p);
+    CHECK(check_mesh(p).volume == Approx(4.0 * h).epsilon(1e-9));
+    for (double x : {-1.0, 1.0})
+      for (double y : {-1.0, 1.0})
+        for (double z : {-0.5 * h, 0.5 * h}) CHECK(nearest_vertex(p, vec3(x, y, z)) < 1e-9);
+    // A capped cone: the apex is a corner of rank 3.
+    const Mesh c = tessellate(cone(1.0, 1.5), feature_settings(h, Box3(vec3(-1.2, -1.2, -0.2), vec3(1.2, 1.2, 1.7))));
+    require_valid(c);
+    CHECK(nearest_vertex(c, vec3(0.0, 0.0, 1.5)) < 1e-9);
+    CHECK(check_mesh(c).volume == Approx(M_PI / 3.0 * 1.5).epsilon(cells == 16 ? 0.03 : 0.005));
+  }
+}
