@@ -124,7 +124,7 @@ Mesh coarsen_serial(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o,
   for (const vec3& p : mesh.positions) all.expand(p);
   TapeCache tapes(tape, all.min - vec3(o.cell), 8.0 * o.cell);
   Box3 fan_box;
-  std::vector<vec3> samples;
+  std::vector<vec3> samples, probes;
   std::vector<double> values;
   const double max_edge2 = o.max_edge > 0.0 ? o.max_edge * o.max_edge : 0.0;
   // Only halfedges leaving a vertex whose neighbourhood changed in the
@@ -143,6 +143,7 @@ Mesh coarsen_serial(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o,
     const vec3 p1 = P(m, v1);
     std::size_t new_faces = 0;
     samples.clear();
+    probes.clear();
     for (const auto f : m.vf_range(v0)) {
       vec3 q[3];
       int i0 = -1;
@@ -169,7 +170,8 @@ Mesh coarsen_serial(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o,
       // the corner sub-triangles: the new parts of the surface.
       const vec3& a = q[(i0 + 1) % 3];
       const vec3& b = q[(i0 + 2) % 3];
-      samples.push_back((p1 + a + b) / 3.0);
+      probes.push_back((p1 + a + b) / 3.0);
+      samples.push_back(probes.back());
       samples.push_back(0.5 * (p1 + a));
       samples.push_back(0.5 * (p1 + b));
       samples.push_back(0.5 * p1 + 0.25 * (a + b));
@@ -206,20 +208,25 @@ Mesh coarsen_serial(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o,
       ge.set_tape(local);
       last_tape = &local;
     }
-    values.resize(samples.size());
-    grads.resize(samples.size());
-    ge.eval(samples, values, grads);
     // Distance to first order: |f| / |∇f| with the gradient at the sample
     // (fields that are not distances, such as quadrics or CSG of them, change
     // their gradient between the vertices and the sample: a cap's plane next
     // to a cylinder's quadric). A margin of 10 %: the samples bound the
-    // error where they are, not between them.
+    // error where they are, not between them. The new triangles' centroids
+    // first: most collapses that fail, fail there, for a fraction of the cost.
     const double limit = 0.9 * o.max_error;
-    for (std::size_t s = 0; s < samples.size(); ++s)
-      if (!(std::fabs(values[s]) <= limit * glm::length(grads[s]))) {
-        ++st.rejected_error;
-        return false;
-      }
+    const auto within = [&](const std::vector<vec3>& pts) {
+      values.resize(pts.size());
+      grads.resize(pts.size());
+      ge.eval(pts, values, grads);
+      for (std::size_t s = 0; s < pts.size(); ++s)
+        if (!(std::fabs(values[s]) <= limit * glm::length(grads[s]))) return false;
+      return true;
+    };
+    if (!within(probes) || !within(samples)) {
+      ++st.rejected_error;
+      return false;
+    }
     m.collapse(h);
     for (const auto f : m.vf_range(v1)) m.update_normal(f);
     next_dirty[static_cast<std::size_t>(v1.idx())] = 1;
