@@ -10,6 +10,7 @@
 #include <geom/mesh/mesh_ops.hpp>
 #include <geom/tessellate/tessellate.hpp>
 
+#include "support/mesh_checks.hpp"
 #include "support/test_support.hpp"
 
 using namespace geom;
@@ -50,12 +51,7 @@ void require_valid(const Mesh& m) {
 }
 
 TessellateSettings settings(double cell, const Box3& b, bool features, double err) {
-  TessellateSettings s;
-  s.cell = cell;
-  s.bounds = b;
-  s.features = features;
-  s.max_error = err;
-  return s;
+  return test::tessellate_settings(cell, b, features, err);
 }
 
 }  // namespace

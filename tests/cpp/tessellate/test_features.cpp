@@ -9,6 +9,7 @@
 #include <geom/mesh/mesh_ops.hpp>
 #include <geom/tessellate/tessellate.hpp>
 
+#include "support/mesh_checks.hpp"
 #include "support/test_support.hpp"
 
 using namespace geom;
@@ -228,11 +229,7 @@ TEST_CASE("features: points on a curved concave edge are re-linearized onto it",
 namespace {
 
 TessellateSettings feature_settings(double cell, const Box3& bounds) {
-  TessellateSettings s;
-  s.cell = cell;
-  s.bounds = bounds;
-  s.features = true;
-  return s;
+  return test::tessellate_settings(cell, bounds, true);
 }
 
 }  // namespace
