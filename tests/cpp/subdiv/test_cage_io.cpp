@@ -7,6 +7,7 @@
 
 #include <geom/mesh/check.hpp>
 #include <geom/subdiv/cage_io.hpp>
+#include <support/mesh_checks.hpp>
 #include <support/test_support.hpp>
 
 using geom::SubdivCage;
@@ -33,13 +34,8 @@ struct TempObj {
 const char* kSquare = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\n";
 
 void require_solid(const geom::Mesh& m, int genus) {
-  const geom::MeshReport r = geom::check_mesh(m);
+  const geom::MeshReport r = test::check_closed_outward(m, true);
   INFO(r.summary());
-  CHECK(r.closed);
-  CHECK(r.edge_manifold);
-  CHECK(r.vertex_manifold);
-  CHECK(r.oriented);
-  CHECK(r.outward);
   CHECK(!r.has_degenerate);
   CHECK(!r.self_intersecting);
   CHECK(r.is_valid_solid());

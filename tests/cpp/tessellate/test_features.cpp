@@ -9,7 +9,7 @@
 #include <geom/mesh/mesh_ops.hpp>
 #include <geom/tessellate/tessellate.hpp>
 
-#include "support/mesh_checks.hpp"
+#include "support/tessellate_settings.hpp"
 #include "support/test_support.hpp"
 
 using namespace geom;
