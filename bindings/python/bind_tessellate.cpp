@@ -49,6 +49,7 @@ py::dict stats_dict(const TessellateStats& s) {
   d["collapses"] = s.collapses;
   d["flat_nodes"] = s.flat_nodes;
   d["time_coarsen"] = s.time_coarsen;
+  d["time_flatten"] = s.time_flatten;
   d["summary"] = s.summary();
   return d;
 }

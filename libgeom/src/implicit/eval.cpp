@@ -328,122 +328,232 @@ GradientEvaluator::GradientEvaluator(Tape tape) { set_tape(std::move(tape)); }
 void GradientEvaluator::set_tape(Tape tape) {
   if (!tape.valid()) throw Error(ErrorCode::InvalidArgument, "GradientEvaluator: empty tape");
   tape_ = std::move(tape);
-  const std::size_t need = static_cast<std::size_t>(tape_.num_slots()) * kBlock;
+  const std::size_t need = static_cast<std::size_t>(tape_.num_slots()) * 4 * kBlock;
   if (slots_.size() < need) slots_.resize(need);
 }
 
-void GradientEvaluator::eval_block(const vec3* pts, std::size_t n) {
-  constexpr std::size_t B = kBlock;
-  Dual* s = slots_.data();
-  for (std::size_t i = 0; i < n; ++i) {
-    s[i] = {pts[i].x, 1, 0, 0};
-    s[B + i] = {pts[i].y, 0, 1, 0};
-    s[2 * B + i] = {pts[i].z, 0, 0, 1};
-  }
-  const auto scale = [](const Dual& d, double f, double v) {
-    return Dual{v, d.dx * f, d.dy * f, d.dz * f};
-  };
-  for (const TapeInstruction& ins : tape_.code()) {
-    Dual* o = s + ins.out_slot * B;
-    const Dual* a = s + ins.a_slot * B;
-    const Dual* b = s + ins.b_slot * B;
-    const Dual* c = s + ins.c_slot * B;
+namespace {
+
+// Forward-mode dual numbers over a block, one instruction at a time. Slot s
+// is [v | dx | dy | dz], kBlock each. An instruction may write over one of
+// its operands: every loop reads all of an element's inputs before it
+// writes that element.
+LIBGEOM_CLONES
+void run_dual_block(const TapeInstruction* code, std::size_t ncode, double* slots, std::size_t n) {
+  constexpr std::size_t B = GradientEvaluator::kBlock;
+  double t0[B], t1[B];
+  for (std::size_t k = 0; k < ncode; ++k) {
+    const TapeInstruction& ins = code[k];
+    double* o = slots + ins.out_slot * 4 * B;
+    const double* a = slots + ins.a_slot * 4 * B;
+    const double* b = slots + ins.b_slot * 4 * B;
+    const double* c = slots + ins.c_slot * 4 * B;
     const double imm = ins.imm;
-    for (std::size_t i = 0; i < n; ++i) {
-      const Dual& x = a[i];
-      Dual r;
-      switch (ins.op) {
-        case TapeOp::Const: r = {imm, 0, 0, 0}; break;
-        case TapeOp::Neg: r = scale(x, -1.0, -x.v); break;
-        case TapeOp::Abs: r = x.v < 0.0 ? scale(x, -1.0, -x.v) : x; break;
-        case TapeOp::Square: r = scale(x, 2.0 * x.v, x.v * x.v); break;
-        case TapeOp::Sqrt: {
-          const double v = detail::op_sqrt(x.v);
-          r = v > 0.0 ? scale(x, 0.5 / v, v) : Dual{v, 0, 0, 0};
-          break;
-        }
-        case TapeOp::Exp: {
-          const double v = std::exp(x.v);
-          r = scale(x, v, v);
-          break;
-        }
-        case TapeOp::Log:
-          r = x.v > 0.0 ? scale(x, 1.0 / x.v, std::log(x.v)) : Dual{detail::op_log(x.v), 0, 0, 0};
-          break;
-        case TapeOp::Sin: r = scale(x, std::cos(x.v), std::sin(x.v)); break;
-        case TapeOp::Cos: r = scale(x, -std::sin(x.v), std::cos(x.v)); break;
-        case TapeOp::PowInt:
-          r = scale(x, imm * std::pow(x.v, imm - 1.0), std::pow(x.v, imm));
-          break;
-        case TapeOp::PowReal:
-          r = x.v > 0.0 ? scale(x, imm * std::pow(x.v, imm - 1.0), std::pow(x.v, imm))
-                        : Dual{detail::op_pow(x.v, imm), 0, 0, 0};
-          break;
-        case TapeOp::Add: {
-          const Dual& y = b[i];
-          r = {x.v + y.v, x.dx + y.dx, x.dy + y.dy, x.dz + y.dz};
-          break;
-        }
-        case TapeOp::Sub: {
-          const Dual& y = b[i];
-          r = {x.v - y.v, x.dx - y.dx, x.dy - y.dy, x.dz - y.dz};
-          break;
-        }
-        case TapeOp::Mul: {
-          const Dual& y = b[i];
-          r = {x.v * y.v, x.dx * y.v + x.v * y.dx, x.dy * y.v + x.v * y.dy,
-               x.dz * y.v + x.v * y.dz};
-          break;
-        }
-        case TapeOp::Div: {
-          const Dual& y = b[i];
-          const double q = x.v / y.v, inv = 1.0 / y.v;
-          r = {q, (x.dx - q * y.dx) * inv, (x.dy - q * y.dy) * inv, (x.dz - q * y.dz) * inv};
-          break;
-        }
-        case TapeOp::Min: r = b[i].v < x.v ? b[i] : x; break;
-        case TapeOp::Max: r = x.v < b[i].v ? b[i] : x; break;
-        case TapeOp::Atan2: {
-          const Dual& w = b[i];  // atan2(x.v, w.v)
-          const double d = x.v * x.v + w.v * w.v;
-          const double fy = d > 0 ? w.v / d : 0.0, fx = d > 0 ? -x.v / d : 0.0;
-          r = {std::atan2(x.v, w.v), fy * x.dx + fx * w.dx, fy * x.dy + fx * w.dy,
-               fy * x.dz + fx * w.dz};
-          break;
-        }
-        case TapeOp::AddImm: r = {x.v + imm, x.dx, x.dy, x.dz}; break;
-        case TapeOp::MulImm: r = scale(x, imm, x.v * imm); break;
-        case TapeOp::ImmSub: r = scale(x, -1.0, imm - x.v); break;
-        case TapeOp::DivImm: r = scale(x, 1.0 / imm, x.v / imm); break;
-        case TapeOp::ImmDiv: {
-          const double v = imm / x.v;
-          r = scale(x, -v / x.v, v);
-          break;
-        }
-        case TapeOp::MinImm: r = imm < x.v ? Dual{imm, 0, 0, 0} : x; break;
-        case TapeOp::MaxImm: r = x.v < imm ? Dual{imm, 0, 0, 0} : x; break;
-        case TapeOp::Select: r = x.v < 0.0 ? b[i] : c[i]; break;
-        case TapeOp::Noise: {
-          const Dual& py = b[i];
-          const Dual& pz = c[i];
-          double g[3];
-          const double v = detail::noise_at(detail::noise_kind(imm), detail::noise_seed(imm), x.v,
-                                            py.v, pz.v, g);
-          r = {v, g[0] * x.dx + g[1] * py.dx + g[2] * pz.dx, g[0] * x.dy + g[1] * py.dy + g[2] * pz.dy,
-               g[0] * x.dz + g[1] * py.dz + g[2] * pz.dz};
-          break;
-        }
+    // o = f(a) with derivative factor g(a): o.d = a.d * g.
+    const auto chain = [&](auto&& value_and_factor) {
+#pragma GCC ivdep
+      for (std::size_t i = 0; i < n; ++i) {
+        double f;
+        const double v = value_and_factor(a[i], f);
+        const double dx = a[B + i] * f, dy = a[2 * B + i] * f, dz = a[3 * B + i] * f;
+        o[i] = v;
+        o[B + i] = dx;
+        o[2 * B + i] = dy;
+        o[3 * B + i] = dz;
       }
-      o[i] = r;
+    };
+    // o = cond(i) ? p : q, componentwise.
+    const auto pick = [&](auto&& cond, const double* p, const double* q) {
+#pragma GCC ivdep
+      for (std::size_t i = 0; i < n; ++i) {
+        const bool w = cond(i);
+        const double v = w ? p[i] : q[i], dx = w ? p[B + i] : q[B + i], dy = w ? p[2 * B + i] : q[2 * B + i],
+                     dz = w ? p[3 * B + i] : q[3 * B + i];
+        o[i] = v;
+        o[B + i] = dx;
+        o[2 * B + i] = dy;
+        o[3 * B + i] = dz;
+      }
+    };
+    // o = const (derivative 0) where cond, else a.
+    const auto clamp_to = [&](auto&& cond) {
+#pragma GCC ivdep
+      for (std::size_t i = 0; i < n; ++i) {
+        const bool w = cond(a[i]);
+        const double v = w ? imm : a[i], dx = w ? 0.0 : a[B + i], dy = w ? 0.0 : a[2 * B + i],
+                     dz = w ? 0.0 : a[3 * B + i];
+        o[i] = v;
+        o[B + i] = dx;
+        o[2 * B + i] = dy;
+        o[3 * B + i] = dz;
+      }
+    };
+    switch (ins.op) {
+      case TapeOp::Const:
+        for (std::size_t i = 0; i < n; ++i) {
+          o[i] = imm;
+          o[B + i] = o[2 * B + i] = o[3 * B + i] = 0.0;
+        }
+        break;
+      case TapeOp::Neg: chain([](double x, double& f) { f = -1.0; return -x; }); break;
+      case TapeOp::Abs: chain([](double x, double& f) { f = x < 0.0 ? -1.0 : 1.0; return x < 0.0 ? -x : x; }); break;
+      case TapeOp::Square: chain([](double x, double& f) { f = 2.0 * x; return x * x; }); break;
+      case TapeOp::Sqrt:
+        chain([](double x, double& f) {
+          const double v = std::sqrt(x > 0.0 ? x : 0.0);
+          f = v > 0.0 ? 0.5 / v : 0.0;
+          return v;
+        });
+        break;
+      case TapeOp::Exp:
+        chain([](double x, double& f) {
+          const double v = std::exp(x);
+          f = v;
+          return v;
+        });
+        break;
+      case TapeOp::Log:
+        chain([](double x, double& f) {
+          f = x > 0.0 ? 1.0 / x : 0.0;
+          return detail::op_log(x);
+        });
+        break;
+      case TapeOp::Sin:
+      case TapeOp::Cos: {
+        detail::trig_array<false>(a, t0, n);  // sin
+        detail::trig_array<true>(a, t1, n);   // cos
+        const bool is_sin = ins.op == TapeOp::Sin;
+        const double* v = is_sin ? t0 : t1;
+#pragma GCC ivdep
+        for (std::size_t i = 0; i < n; ++i) {
+          const double f = is_sin ? t1[i] : -t0[i];
+          const double dx = a[B + i] * f, dy = a[2 * B + i] * f, dz = a[3 * B + i] * f;
+          o[i] = v[i];
+          o[B + i] = dx;
+          o[2 * B + i] = dy;
+          o[3 * B + i] = dz;
+        }
+        break;
+      }
+      case TapeOp::PowInt:
+        chain([imm](double x, double& f) {
+          f = imm * std::pow(x, imm - 1.0);
+          return std::pow(x, imm);
+        });
+        break;
+      case TapeOp::PowReal:
+        chain([imm](double x, double& f) {
+          if (x > 0.0) {
+            f = imm * std::pow(x, imm - 1.0);
+            return std::pow(x, imm);
+          }
+          f = 0.0;
+          return detail::op_pow(x, imm);
+        });
+        break;
+      case TapeOp::Add:
+        for (std::size_t q = 0; q < 4 * B; q += B) {
+#pragma GCC ivdep
+          for (std::size_t i = q; i < q + n; ++i) o[i] = a[i] + b[i];
+        }
+        break;
+      case TapeOp::Sub:
+        for (std::size_t q = 0; q < 4 * B; q += B) {
+#pragma GCC ivdep
+          for (std::size_t i = q; i < q + n; ++i) o[i] = a[i] - b[i];
+        }
+        break;
+      case TapeOp::Mul:
+#pragma GCC ivdep
+        for (std::size_t i = 0; i < n; ++i) {
+          const double av = a[i], bv = b[i];
+          const double dx = a[B + i] * bv + av * b[B + i], dy = a[2 * B + i] * bv + av * b[2 * B + i],
+                       dz = a[3 * B + i] * bv + av * b[3 * B + i];
+          o[i] = av * bv;
+          o[B + i] = dx;
+          o[2 * B + i] = dy;
+          o[3 * B + i] = dz;
+        }
+        break;
+      case TapeOp::Div:
+#pragma GCC ivdep
+        for (std::size_t i = 0; i < n; ++i) {
+          const double q = a[i] / b[i], inv = 1.0 / b[i];
+          const double dx = (a[B + i] - q * b[B + i]) * inv, dy = (a[2 * B + i] - q * b[2 * B + i]) * inv,
+                       dz = (a[3 * B + i] - q * b[3 * B + i]) * inv;
+          o[i] = q;
+          o[B + i] = dx;
+          o[2 * B + i] = dy;
+          o[3 * B + i] = dz;
+        }
+        break;
+      case TapeOp::Min: pick([&](std::size_t i) { return b[i] < a[i]; }, b, a); break;
+      case TapeOp::Max: pick([&](std::size_t i) { return a[i] < b[i]; }, b, a); break;
+      case TapeOp::Select: pick([&](std::size_t i) { return a[i] < 0.0; }, b, c); break;
+      case TapeOp::Atan2:
+        for (std::size_t i = 0; i < n; ++i) {
+          const double y = a[i], x = b[i];  // atan2(y, x)
+          const double d = y * y + x * x;
+          const double fy = d > 0 ? x / d : 0.0, fx = d > 0 ? -y / d : 0.0;
+          const double dx = fy * a[B + i] + fx * b[B + i], dy = fy * a[2 * B + i] + fx * b[2 * B + i],
+                       dz = fy * a[3 * B + i] + fx * b[3 * B + i];
+          o[i] = std::atan2(y, x);
+          o[B + i] = dx;
+          o[2 * B + i] = dy;
+          o[3 * B + i] = dz;
+        }
+        break;
+      case TapeOp::AddImm: chain([imm](double x, double& f) { f = 1.0; return x + imm; }); break;
+      case TapeOp::MulImm: chain([imm](double x, double& f) { f = imm; return x * imm; }); break;
+      case TapeOp::ImmSub: chain([imm](double x, double& f) { f = -1.0; return imm - x; }); break;
+      case TapeOp::DivImm: chain([imm](double x, double& f) { f = 1.0 / imm; return x / imm; }); break;
+      case TapeOp::ImmDiv:
+        chain([imm](double x, double& f) {
+          const double v = imm / x;
+          f = -v / x;
+          return v;
+        });
+        break;
+      case TapeOp::MinImm: clamp_to([imm](double x) { return imm < x; }); break;
+      case TapeOp::MaxImm: clamp_to([imm](double x) { return x < imm; }); break;
+      case TapeOp::Noise:
+        for (std::size_t i = 0; i < n; ++i) {
+          double g[3];
+          const double v = detail::noise_at(detail::noise_kind(imm), detail::noise_seed(imm), a[i], b[i], c[i], g);
+          double d[3];
+          for (std::size_t q = 1; q <= 3; ++q)
+            d[q - 1] = g[0] * a[q * B + i] + g[1] * b[q * B + i] + g[2] * c[q * B + i];
+          o[i] = v;
+          o[B + i] = d[0];
+          o[2 * B + i] = d[1];
+          o[3 * B + i] = d[2];
+        }
+        break;
     }
   }
 }
 
+}  // namespace
+
+void GradientEvaluator::eval_block(const vec3* pts, std::size_t n) {
+  constexpr std::size_t B = kBlock;
+  double* s = slots_.data();
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t k = 0; k < 3; ++k) {
+      double* slot = s + k * 4 * B;
+      slot[i] = pts[i][static_cast<glm::length_t>(k)];
+      for (std::size_t d = 0; d < 3; ++d) slot[(d + 1) * B + i] = d == k ? 1.0 : 0.0;
+    }
+  }
+  const auto code = tape_.code();
+  run_dual_block(code.data(), code.size(), s, n);
+}
+
 vec3 GradientEvaluator::gradient(const vec3& p, double* value) {
   eval_block(&p, 1);
-  const Dual& r = slots_[tape_.data().result_slot * kBlock];
-  if (value) *value = r.v;
-  return {r.dx, r.dy, r.dz};
+  const double* r = slots_.data() + tape_.data().result_slot * 4 * kBlock;
+  if (value) *value = r[0];
+  return {r[kBlock], r[2 * kBlock], r[3 * kBlock]};
 }
 
 void GradientEvaluator::eval(std::span<const vec3> points, std::span<double> values,
@@ -454,14 +564,14 @@ void GradientEvaluator::eval(std::span<const vec3> points, std::span<double> val
                     std::to_string(points.size()) + " points, " +
                     std::to_string(values.size()) + " values, " +
                     std::to_string(gradients.size()) + " gradients)");
-  const std::size_t rs = tape_.data().result_slot * kBlock;
+  const std::size_t rs = tape_.data().result_slot * 4 * kBlock;
   for (std::size_t i = 0; i < points.size(); i += kBlock) {
     const std::size_t m = std::min(kBlock, points.size() - i);
     eval_block(points.data() + i, m);
+    const double* r = slots_.data() + rs;
     for (std::size_t j = 0; j < m; ++j) {
-      const Dual& r = slots_[rs + j];
-      gradients[i + j] = {r.dx, r.dy, r.dz};
-      if (!values.empty()) values[i + j] = r.v;
+      gradients[i + j] = {r[kBlock + j], r[2 * kBlock + j], r[3 * kBlock + j]};
+      if (!values.empty()) values[i + j] = r[j];
     }
   }
 }

@@ -474,6 +474,7 @@ Mesh tessellate(const Solid& solid, const TessellateSettings& s, TessellateStats
       detail::FlattenStats fs;
       Mesh flat = detail::flatten_bricks(mesh, keys, lat, fo, tape_of, progress, &fs);
       st.flat_nodes = fs.flat;
+      st.time_flatten = seconds_since(t_coarsen);
       mesh = detail::coarsen_checked(flat, tape, co, h, progress, &cs, &mesh);
       st.collapses = cs.collapses;
       if (s.normals) {

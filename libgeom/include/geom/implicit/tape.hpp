@@ -153,12 +153,11 @@ class GradientEvaluator {
   void eval(std::span<const vec3> points, std::span<double> values, std::span<vec3> gradients);
 
  private:
-  struct Dual {
-    double v, dx, dy, dz;
-  };
   void eval_block(const vec3* points, std::size_t n);
   Tape tape_;
-  std::vector<Dual> slots_;
+  // Structure of arrays: slot s holds kBlock values, then kBlock d/dx,
+  // d/dy and d/dz (so every instruction is a vectorizable loop).
+  std::vector<double> slots_;
 };
 
 /// Shortened tape for a box: intervals over the box, then simplify().

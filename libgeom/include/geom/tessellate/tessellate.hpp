@@ -84,7 +84,8 @@ struct TessellateStats {
   std::size_t triangles_before_coarsening = 0;  ///< with max_error: the fine mesh's triangles
   std::size_t flat_nodes = 0;       ///< with max_error: bricks (or octants of them) re-triangulated from their boundary
   std::size_t collapses = 0;        ///< with max_error: edges collapsed
-  double time_coarsen = 0;
+  double time_coarsen = 0;         ///< with max_error: flat nodes + collapses + final check
+  double time_flatten = 0;          ///< with max_error: the flat-node part of time_coarsen
   double time_bounds = 0, time_octree = 0, time_cells = 0, time_merge = 0, time_total = 0;
   /// One line, e.g. "256x256x256 cells, 1234 bricks, ... 0.12 s".
   [[nodiscard]] std::string summary() const;
