@@ -360,6 +360,9 @@ TEST_CASE("Scene: sample csg_part.json meshes closed with the expected volume", 
 TEST_CASE("Scene: sample drill.json meshes closed with the expected volume", "[scene]") {
   check_solid_sample("drill.json", 64, 0.02);
 }
+TEST_CASE("Scene: sample machined.json meshes closed with the expected volume", "[scene]") {
+  check_solid_sample("machined.json", 64, 0.02);
+}
 TEST_CASE("Scene: sample molecule.json meshes closed with the expected volume", "[scene]") {
   check_solid_sample("molecule.json", 64, 0.02);
 }

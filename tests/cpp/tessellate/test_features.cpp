@@ -1,12 +1,15 @@
 #include <algorithm>
 #include <cmath>
 #include <random>
+#include <string>
+#include <vector>
 
 #include <glm/gtc/matrix_transform.hpp>
 
 #include <geom/implicit/implicit.hpp>
 #include <geom/mesh/check.hpp>
 #include <geom/mesh/mesh_ops.hpp>
+#include <geom/scene/scene.hpp>
 #include <geom/tessellate/tessellate.hpp>
 
 #include "support/tessellate_settings.hpp"
@@ -319,5 +322,130 @@ TEST_CASE("features: a plate one cell thick and a cone apex", "[tessellate]") {
     require_valid(c);
     CHECK(nearest_vertex(c, vec3(0.0, 0.0, 1.5)) < 1e-9);
     CHECK(check_mesh(c).volume == Approx(M_PI / 3.0 * 1.5).epsilon(cells == 16 ? 0.03 : 0.005));
+  }
+}
+
+namespace {
+
+SceneObject sample_object(const std::string& file, const std::string& object) {
+  const Scene s = Scene::load(LIBGEOM_SOURCE_DIR "/samples/scenes/" + file);
+  for (const SceneObject& o : s.objects())
+    if (o.name == object) return o;
+  FAIL("no object " << object << " in " << file);
+  return {};
+}
+
+// Distance from q to the mesh (its triangles within `reach` of q).
+double distance_to_mesh(const Mesh& m, const vec3& q, double reach) {
+  double best = 1e300;
+  for (const auto& tri : m.triangles)
+    if (glm::length(m.positions[tri[0]] - q) < reach)
+      best = std::min(best, point_triangle_distance(q, m.positions[tri[0]], m.positions[tri[1]], m.positions[tri[2]]));
+  return best;
+}
+
+}  // namespace
+
+TEST_CASE("features: the machined sample keeps its box corners, edges and dimple rim", "[tessellate]") {
+  // samples/scenes/machined.json: a 40 x 30 x 15 box, a spherical dimple
+  // (r = 10, centre (-8, -1.5, 12.5): a concave sphere face meeting the top
+  // in a circle of radius sqrt(75)), a boss blended into the top, a torus
+  // handle. Cells from 1/32 of the part's length down.
+  const Solid part = *sample_object("machined.json", "machined").solid;
+  const double R = std::sqrt(75.0);
+  for (double h : {1.25, 0.8, 0.55}) {
+    INFO("cell " << h);
+    TessellateSettings s;
+    s.cell = h;
+    s.features = true;
+    TessellateStats st;
+    const Mesh m = tessellate(part, s, &st);
+    require_valid(m);
+    const MeshReport r = check_mesh(m);
+    CHECK(r.components == 1);
+    CHECK(r.genus == 1);  // the handle
+    for (int c = 0; c < 8; ++c)
+      CHECK(nearest_vertex(m, vec3((c & 1) ? 20 : -20, (c & 2) ? 15 : -15, (c & 4) ? 7.5 : -7.5)) < 1e-9);
+    const vec3 half(20.0, 15.0, 7.5);
+    for (int axis = 0; axis < 3; ++axis)
+      for (int q = 0; q < 4; ++q)
+        for (double t : {-0.83, -0.4, 0.11, 0.62, 0.95}) {
+          vec3 p;
+          p[axis] = t * half[axis];
+          p[(axis + 1) % 3] = ((q & 1) ? 1 : -1) * half[(axis + 1) % 3];
+          p[(axis + 2) % 3] = ((q & 2) ? 1 : -1) * half[(axis + 2) % 3];
+          CHECK(nearest_edge(m, p) < 1e-9);
+        }
+    // The dimple's rim: between the feature vertices (on the circle) the
+    // mesh follows its chords, so the bound is the sagitta of a one-cell
+    // chord, h^2 / (8 R). The chain of feature vertices has gaps where the
+    // rim clips the corner of a cell and the fan around the feature point
+    // would fold (a known limit, docs/tessellation.md): those points are
+    // off by up to about ten sagittas.
+    std::vector<double> d;
+    for (int i = 0; i < 400; ++i) {
+      const double t = 2.0 * M_PI * i / 400.0;
+      d.push_back(distance_to_mesh(m, vec3(-8.0 + R * std::cos(t), -1.5 + R * std::sin(t), 7.5), 3.0 * h));
+    }
+    const double sagitta = h * h / (8.0 * R);
+    const auto within = [&](double bound) {
+      return static_cast<double>(std::count_if(d.begin(), d.end(), [&](double x) { return x <= bound; })) / 400.0;
+    };
+    CHECK(within(0.01 * sagitta) >= 0.85);  // most of the rim is on the mesh
+    CHECK(within(1.5 * sagitta) >= (h > 1.0 ? 1.0 : 0.9));
+    CHECK(*std::max_element(d.begin(), d.end()) < 0.1 * h);
+  }
+}
+
+TEST_CASE("features: sample parts rotated by random angles stay valid solids with exact corners", "[tessellate]") {
+  // The features are then not aligned with the lattice. Feature mode and
+  // adaptive coarsening together, checked with the CGAL-backed check_mesh
+  // (self-intersections included).
+  std::mt19937_64 g(424242);
+  std::uniform_real_distribution<double> u(-1.0, 1.0), angle(0.2, 3.0);
+  struct Case {
+    const char* file;
+    const char* object;
+    double cell, max_error;
+  };
+  for (const Case& c : {Case{"machined.json", "machined", 0.9, 0.05}, Case{"csg_part.json", "csg", 0.08, 0.004},
+                        Case{"drill.json", "drill", 0.4, 0.02}}) {
+    const SceneObject o = sample_object(c.file, c.object);
+    const Solid part = *o.solid;
+    TessellateSettings s;
+    s.cell = c.cell;
+    s.bounds = o.mesh.bounds;  // the drill's are in its scene (half-spaces and quadrics)
+    const double volume = check_mesh(tessellate(part, s), {.self_intersections = false}).volume;
+    for (int k = 0; k < 2; ++k) {
+      vec3 axis(u(g), u(g), u(g));
+      if (glm::length(axis) < 0.1) axis = vec3(1.0, 2.0, 3.0);
+      axis = glm::normalize(axis);
+      const double a = angle(g);
+      INFO(c.file << " rotated by " << a << " about " << axis.x << " " << axis.y << " " << axis.z);
+      s.features = true;
+      s.max_error = c.max_error;
+      if (!o.mesh.bounds.is_empty()) {  // the box around the rotated bounds
+        const mat4 Rb = glm::rotate(mat4(1.0), a, axis);
+        Box3 b;
+        for (int q = 0; q < 8; ++q)
+          b.expand(vec3(Rb * vec4((q & 1) ? o.mesh.bounds.max.x : o.mesh.bounds.min.x,
+                                  (q & 2) ? o.mesh.bounds.max.y : o.mesh.bounds.min.y,
+                                  (q & 4) ? o.mesh.bounds.max.z : o.mesh.bounds.min.z, 1.0)));
+        s.bounds = b;
+      }
+      TessellateStats st;
+      const Mesh m = tessellate(part.rotate(axis, a), s, &st);
+      require_valid(m);
+      CHECK(st.feature_vertices > 0);
+      CHECK(m.num_triangles() * 3 < st.triangles_before_coarsening);
+      CHECK(signed_volume(m) == Approx(volume).epsilon(0.01));
+      if (std::string(c.file) == "machined.json") {
+        const mat4 Rm = glm::rotate(mat4(1.0), a, axis);
+        for (int q = 0; q < 8; ++q) {
+          const vec3 corner((q & 1) ? 20 : -20, (q & 2) ? 15 : -15, (q & 4) ? 7.5 : -7.5);
+          CHECK(nearest_vertex(m, vec3(Rm * vec4(corner, 1.0))) < 1e-9);
+        }
+      }
+    }
   }
 }
