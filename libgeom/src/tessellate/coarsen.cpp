@@ -289,17 +289,20 @@ Mesh coarsen_serial(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o,
 
 }  // namespace
 
-Mesh coarsen(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o, ProgressReporter& progress,
-             CoarsenStats* stats, const std::vector<char>* locked) {
-  // Large meshes: slabs along the longest axis (equal numbers of triangles,
-  // a fixed count, so the result does not depend on the threads) are
-  // coarsened in parallel with their cut vertices fixed (they are boundary
-  // vertices of the slab's open mesh), then the whole mesh once more starting
-  // from the cut vertices.
-  constexpr std::size_t kSlabs = 8, kMinParallel = 5000;
+namespace {
+
+// One parallel pass: the triangles are cut into slabs along the longest axis
+// (equal numbers of triangles, a fixed count, so the result does not depend
+// on the threads; `shifted`: the cuts half a slab further on), each slab is
+// coarsened with its cut vertices fixed (they are boundary vertices of the
+// slab's open mesh), and the slabs are stitched back. `locked` and `start`
+// (may be null) are per input vertex; on return `locked_out` and `cut_out`
+// are per output vertex (cut: on a cut of this pass).
+Mesh slab_pass(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o, ProgressReporter& progress,
+               const std::vector<char>* locked, const std::vector<char>* start, bool shifted,
+               std::vector<char>& locked_out, std::vector<char>& cut_out, CoarsenStats& acc) {
+  constexpr std::size_t kSlabs = 8;
   const std::size_t nt = mesh.triangles.size(), nv = mesh.positions.size();
-  if (nt < kMinParallel || !(o.max_error > 0.0))
-    return coarsen_serial(mesh, tape, o, progress, stats, locked, nullptr, nullptr);
   Box3 all;
   for (const vec3& p : mesh.positions) all.expand(p);
   const int axis = all.longest_axis();
@@ -310,8 +313,10 @@ Mesh coarsen(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o, Progre
                   static_cast<index_t>(t)};
   }
   std::sort(by_axis.begin(), by_axis.end());
+  const std::size_t n_slabs = shifted ? kSlabs + 1 : kSlabs;
   std::vector<unsigned char> slab_of(nt);
-  for (std::size_t q = 0; q < nt; ++q) slab_of[by_axis[q].second] = static_cast<unsigned char>(q * kSlabs / nt);
+  for (std::size_t q = 0; q < nt; ++q)
+    slab_of[by_axis[q].second] = static_cast<unsigned char>(shifted ? (2 * q * kSlabs / nt + 1) / 2 : q * kSlabs / nt);
   std::vector<unsigned char> first_slab(nv, 0xff);
   std::vector<char> cut(nv, 0);
   for (std::size_t t = 0; t < nt; ++t)
@@ -319,11 +324,11 @@ Mesh coarsen(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o, Progre
       if (first_slab[v] == 0xff) first_slab[v] = slab_of[t];
       else if (first_slab[v] != slab_of[t]) cut[v] = 1;
     }
-  std::vector<Mesh> parts(kSlabs);
-  std::vector<std::vector<index_t>> global(kSlabs);  // part vertex -> mesh vertex
-  std::vector<CoarsenStats> part_stats(kSlabs);
+  std::vector<Mesh> parts(n_slabs);
+  std::vector<std::vector<index_t>> global(n_slabs);  // part vertex -> mesh vertex
+  std::vector<CoarsenStats> part_stats(n_slabs);
   ProgressReporter quiet(nullptr, progress.token());  // workers report no progress
-  tbb::parallel_for(std::size_t(0), kSlabs, [&](std::size_t k) {
+  tbb::parallel_for(std::size_t(0), n_slabs, [&](std::size_t k) {
     std::vector<index_t> local(nv, static_cast<index_t>(-1));
     std::vector<index_t> ids;
     Mesh sub;
@@ -336,48 +341,74 @@ Mesh coarsen(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o, Progre
         ids.push_back(static_cast<index_t>(v));
         sub.positions.push_back(mesh.positions[v]);
       }
+    if (ids.empty()) return;
     for (std::size_t t = 0; t < nt; ++t)
       if (slab_of[t] == k) {
         const auto& tr = mesh.triangles[t];
         sub.triangles.push_back({local[tr[0]], local[tr[1]], local[tr[2]]});
       }
-    std::vector<char> sub_locked;
+    std::vector<char> sub_locked, sub_start;
     if (locked) {
       sub_locked.resize(ids.size());
-      for (std::size_t i = 0; i < ids.size(); ++i) sub_locked[i] = ids[i] < locked->size() ? (*locked)[ids[i]] : 0;
+      for (std::size_t i = 0; i < ids.size(); ++i) sub_locked[i] = (*locked)[ids[i]];
+    }
+    if (start) {
+      sub_start.resize(ids.size());
+      for (std::size_t i = 0; i < ids.size(); ++i) sub_start[i] = (*start)[ids[i]];
     }
     std::vector<index_t> survivors;
-    parts[k] = coarsen_serial(sub, tape, o, quiet, &part_stats[k], locked ? &sub_locked : nullptr, nullptr, &survivors);
+    parts[k] = coarsen_serial(sub, tape, o, quiet, &part_stats[k], locked ? &sub_locked : nullptr,
+                              start ? &sub_start : nullptr, &survivors);
     global[k].resize(survivors.size());
     for (std::size_t i = 0; i < survivors.size(); ++i) global[k][i] = ids[survivors[i]];
   });
   progress.check();
+  for (const auto& ps : part_stats) {
+    acc.collapses += ps.collapses;
+    acc.rejected_error += ps.rejected_error;
+    acc.passes = std::max(acc.passes, ps.passes);
+  }
   // Stitch: vertices by their index in the input (deterministic order).
   std::vector<index_t> out_index(nv, static_cast<index_t>(-1));
   for (const auto& g : global)
     for (index_t v : g) out_index[v] = 0;
   Mesh stitched;
-  std::vector<char> start, sub_locked;
+  locked_out.clear();
+  cut_out.clear();
   for (std::size_t v = 0; v < nv; ++v)
     if (out_index[v] == 0) {
       out_index[v] = static_cast<index_t>(stitched.positions.size());
       stitched.positions.push_back(mesh.positions[v]);
-      start.push_back(cut[v]);
-      if (locked) sub_locked.push_back(v < locked->size() ? (*locked)[v] : 0);
+      cut_out.push_back(cut[v]);
+      locked_out.push_back(locked ? (*locked)[v] : 0);
     }
-  for (std::size_t k = 0; k < kSlabs; ++k)
+  for (std::size_t k = 0; k < n_slabs; ++k)
     for (const auto& t : parts[k].triangles)
       stitched.triangles.push_back({out_index[global[k][t[0]]], out_index[global[k][t[1]]], out_index[global[k][t[2]]]});
-  CoarsenStats last;
-  Mesh out = coarsen_serial(stitched, tape, o, progress, &last, locked ? &sub_locked : nullptr, &start, nullptr);
-  if (stats) {
-    *stats = last;
-    for (const auto& ps : part_stats) {
-      stats->collapses += ps.collapses;
-      stats->rejected_error += ps.rejected_error;
-      stats->passes = std::max(stats->passes, ps.passes);
-    }
+  return stitched;
+}
+
+}  // namespace
+
+Mesh coarsen(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o, ProgressReporter& progress,
+             CoarsenStats* stats, const std::vector<char>* locked) {
+  // Large meshes: a parallel pass on slabs, a second one on slabs cut half a
+  // slab further on (which starts from the first pass's cut vertices), then
+  // the whole mesh once more, serially, starting from the second pass's cuts.
+  constexpr std::size_t kMinParallel = 5000;
+  if (mesh.triangles.size() < kMinParallel || !(o.max_error > 0.0))
+    return coarsen_serial(mesh, tape, o, progress, stats, locked, nullptr, nullptr);
+  std::vector<char> lock0, locked1, cut1, locked2, cut2;
+  if (locked) {
+    lock0 = *locked;
+    lock0.resize(mesh.positions.size(), 0);
   }
+  CoarsenStats acc, last;
+  const Mesh m1 = slab_pass(mesh, tape, o, progress, locked ? &lock0 : nullptr, nullptr, false, locked1, cut1, acc);
+  const Mesh m2 = slab_pass(m1, tape, o, progress, &locked1, &cut1, true, locked2, cut2, acc);
+  Mesh out = coarsen_serial(m2, tape, o, progress, &last, &locked2, &cut2, nullptr);
+  if (stats)
+    *stats = {acc.collapses + last.collapses, acc.rejected_error + last.rejected_error, std::max(acc.passes, last.passes)};
   return out;
 }
 
