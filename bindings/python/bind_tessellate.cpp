@@ -40,6 +40,8 @@ py::dict stats_dict(const TessellateStats& s) {
   d["mean_leaf_tape_length"] = s.mean_leaf_tape_length;
   d["clipped"] = s.clipped;
   d["feature_vertices"] = s.feature_vertices;
+  d["feature_gap_vertices"] = s.feature_gap_vertices;
+  d["feature_rounds"] = s.feature_rounds;
   d["time_bounds"] = s.time_bounds;
   d["time_octree"] = s.time_octree;
   d["time_cells"] = s.time_cells;

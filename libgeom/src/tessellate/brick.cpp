@@ -541,6 +541,12 @@ void flip_feature_edges(Mesh& mesh, const std::vector<std::uint8_t>& feature) {
     if (feature[T[t][0]]) outer.emplace(key(T[t][1], T[t][2]), t);
   std::vector<std::uint8_t> used(T.size(), 0);
   std::unordered_map<std::uint64_t, char, EdgeHash> joined;  // feature pairs already linked
+  // (including by an edge that is already there: a flip must not double it)
+  for (const auto& t : mesh.triangles)
+    for (int k = 0; k < 3; ++k) {
+      const index_t a = t[k], b = t[(k + 1) % 3];
+      if (feature[a] && feature[b]) joined.emplace(key(std::min(a, b), std::max(a, b)), 1);
+    }
   const auto& P = mesh.positions;
   for (std::uint32_t t1 = 0; t1 < T.size(); ++t1) {
     if (used[t1] || !feature[T[t1][0]]) continue;
@@ -551,6 +557,9 @@ void flip_feature_edges(Mesh& mesh, const std::vector<std::uint8_t>& feature) {
     if (used[t2]) continue;
     const index_t G = T[t2][0];
     if (G == F) continue;
+    // A or B on the chain (a gap vertex): the new triangles would be
+    // slivers along it.
+    if (feature[A] || feature[B]) continue;
     const std::uint64_t pair = key(std::min(F, G), std::max(F, G));
     if (joined.count(pair)) continue;
     const vec3 n1 = glm::cross(P[A] - P[F], P[B] - P[F]);
@@ -681,6 +690,13 @@ Mesh merge_blocks(std::vector<BlockMesh>& blocks, bool normals,
     for (std::size_t b = 0; b < blocks.size(); ++b)
       std::fill(block_of.begin() + static_cast<std::ptrdiff_t>(offset[b]),
                 block_of.begin() + static_cast<std::ptrdiff_t>(offset[b + 1]), b);
+    if (feature_flags) {  // room for the gap vertices (close_feature_gaps) without a reallocation
+      const std::size_t room = first.size() + first.size() / 32 + 16;
+      mesh.positions.reserve(room);
+      if (normals) mesh.normals.reserve(room);
+      if (keys) keys->reserve(room);
+      feature_flags->reserve(room);
+    }
     mesh.positions.resize(first.size());
     if (normals) mesh.normals.resize(first.size());
     tbb::parallel_for(std::size_t(0), first.size(), [&](std::size_t u) {
@@ -700,6 +716,7 @@ Mesh merge_blocks(std::vector<BlockMesh>& blocks, bool normals,
     }
     std::vector<std::size_t> toff(blocks.size() + 1, 0);
     for (std::size_t b = 0; b < blocks.size(); ++b) toff[b + 1] = toff[b] + blocks[b].tris.size();
+    if (feature_flags) mesh.triangles.reserve(toff.back() + toff.back() / 32 + 16);
     mesh.triangles.resize(toff.back());
     tbb::parallel_for(std::size_t(0), blocks.size(), [&](std::size_t b) {
       for (std::size_t t = 0; t < blocks[b].tris.size(); ++t) {

@@ -129,6 +129,20 @@ Mesh merge_blocks(std::vector<BlockMesh>& blocks, bool normals,
                   std::vector<std::uint8_t>* feature_flags = nullptr,
                   std::vector<std::uint64_t>* keys = nullptr);
 
+/// Close the gaps of feature chains at cells whose feature point could not
+/// be used (gaps.cpp): on mesh edges between plain vertices of one cell face
+/// whose normals are across the feature angle, insert the sharp edge's
+/// crossing of the face (flagged as a feature vertex, key from
+/// gap_vertex_key), split the fans across it and re-fan plain cells from
+/// their crossings. Needs mesh.normals; keys and flags grow with the mesh.
+/// Keys in f.disabled (sorted) are skipped. Returns the vertices added.
+std::size_t close_feature_gaps(Mesh& mesh, std::vector<std::uint8_t>& flags, std::vector<std::uint64_t>& keys,
+                               const Lattice& lat, const FeatureOptions& f);
+
+/// Key of the gap vertex on the mesh edge between the vertices keyed a and b
+/// (a hash; it decodes as a vertex inside a cell).
+std::uint64_t gap_vertex_key(std::uint64_t key_a, std::uint64_t key_b);
+
 /// Pairs of intersecting triangles among those around feature vertices and
 /// their neighbours (exact predicates, on a sub-mesh gathered with a grid of
 /// cell size h). Empty when the features introduced no intersection.

@@ -421,10 +421,12 @@ Mesh tessellate(const Solid& solid, const TessellateSettings& s, TessellateStats
           detail::triangulate_block(blocks[b], lat, &features);
         });
       }
-      mesh = detail::merge_blocks(blocks, s.normals, s.features ? &flags : nullptr,
+      mesh = detail::merge_blocks(blocks, s.normals || s.features, s.features ? &flags : nullptr,
                                   s.features || s.max_error > 0.0 ? &keys : nullptr);
       if (!s.features) break;
       detail::flip_feature_edges(mesh, flags);
+      st.feature_gap_vertices = detail::close_feature_gaps(mesh, flags, keys, lat, features);
+      if (st.feature_gap_vertices > 0) detail::flip_feature_edges(mesh, flags);  // links to the new fans
       // The guarantee: features never make the mesh self-intersect. Loops
       // whose feature vertex takes part in an intersection are triangulated
       // plainly in the next round.
@@ -441,6 +443,7 @@ Mesh tessellate(const Solid& solid, const TessellateSettings& s, TessellateStats
       if (disabled.size() == before) break;
     }
     for (auto f : flags) st.feature_vertices += f;
+    if (!s.normals) mesh.normals = {};  // the feature mode needed them
     // Clipped: some vertex lies on a plane of the bounds.
     const double eps = 1e-7 * h;
     for (const vec3& p : mesh.positions) {

@@ -208,9 +208,10 @@ TEST_CASE("features: points on a curved concave edge are re-linearized onto it",
     REQUIRE(near.size() >= static_cast<std::size_t>(cells * 3 / 2));
     std::sort(near.begin(), near.end());
     CHECK(near[near.size() / 2] < 1e-4 * (32.0 / cells));  // median: on the circle to 1e-4 at 1/32
-    if (cells == 32) {
+    {
       // The target: every point of the three circles within 1e-4 of the mesh
-      // at a cell of 1/32 of the part (exact distance to the triangles).
+      // at a cell of 1/32 of the part (exact distance to the triangles), and
+      // at finer cells too (the chain of feature vertices has no gaps).
       double worst = 0.0;
       for (int a = 0; a < 3; ++a)
         for (int i = 1; i < 200; ++i) {
@@ -252,8 +253,9 @@ TEST_CASE("features: a cube with a cylinder hole keeps its corners and the hole'
         for (double z : {-1.0, 1.0}) CHECK(nearest_vertex(m, vec3(x, y, z)) < 1e-9);
     const double exact = 8.0 - M_PI * 0.25 * 2.0;
     CHECK(std::fabs(r.volume - exact) < (cells == 16 ? 5e-3 : 1e-3) * exact);
-    // The two circular rims: most of each lies on the mesh (the chain of
-    // feature vertices breaks where the rim steps diagonally between cells).
+    // The two circular rims lie on the mesh: feature vertices on the rim,
+    // and where a rim clips the corner of a cell (no usable feature point
+    // there) its crossings of the cell's faces.
     std::vector<double> d;
     for (double z : {-1.0, 1.0})
       for (int i = 0; i < 200; ++i) {
@@ -267,8 +269,7 @@ TEST_CASE("features: a cube with a cylinder hole keeps its corners and the hole'
       }
     std::sort(d.begin(), d.end());
     CHECK(d[d.size() / 2] < 1e-9);
-    CHECK(d[d.size() * 7 / 10] < 1e-4);
-    CHECK(d.back() < 0.2 * h);
+    CHECK(d.back() < 1e-4);
   }
 }
 
@@ -377,11 +378,10 @@ TEST_CASE("features: the machined sample keeps its box corners, edges and dimple
           CHECK(nearest_edge(m, p) < 1e-9);
         }
     // The dimple's rim: between the feature vertices (on the circle) the
-    // mesh follows its chords, so the bound is the sagitta of a one-cell
-    // chord, h^2 / (8 R). The chain of feature vertices has gaps where the
-    // rim clips the corner of a cell and the fan around the feature point
-    // would fold (a known limit, docs/tessellation.md): those points are
-    // off by up to about ten sagittas.
+    // mesh may follow its chords, so the bound is the sagitta of a one-cell
+    // chord, h^2 / (8 R); in fact the rim lies on the mesh to a small part
+    // of it (before the gaps of the chain were closed, 4-9 % of the rim was
+    // off by up to 12 sagittas).
     std::vector<double> d;
     for (int i = 0; i < 400; ++i) {
       const double t = 2.0 * M_PI * i / 400.0;
@@ -391,9 +391,18 @@ TEST_CASE("features: the machined sample keeps its box corners, edges and dimple
     const auto within = [&](double bound) {
       return static_cast<double>(std::count_if(d.begin(), d.end(), [&](double x) { return x <= bound; })) / 400.0;
     };
-    CHECK(within(0.01 * sagitta) >= 0.85);  // most of the rim is on the mesh
-    CHECK(within(1.5 * sagitta) >= (h > 1.0 ? 1.0 : 0.9));
-    CHECK(*std::max_element(d.begin(), d.end()) < 0.1 * h);
+    CHECK(within(0.01 * sagitta) >= 0.98);
+    CHECK(*std::max_element(d.begin(), d.end()) < 0.05 * sagitta);
+    CHECK(st.feature_gap_vertices > 0);
+    if (h < 0.6) {  // the same mesh from one and two threads
+      TessellateSettings one = s, two = s;
+      one.threads = 1;
+      two.threads = 2;
+      const Mesh a = tessellate(part, one), b = tessellate(part, two);
+      CHECK(a.positions == b.positions);
+      CHECK(a.triangles == b.triangles);
+      CHECK(a.positions == m.positions);
+    }
   }
 }
 

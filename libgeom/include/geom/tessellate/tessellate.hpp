@@ -80,6 +80,7 @@ struct TessellateStats {
   double mean_leaf_tape_length = 0; ///< average over the bricks
   bool clipped = false;             ///< the surface was cut by the bounds
   std::size_t feature_vertices = 0; ///< vertices placed on sharp features
+  std::size_t feature_gap_vertices = 0;  ///< of those: where a sharp edge crosses a cell face (closing a gap in the chain)
   int feature_rounds = 0;           ///< feature passes (a pass re-triangulates loops that intersected)
   std::size_t triangles_before_coarsening = 0;  ///< with max_error: the fine mesh's triangles
   std::size_t flat_nodes = 0;       ///< with max_error: bricks (or octants of them) re-triangulated from their boundary
