@@ -1,7 +1,8 @@
 """Pictures for docs/tessellation.md, made by libgeom itself: the four
 benchmark models meshed by lg.mesh and rendered with lg.render (wireframe
 over shading), and a plain vs feature-preserving comparison of a box minus a
-sphere.
+sphere, and of samples/scenes/machined.json (plain, features, features with
+adaptive coarsening).
 
 Usage: PYTHONPATH=build/tree/python python samples/tessellate/pictures.py [out_dir]
 """
@@ -49,6 +50,18 @@ def main():
         pair.append(lg.render(mesh, width=400, height=400, view="iso", wireframe=True, samples=3))
         print("features" if features else "plain", mesh, mesh.check())
     lg.save_image(np.concatenate(pair, axis=1), os.path.join(out, "tessellation_features.png"))
+    machined(out)
+
+
+def machined(out):
+    here = os.path.dirname(os.path.abspath(__file__))
+    part = lg.Scene.load(os.path.join(here, "..", "scenes", "machined.json")).object("machined").solid
+    tiles = []
+    for options in ({}, {"features": True}, {"features": True, "max_error": 0.02}):
+        mesh = lg.mesh(part, cell=1.25, **options)  # 1/32 of the length
+        tiles.append(lg.render(mesh, width=440, height=330, view="iso", wireframe=True, shading="flat", samples=3))
+        print(options or "plain", mesh, mesh.check())
+    lg.save_image(np.concatenate(tiles, axis=1), os.path.join(out, "tessellation_machined.png"))
 
 
 if __name__ == "__main__":

@@ -382,10 +382,17 @@ TEST_CASE("features: the machined sample keeps its box corners, edges and dimple
     // chord, h^2 / (8 R); in fact the rim lies on the mesh to a small part
     // of it (before the gaps of the chain were closed, 4-9 % of the rim was
     // off by up to 12 sagittas).
+    Mesh rim;  // the triangles near the rim
+    rim.positions = m.positions;
+    for (const auto& tri : m.triangles) {
+      const vec3& p = m.positions[tri[0]];
+      if (std::fabs(std::hypot(p.x + 8.0, p.y + 1.5) - R) < 3.0 * h && std::fabs(p.z - 7.5) < 3.0 * h)
+        rim.triangles.push_back(tri);
+    }
     std::vector<double> d;
     for (int i = 0; i < 400; ++i) {
       const double t = 2.0 * M_PI * i / 400.0;
-      d.push_back(distance_to_mesh(m, vec3(-8.0 + R * std::cos(t), -1.5 + R * std::sin(t), 7.5), 3.0 * h));
+      d.push_back(distance_to_mesh(rim, vec3(-8.0 + R * std::cos(t), -1.5 + R * std::sin(t), 7.5), 3.0 * h));
     }
     const double sagitta = h * h / (8.0 * R);
     const auto within = [&](double bound) {
