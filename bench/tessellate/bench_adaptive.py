@@ -8,9 +8,14 @@ degenerate, below a fifth of its median). Against it, at the same finest cell h:
 - plain marching cubes decimated by OpenMesh's quadric decimater with the
   same bound (Mesh.decimate, max_error = E) -- the usual "mesh, then simplify"
   pipeline.
-Reported: triangles, measured maximum error, time, and the ratios.
+Reported: triangles, measured maximum error, time (best of 3 for the two
+libgeom runs, one run of the decimater), and the ratios.
 
-Usage: python bench/tessellate/bench_adaptive.py [--quick]
+--reference: instead, check the drill's error estimate against a reference
+(the plain mesh at h/4): the distance from each sample point whose estimate
+exceeds E to the reference's vertices.
+
+Usage: python bench/tessellate/bench_adaptive.py [--quick | --reference]
 """
 
 import argparse
@@ -23,12 +28,7 @@ import libgeom as lg
 
 def max_error(solid, mesh, random_points=12, seed=1):
     f = lg.compile(solid)
-    V, F = mesh.vertices, mesh.faces
-    rng = np.random.default_rng(seed)
-    w = rng.dirichlet([1, 1, 1], size=(len(F), random_points))
-    pts = np.concatenate([V, np.einsum("fkc,fcd->fkd", w, V[F]).reshape(-1, 3),
-                          0.5 * (V[F[:, 0]] + V[F[:, 1]]), 0.5 * (V[F[:, 1]] + V[F[:, 2]]),
-                          0.5 * (V[F[:, 2]] + V[F[:, 0]])])
+    pts = samples(mesh, random_points, seed)
     g = np.linalg.norm(f.gradient(pts), axis=1)
     # |f| / |grad f| is the distance to first order only where the gradient is
     # not degenerate (the drill's quadric fields vanish at the cone apex):
@@ -38,37 +38,74 @@ def max_error(solid, mesh, random_points=12, seed=1):
     return float(np.max(e)), float(np.quantile(e, 0.999))
 
 
-def timed(fn):
-    t = time.perf_counter()
-    out = fn()
-    return time.perf_counter() - t, out
+def samples(mesh, random_points=12, seed=1):
+    V, F = mesh.vertices, mesh.faces
+    rng = np.random.default_rng(seed)
+    w = rng.dirichlet([1, 1, 1], size=(len(F), random_points))
+    return np.concatenate([V, np.einsum("fkc,fcd->fkd", w, V[F]).reshape(-1, 3),
+                           0.5 * (V[F[:, 0]] + V[F[:, 1]]), 0.5 * (V[F[:, 1]] + V[F[:, 2]]),
+                           0.5 * (V[F[:, 2]] + V[F[:, 0]])])
+
+
+def reference_check(drill, bounds, h=0.1):
+    from scipy.spatial import cKDTree
+
+    f = lg.compile(drill)
+    E, _ = max_error(drill, lg.mesh(drill, cell=h, bounds=bounds))
+    ad = lg.mesh(drill, cell=h, bounds=bounds, features=True, max_error=E)
+    pts = samples(ad)
+    g = np.linalg.norm(f.gradient(pts), axis=1)
+    ok = g > 0.2 * np.median(g)
+    e = np.abs(f.evaluate(pts[ok])) / g[ok]
+    over = pts[ok][e > E]
+    ref = lg.mesh(drill, cell=h / 4, bounds=bounds)
+    d, _ = cKDTree(ref.vertices).query(over)
+    print(f"drill at {h}: E = {E:.4g}; {ok.sum()} sample points of the adaptive mesh, {len(over)} with an estimate "
+          f"above E (largest {e.max():.3g}); their distance to the vertices of the plain mesh at h/4 "
+          f"({ref.num_faces} triangles): max {d.max():.4g}, median {np.median(d):.4g}")
+
+
+def timed(fn, repeat=1):
+    best, out = float("inf"), None
+    for _ in range(repeat):
+        t = time.perf_counter()
+        out = fn()
+        best = min(best, time.perf_counter() - t)
+    return best, out
 
 
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--reference", action="store_true")
     a = ap.parse_args()
     drill = lg.Scene.load("samples/scenes/drill.json").object("drill").solid
+    if a.reference:
+        reference_check(drill, ([-6.5, -6.5, -11], [6.5, 6.5, 61]))
+        return
     part = lg.difference(lg.box([2, 2, 2]), lg.sphere(1.2, center=(1, 1, 1))) - lg.cylinder(0.4)
     cases = [("box 2x1.5x1", lg.box([2, 1.5, 1]), ([-1.1] * 3, [1.1] * 3), [1 / 32, 1 / 64]),
              ("box - sphere - cylinder", part, ([-1.05] * 3, [1.05] * 3), [1 / 32, 1 / 64]),
              ("drill (samples/scenes/drill.json)", drill, ([-6.5, -6.5, -11], [6.5, 6.5, 61]), [0.1, 0.05])]
     if a.quick:
         cases = [(n, s, b, c[:1]) for n, s, b, c in cases]
-    print("columns: triangles, max error, 99.9th percentile of the error, time, reduction against plain")
+    print("columns: triangles, max error, 99.9th percentile of the error, time, reduction against plain;")
+    print("libgeom adaptive also: its time over plain's, and (in parentheses) the feature mode alone over plain's")
     print("(the error estimate |f|/|grad f| is pessimistic where a CSG max switches branch, e.g. the drill's caps)")
-    print(f"{'part':<36} {'cell':>7} | {'plain MC':>31} | {'libgeom adaptive':>39} | {'MC + OpenMesh decimate':>41}")
+    print(f"{'part':<36} {'cell':>7} | {'plain MC':>32} | {'libgeom adaptive':>52} | {'MC + OpenMesh decimate':>41}")
     for name, solid, bounds, cells in cases:
         for h in cells:
-            tp, plain = timed(lambda: lg.mesh(solid, cell=h, bounds=bounds))
+            tp, plain = timed(lambda: lg.mesh(solid, cell=h, bounds=bounds), 3)
             E, E9 = max_error(solid, plain)
-            ta, ad = timed(lambda: lg.mesh(solid, cell=h, bounds=bounds, features=True, max_error=E))
+            ta, ad = timed(lambda: lg.mesh(solid, cell=h, bounds=bounds, features=True, max_error=E), 3)
             Ea, Ea9 = max_error(solid, ad)
             assert ad.check().is_valid_solid
             td, dec = timed(lambda: plain.decimate(max_error=E))
             Ed, Ed9 = max_error(solid, dec)
-            print(f"{name:<36} {h:7.4f} | {plain.num_faces:>8} {E:.2e} {E9:.2e} {tp:5.2f}s | "
-                  f"{ad.num_faces:>7} {Ea:.2e} {Ea9:.2e} {ta:5.2f}s {plain.num_faces / ad.num_faces:6.0f}x | "
+            tf, _ = timed(lambda: lg.mesh(solid, cell=h, bounds=bounds, features=True), 3)
+            print(f"{name:<36} {h:7.4f} | {plain.num_faces:>8} {E:.2e} {E9:.2e} {tp:6.3f}s | "
+                  f"{ad.num_faces:>7} {Ea:.2e} {Ea9:.2e} {ta:6.3f}s {plain.num_faces / ad.num_faces:6.0f}x "
+                  f"{ta / tp:4.1f}x ({tf / tp:3.1f}x) | "
                   f"{dec.num_faces:>7} {Ed:.2e} {Ed9:.2e} {td + tp:6.2f}s {plain.num_faces / dec.num_faces:6.0f}x")
 
 

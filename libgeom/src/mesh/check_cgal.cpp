@@ -6,7 +6,11 @@
 // check must handle) is not, so the same method is applied to the soup here.
 #include <algorithm>
 #include <array>
+#include <mutex>
 #include <vector>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
 
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/box_intersection_d.h>
@@ -77,13 +81,30 @@ std::size_t self_intersections(const Mesh& mesh, const std::vector<char>& skip,
     const auto& f = mesh.triangles[t];
     boxes.emplace_back(pts[f[0]].bbox() + pts[f[1]].bbox() + pts[f[2]].bbox(), t);
   }
-  std::vector<std::array<index_t, 2>> found;
+  // Candidate pairs from the boxes, decided in parallel batches (the exact
+  // tests are most of the cost); the sort makes the order deterministic.
+  std::vector<std::array<index_t, 2>> found, batch;
+  std::mutex found_mutex;
+  constexpr std::size_t kBatch = 1 << 18;
+  const auto decide = [&] {
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, batch.size(), 1024), [&](const auto& r) {
+      std::vector<std::array<index_t, 2>> local;
+      for (std::size_t i = r.begin(); i < r.end(); ++i)
+        if (intersect(mesh, pts, batch[i][0], batch[i][1])) local.push_back(batch[i]);
+      if (local.empty()) return;
+      const std::lock_guard<std::mutex> lock(found_mutex);
+      found.insert(found.end(), local.begin(), local.end());
+    });
+    batch.clear();
+  };
   CGAL::box_self_intersection_d<CGAL::Sequential_tag>(
       boxes.begin(), boxes.end(), [&](const Box& a, const Box& b) {
         const auto ta = static_cast<index_t>(a.info()), tb = static_cast<index_t>(b.info());
         if (seed && !(*seed)[ta] && !(*seed)[tb]) return;
-        if (intersect(mesh, pts, ta, tb)) found.push_back({std::min(ta, tb), std::max(ta, tb)});
+        batch.push_back({std::min(ta, tb), std::max(ta, tb)});
+        if (batch.size() == kBatch) decide();
       });
+  decide();
   std::sort(found.begin(), found.end());
   found.erase(std::unique(found.begin(), found.end()), found.end());
   const std::size_t count = found.size();
