@@ -254,7 +254,9 @@ void register_mesh(CLI::App& app, cli::Context& ctx) {
   sub->add_option("-o,--output", args->output, "Output mesh file (format from the extension unless --format)")
       ->required();
   sub->add_option("--object", args->object, "Mesh only the object of this name");
-  auto* cell = sub->add_option("--cell", args->cell, "Lattice cell edge for solids, in scene units (overrides the scene)")
+  auto* cell = sub->add_option("--cell,--min-cell", args->cell,
+                               "Lattice cell edge for solids, in scene units (overrides the scene); with --max-error "
+                               "the finest cell (hence --min-cell, the same option)")
                    ->check(CLI::PositiveNumber);
   auto* res = sub->add_option("--resolution", args->resolution,
                               "Cells along the longest axis of the bounds for solids (overrides the scene)")

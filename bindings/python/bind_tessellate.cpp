@@ -63,9 +63,12 @@ void bind_tessellate(py::module_& m) {
       "mesh",
       [](const Solid& solid, py::object cell, py::object resolution, py::object bounds,
          py::object threads, py::object progress, bool polish, bool normals, bool features,
-         double feature_angle, double max_error, double max_cell, bool return_stats) {
+         double feature_angle, double max_error, py::object min_cell, double max_cell, bool return_stats) {
         TessellateSettings s;
+        if (!cell.is_none() && !min_cell.is_none())
+          throw py::value_error("mesh: give cell or min_cell (the same setting: the finest cell), not both");
         if (!cell.is_none()) s.cell = cell.cast<double>();
+        if (!min_cell.is_none()) s.cell = min_cell.cast<double>();
         if (!resolution.is_none()) s.resolution = resolution.cast<int>();
         if (!bounds.is_none()) s.bounds = to_bounds(bounds);
         if (!threads.is_none()) s.threads = threads.cast<int>();
@@ -119,7 +122,8 @@ void bind_tessellate(py::module_& m) {
       py::arg("resolution") = py::none(), py::arg("bounds") = py::none(),
       py::arg("threads") = py::none(), py::arg("progress") = py::none(),
       py::arg("polish") = true, py::arg("normals") = true, py::arg("features") = false,
-      py::arg("feature_angle") = 0.5235987755982988, py::arg("max_error") = 0.0, py::arg("max_cell") = 0.0,
+      py::arg("feature_angle") = 0.5235987755982988, py::arg("max_error") = 0.0, py::arg("min_cell") = py::none(),
+      py::arg("max_cell") = 0.0,
       py::arg("return_stats") = false,
       R"doc(Mesh a solid: a closed, oriented, 2-manifold triangle Mesh.
 
@@ -133,8 +137,9 @@ features: place vertices on sharp edges and corners (cells whose normals spread
 by more than feature_angle radians) and flip edges along them;
 max_error: adaptive resolution: coarsen where the surface allows, every new
 triangle within max_error of the true surface, sharp edges and corners kept,
-still closed and manifold (cell is then the finest size); max_cell: longest
-edge allowed by the coarsening (0: unlimited);
+still closed and manifold (cell is then the finest size); min_cell: another
+name for cell (the finest size), not with cell; max_cell: longest edge allowed
+by the coarsening (0: unlimited);
 return_stats: return (mesh, stats dict). Releases the GIL.)doc");
 
   m.def(

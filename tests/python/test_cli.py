@@ -179,6 +179,11 @@ def test_mesh_adaptive_max_error(tmp_path):
     assert adaptive["closed"] and adaptive["manifold"] and adaptive["oriented"]
     assert adaptive["triangles"] * 3 <= plain["triangles"]
     assert adaptive["volume"] == pytest.approx(plain["volume"], rel=0.01)
+    # --min-cell names the same option as --cell (the finest cell with --max-error).
+    r = geom("mesh", SCENES / "csg_part.json", "-o", tmp_path / "m.stl", "--min-cell", "0.05", "--features",
+             "--max-error", "0.02", "--max-cell", "1.0", "--json")
+    assert json.loads(r.stdout)["objects"][0]["triangles"] == adaptive["triangles"]
+    assert (tmp_path / "m.stl").read_bytes() == (tmp_path / "a.stl").read_bytes()
     r = geom("mesh", SCENES / "csg_part.json", "-o", tmp_path / "b.stl", "--max-error", "-1")
     assert r.returncode == 2
 

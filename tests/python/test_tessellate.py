@@ -207,5 +207,13 @@ def test_adaptive_max_error_fewer_triangles_same_error():
     assert st["flat_nodes"] > 0  # whole flat bricks re-triangulated before the collapses
     edges = np.linalg.norm(ad.vertices[ad.faces] - ad.vertices[np.roll(ad.faces, 1, axis=1)], axis=2)
     assert edges.max() <= 0.5 + 1e-12
+    # min_cell is the name for the finest cell: the same setting as cell.
+    same = lg.mesh(part, min_cell=1 / 24, bounds=b, features=True, max_error=e, max_cell=0.5)
+    assert np.array_equal(same.vertices, ad.vertices) and np.array_equal(same.faces, ad.faces)
+    with pytest.raises(ValueError, match="cell or min_cell"):
+        lg.mesh(part, cell=0.1, min_cell=0.1)
+    # At this cell the sphere's circles clip corners of cells: the chains of
+    # feature vertices are closed there by crossings of the cell faces.
+    assert st["feature_gap_vertices"] > 0
     with pytest.raises(ValueError, match="max_error must be a number >= 0"):
         lg.mesh(part, cell=0.1, max_error=-1)
