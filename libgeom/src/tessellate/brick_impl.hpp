@@ -100,6 +100,24 @@ struct FeatureOptions {
 /// Key of the vertex inside cell `cell` for its loop number `loop`.
 inline std::uint64_t center_key(const std::array<std::int64_t, 3>& cell, unsigned loop);
 
+/// A vertex's lattice edge, decoded from its key: the edge's lower corner and
+/// axis; axis kCenterAxis: a vertex inside a cell (centre, feature or gap
+/// vertex; c is then meaningless for gap vertices).
+struct KeyEdge {
+  std::int64_t c[3];
+  unsigned axis;
+};
+
+inline KeyEdge decode_key(std::uint64_t key) {
+  constexpr std::uint64_t mask = (std::uint64_t(1) << kKeyBits) - 1;
+  KeyEdge d;
+  d.axis = static_cast<unsigned>(key & 3u);
+  d.c[0] = static_cast<std::int64_t>((key >> 2) & mask);
+  d.c[1] = static_cast<std::int64_t>((key >> (2 + kKeyBits)) & mask);
+  d.c[2] = static_cast<std::int64_t>((key >> (2 + 2 * kKeyBits)) & mask);
+  return d;
+}
+
 /// Flip edges between neighbouring feature vertices so that sharp edges run
 /// through them (only flips that keep the mesh manifold and unfolded).
 void flip_feature_edges(Mesh& mesh, const std::vector<std::uint8_t>& feature);

@@ -57,21 +57,6 @@ double dist2_point_triangle(const vec3& p, const vec3& a, const vec3& b, const v
   return len2(p - (a + ab * (vb * denom) + ac * (vc * denom)));
 }
 
-// A vertex's lattice edge, decoded from its key.
-struct Where {
-  std::int64_t c[3];
-  unsigned axis;  // 3: inside a cell (centre or feature vertex)
-};
-
-Where decode(std::uint64_t key) {
-  constexpr std::uint64_t mask = (std::uint64_t(1) << kKeyBits) - 1;
-  Where w;
-  w.axis = static_cast<unsigned>(key & 3u);
-  w.c[0] = static_cast<std::int64_t>((key >> 2) & mask);
-  w.c[1] = static_cast<std::int64_t>((key >> (2 + kKeyBits)) & mask);
-  w.c[2] = static_cast<std::int64_t>((key >> (2 + 2 * kKeyBits)) & mask);
-  return w;
-}
 
 // A node of the flattening: a cube of `size` cells at lattice cell `lo`,
 // with the triangles whose centroid it holds.
@@ -113,12 +98,12 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
   const std::int64_t B = o.brick;
   constexpr std::int64_t kMinNode = 2;
   const auto& nb = o.bricks;
-  std::vector<Where> where(nv);
-  tbb::parallel_for(std::size_t(0), nv, [&](std::size_t v) { where[v] = decode(keys[v]); });
+  std::vector<KeyEdge> where(nv);
+  tbb::parallel_for(std::size_t(0), nv, [&](std::size_t v) { where[v] = decode_key(keys[v]); });
   // Number of face planes of node n through vertex v (0: inside or not on
   // its boundary, 1: on a face, 2: on an edge).
   const auto planes = [&](index_t v, const Node& n) {
-    const Where& w = where[v];
+    const KeyEdge& w = where[v];
     int k = 0;
     for (unsigned d = 0; d < 3; ++d)
       if (d != w.axis && (w.c[d] == n.lo[d] || w.c[d] == n.lo[d] + n.size)) ++k;
@@ -126,7 +111,7 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
   };
   // Number of face planes of node n holding both a and b.
   const auto common_planes = [&](index_t a, index_t b, const Node& n) {
-    const Where &wa = where[a], &wb = where[b];
+    const KeyEdge &wa = where[a], &wb = where[b];
     int k = 0;
     for (unsigned d = 0; d < 3; ++d)
       if (d != wa.axis && d != wb.axis && wa.c[d] == wb.c[d] && (wa.c[d] == n.lo[d] || wa.c[d] == n.lo[d] + n.size))
@@ -186,7 +171,7 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
       const auto& tr = mesh.triangles[t];
       for (int k = 0; k < 3; ++k) {
         const index_t v = tr[k];
-        const Where& w = where[v];
+        const KeyEdge& w = where[v];
         if (w.axis == 3) return;  // centre or feature vertex: stays fine
         for (unsigned d = 0; d < 3; ++d) {
           const std::int64_t hi = w.c[d] + (d == w.axis ? 1 : 0);

@@ -31,24 +31,9 @@ namespace geom::detail {
 
 namespace {
 
-struct Decoded {
-  std::int64_t c[3];
-  unsigned axis;
-};
-
-Decoded decode_key(std::uint64_t key) {
-  constexpr std::uint64_t mask = (std::uint64_t(1) << kKeyBits) - 1;
-  Decoded d;
-  d.axis = static_cast<unsigned>(key & 3u);
-  d.c[0] = static_cast<std::int64_t>((key >> 2) & mask);
-  d.c[1] = static_cast<std::int64_t>((key >> (2 + kKeyBits)) & mask);
-  d.c[2] = static_cast<std::int64_t>((key >> (2 + 2 * kKeyBits)) & mask);
-  return d;
-}
-
 // The cell face square holding the lattice edges of both vertices: its
 // normal axis and its lower corner; false when they share no face.
-bool common_face(const Decoded& a, const Decoded& b, int& axis, std::int64_t lo[3]) {
+bool common_face(const KeyEdge& a, const KeyEdge& b, int& axis, std::int64_t lo[3]) {
   for (int f = 0; f < 3; ++f) {
     if (static_cast<unsigned>(f) == a.axis || static_cast<unsigned>(f) == b.axis || a.c[f] != b.c[f]) continue;
     bool ok = true;
@@ -173,7 +158,7 @@ std::size_t close_feature_gaps(Mesh& mesh, std::vector<std::uint8_t>& flags, std
         const index_t a = T[t][k], b = T[t][(k + 1) % 3];
         if (a > b || flags[a] || flags[b]) continue;
         if (!(glm::dot(N[a], N[b]) < f.cos_angle)) continue;
-        const Decoded da = decode_key(keys[a]), db = decode_key(keys[b]);
+        const KeyEdge da = decode_key(keys[a]), db = decode_key(keys[b]);
         if (da.axis == kCenterAxis || db.axis == kCenterAxis) continue;
         Cand c{a, b, 0, {0, 0, 0}};
         if (!common_face(da, db, c.axis, c.lo)) continue;
