@@ -430,8 +430,19 @@ Mesh tessellate(const Solid& solid, const TessellateSettings& s, TessellateStats
       // The guarantee: features never make the mesh self-intersect. Loops
       // whose feature vertex takes part in an intersection are triangulated
       // plainly in the next round.
-      if (round == 4) break;
       const auto pairs = detail::feature_intersections(mesh, flags, h);
+      if (round == 4) {
+        // Still intersecting after four rounds (not seen in the tests): plain
+        // marching cubes, which never self-intersects, without features.
+        if (!pairs.empty()) {
+          tbb::parallel_for(std::size_t(0), blocks.size(),
+                            [&](std::size_t b) { detail::triangulate_block(blocks[b], lat, nullptr); });
+          mesh = detail::merge_blocks(blocks, true, &flags, &keys);
+          st.feature_gap_vertices = 0;
+        }
+        st.feature_rounds = round + 1;
+        break;
+      }
       const std::size_t before = disabled.size();
       for (const auto& pr : pairs)
         for (index_t t : pr)
