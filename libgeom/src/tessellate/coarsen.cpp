@@ -413,7 +413,8 @@ Mesh coarsen(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o, Progre
 }
 
 Mesh coarsen_checked(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o, double cell,
-                     ProgressReporter& progress, CoarsenStats* stats, const Mesh* fallback) {
+                     ProgressReporter& progress, CoarsenStats* stats, const Mesh* fallback, bool* fell_back) {
+  if (fell_back) *fell_back = false;
   std::vector<char> locked(mesh.positions.size(), 0);
   CheckOptions co;
   co.self_intersections = true;
@@ -446,7 +447,8 @@ Mesh coarsen_checked(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o
         }
   }
   if (stats) *stats = {};
-  return fallback ? *fallback : mesh;  // the fine mesh is free of self-intersections
+  if (fell_back) *fell_back = true;
+  return fallback ? *fallback : mesh;  // the fine mesh (checked by the caller)
 }
 
 }  // namespace geom::detail

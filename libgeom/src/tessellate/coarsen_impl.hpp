@@ -41,9 +41,10 @@ struct CoarsenStats {
 /// self-intersections and duplicate triangles (CGAL, exact predicates); the
 /// fine vertices around offending triangles are locked and the coarsening
 /// redone (up to 3 times), and `fallback` (default: the input mesh) is
-/// returned if that does not clear them. `cell` sizes the locked neighbourhoods.
+/// returned if that does not clear them (then *fell_back = true). `cell`
+/// sizes the locked neighbourhoods.
 [[nodiscard]] Mesh coarsen_checked(const Mesh& mesh, const Tape& tape, const CoarsenOptions& options,
                                    double cell, ProgressReporter& progress, CoarsenStats* stats = nullptr,
-                                   const Mesh* fallback = nullptr);
+                                   const Mesh* fallback = nullptr, bool* fell_back = nullptr);
 
 }  // namespace geom::detail

@@ -414,6 +414,10 @@ Mesh tessellate(const Solid& solid, const TessellateSettings& s, TessellateStats
     const auto t_merge = Clock::now();
     std::vector<std::uint8_t> flags;
     std::vector<std::uint64_t> keys, disabled;
+    // The feature rounds; without `check` only the first (no intersection
+    // test): with max_error the coarse result is checked anyway, and the
+    // checked rounds run only if that check has to fall back to this mesh.
+    const auto merge_rounds = [&](bool check) {
     for (int round = 0;; ++round) {
       if (round > 0) {
         features.disabled = &disabled;
@@ -427,6 +431,7 @@ Mesh tessellate(const Solid& solid, const TessellateSettings& s, TessellateStats
       detail::flip_feature_edges(mesh, flags);
       st.feature_gap_vertices = detail::close_feature_gaps(mesh, flags, keys, lat, features);
       if (st.feature_gap_vertices > 0) detail::flip_feature_edges(mesh, flags);  // links to the new fans
+      if (!check) break;
       // The guarantee: features never make the mesh self-intersect. Loops
       // whose feature vertex takes part in an intersection are triangulated
       // plainly in the next round.
@@ -453,6 +458,9 @@ Mesh tessellate(const Solid& solid, const TessellateSettings& s, TessellateStats
       st.feature_rounds = round + 1;
       if (disabled.size() == before) break;
     }
+    };
+    const bool checked_rounds = !s.features || !(s.max_error > 0.0);
+    merge_rounds(checked_rounds);
     for (auto f : flags) st.feature_vertices += f;
     if (!s.normals) mesh.normals = {};  // the feature mode needed them
     // Clipped: some vertex lies on a plane of the bounds.
@@ -489,7 +497,21 @@ Mesh tessellate(const Solid& solid, const TessellateSettings& s, TessellateStats
       Mesh flat = detail::flatten_bricks(mesh, keys, lat, fo, tape_of, progress, &fs);
       st.flat_nodes = fs.flat;
       st.time_flatten = seconds_since(t_coarsen);
-      mesh = detail::coarsen_checked(flat, tape, co, h, progress, &cs, &mesh);
+      bool fell_back = false;
+      Mesh coarse = detail::coarsen_checked(flat, tape, co, h, progress, &cs, &mesh, &fell_back);
+      if (fell_back && !checked_rounds) {
+        // The fine mesh is the answer now: make sure of it (the feature
+        // rounds with their intersection test), then coarsen that.
+        merge_rounds(true);
+        st.feature_vertices = 0;
+        for (auto f : flags) st.feature_vertices += f;
+        if (!s.normals) mesh.normals = {};
+        st.triangles_before_coarsening = mesh.triangles.size();
+        flat = detail::flatten_bricks(mesh, keys, lat, fo, tape_of, progress, &fs);
+        st.flat_nodes = fs.flat;
+        coarse = detail::coarsen_checked(flat, tape, co, h, progress, &cs, &mesh);
+      }
+      mesh = std::move(coarse);
       st.collapses = cs.collapses;
       if (s.normals) {
         GradientEvaluator ge(tape);

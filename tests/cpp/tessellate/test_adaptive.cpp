@@ -115,7 +115,7 @@ TEST_CASE("adaptive: random CSG trees stay closed, manifold and free of self-int
       default: return cylinder(s(g) * 0.6, s(g) * 2.5).rotate(vec3(c(g), c(g), 1.0), a(g)).translate(vec3(c(g), c(g), c(g)));
     }
   };
-  int meshed = 0, flattened = 0;
+  int meshed = 0, flattened = 0, rechecked = 0;
   for (int i = 0; i < 200; ++i) {
     Solid t = prim();
     for (int k = 0; k < 3; ++k) {
@@ -130,8 +130,13 @@ TEST_CASE("adaptive: random CSG trees stay closed, manifold and free of self-int
     require_valid(m);
     ++meshed;
     flattened += st.flat_nodes > 0 ? 1 : 0;
+    // With max_error the fine feature mesh is first taken unchecked; when
+    // the coarse result's check has to fall back to it, the checked feature
+    // rounds run and the coarsening is redone (feature_rounds > 0).
+    rechecked += st.feature_rounds > 0 ? 1 : 0;
   }
   CHECK(meshed >= 120);
+  CHECK(rechecked >= 1);  // that path is taken by some of these trees
   CHECK(flattened >= meshed / 2);  // the flat-brick stage took part
 }
 
