@@ -5,6 +5,7 @@
 // polygon mesh, which a non-manifold or misoriented input (exactly what a
 // check must handle) is not, so the same method is applied to the soup here.
 #include <algorithm>
+#include <cmath>
 #include <array>
 #include <mutex>
 #include <vector>
@@ -28,6 +29,34 @@ using Segment = K::Segment_3;
 using Triangle = K::Triangle_3;
 using Box = CGAL::Box_intersection_d::Box_with_info_d<double, 3, std::size_t>;
 
+// Sign of the 2-D orientation of (a, b, c) in the plane of axes (i, j), or 0
+// when floating point cannot certify it (Shewchuk's first filter).
+int orient2d_sign(const vec3& a, const vec3& b, const vec3& c, int i, int j) {
+  const double l = (b[i] - a[i]) * (c[j] - a[j]), r = (b[j] - a[j]) * (c[i] - a[i]);
+  const double det = l - r, bound = 3.3306690738754716e-16 * (std::fabs(l) + std::fabs(r));
+  return det > bound ? 1 : det < -bound ? -1 : 0;
+}
+
+// Triangles sharing exactly the vertex v whose other corners all lie in one
+// lattice-like plane (a coordinate equal in all five points, so the 2-D
+// picture is exact), e.g. two triangles of a box face: they meet only at v
+// when the other triangle's corners are strictly outside one edge line of a
+// triangle at v. True when that is certified; false: undecided.
+bool coplanar_apart_at_vertex(const vec3& v, const vec3& a1, const vec3& a2, const vec3& b1, const vec3& b2) {
+  int axis = -1;
+  for (int k = 0; k < 3 && axis < 0; ++k)
+    if (a1[k] == v[k] && a2[k] == v[k] && b1[k] == v[k] && b2[k] == v[k]) axis = k;
+  if (axis < 0) return false;
+  const int i = (axis + 1) % 3, j = (axis + 2) % 3;
+  // Both corners of one triangle strictly on the far side of an edge line
+  // (through v) of the other, from that triangle's third corner.
+  const auto outside = [&](const vec3& e, const vec3& third, const vec3& p, const vec3& q) {
+    const int side = orient2d_sign(v, e, third, i, j);
+    return side != 0 && orient2d_sign(v, e, p, i, j) == -side && orient2d_sign(v, e, q, i, j) == -side;
+  };
+  return outside(a1, a2, b1, b2) || outside(a2, a1, b1, b2) || outside(b1, b2, a1, a2) || outside(b2, b1, a1, a2);
+}
+
 bool intersect(const Mesh& mesh, const std::vector<Point>& pts, index_t ta, index_t tb) {
   const auto& A = mesh.triangles[ta];
   const auto& B = mesh.triangles[tb];
@@ -48,6 +77,11 @@ bool intersect(const Mesh& mesh, const std::vector<Point>& pts, index_t ta, inde
     int ia = 0;
     while (in_b[static_cast<std::size_t>(ia)] < 0) ++ia;
     const int ib = in_b[static_cast<std::size_t>(ia)];
+    const auto& X = mesh.positions;
+    if (coplanar_apart_at_vertex(X[A[static_cast<std::size_t>(ia)]], X[A[static_cast<std::size_t>((ia + 1) % 3)]],
+                                 X[A[static_cast<std::size_t>((ia + 2) % 3)]], X[B[static_cast<std::size_t>((ib + 1) % 3)]],
+                                 X[B[static_cast<std::size_t>((ib + 2) % 3)]]))
+      return false;  // the exact predicates agree (certified signs); far cheaper on flat faces
     const Segment oa(P(A[static_cast<std::size_t>((ia + 1) % 3)]), P(A[static_cast<std::size_t>((ia + 2) % 3)]));
     const Segment ob(P(B[static_cast<std::size_t>((ib + 1) % 3)]), P(B[static_cast<std::size_t>((ib + 2) % 3)]));
     return CGAL::do_intersect(oa, tB) || CGAL::do_intersect(ob, tA);

@@ -158,6 +158,21 @@ TEST_CASE("check_mesh: triangles sharing a vertex or an edge", "[mesh]") {
   CHECK_FALSE(check_mesh(fold).self_intersecting);
   fold.positions[3] = vec3(0.2, 0.5, 0.3);
   CHECK_FALSE(check_mesh(fold).self_intersecting);
+  // Coplanar triangles sharing one vertex in a plane z = const (the fast
+  // certified path): wedges apart, one inside the other, and edges along
+  // one ray (boundaries touch: intersecting, as for the exact predicates).
+  Mesh flat;
+  flat.positions = {vec3(0, 0, 1), vec3(1, 0, 1), vec3(0, 1, 1), vec3(-1, 0.2, 1), vec3(-0.2, -1, 1)};
+  flat.triangles = {{0, 1, 2}, {0, 3, 4}};
+  CHECK_FALSE(check_mesh(flat).self_intersecting);
+  flat.positions[3] = vec3(0.5, 0.2, 1);
+  flat.positions[4] = vec3(0.2, 0.5, 1);
+  CHECK(check_mesh(flat).self_intersecting);
+  flat.positions[3] = vec3(0, 2, 1);
+  flat.positions[4] = vec3(-1, 1, 1);
+  CHECK(check_mesh(flat).self_intersecting);
+  flat.positions[3] = vec3(-0.01, 2, 1);  // just off the ray: apart
+  CHECK_FALSE(check_mesh(flat).self_intersecting);
   // Closed meshes: a sphere and a torus do not self-intersect.
   CHECK_FALSE(check_mesh(fixture::sphere(1, 20, 40)).self_intersecting);
   CHECK(check_mesh(fixture::torus(2, 0.5, 30, 15)).is_valid_solid());
