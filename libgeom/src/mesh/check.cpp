@@ -29,8 +29,12 @@ std::string MeshReport::summary() const {
   return s.str();
 }
 
-std::vector<std::array<index_t, 2>> intersecting_triangles(const Mesh& mesh, const std::vector<char>* seed) {
+std::vector<std::array<index_t, 2>> intersecting_triangles(const Mesh& mesh, const std::vector<char>* seed,
+                                                           double grid_cell) {
   mesh.validate();
+  if (!(grid_cell >= 0.0) || !std::isfinite(grid_cell))
+    throw Error(ErrorCode::InvalidArgument,
+                "intersecting_triangles: grid_cell must be a finite number >= 0, got " + std::to_string(grid_cell));
   const auto& P = mesh.positions;
   const auto& T = mesh.triangles;
   if (seed && seed->size() != T.size())
@@ -43,7 +47,7 @@ std::vector<std::array<index_t, 2>> intersecting_triangles(const Mesh& mesh, con
                     !(glm::length(glm::cross(P[f[1]] - P[f[0]], P[f[2]] - P[f[0]])) > 0.0);
   }
   std::vector<std::array<index_t, 2>> pairs;
-  (void)detail::self_intersections(mesh, degenerate, static_cast<std::size_t>(-1), pairs, seed);
+  (void)detail::self_intersections(mesh, degenerate, static_cast<std::size_t>(-1), pairs, seed, grid_cell);
   return pairs;
 }
 

@@ -6,6 +6,7 @@
 // check must handle) is not, so the same method is applied to the soup here.
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <array>
 #include <mutex>
 #include <vector>
@@ -99,12 +100,64 @@ bool intersect(const Mesh& mesh, const std::vector<Point>& pts, index_t ta, inde
   return CGAL::coplanar_orientation(P(p), P(q), P(r), P(s)) == CGAL::POSITIVE;
 }
 
+// Broad phase on a uniform grid of cell g, for meshes of small triangles
+// of similar size (CGAL's box sweep degenerates when many boxes are flat in
+// one axis, as on the faces of a box). Every pair of closed boxes that
+// overlap is reported once: in the cell holding the low corner of their
+// overlap. False (nothing reported) when a box spans more than 8 cells on an
+// axis or the grid would be too large.
+template <class Fn>
+bool grid_pairs(const std::vector<Box>& boxes, double g, Fn&& report) {
+  if (boxes.empty()) return true;
+  double lo[3] = {boxes[0].min_coord(0), boxes[0].min_coord(1), boxes[0].min_coord(2)};
+  for (const Box& b : boxes)
+    for (int d = 0; d < 3; ++d) lo[d] = std::min(lo[d], b.min_coord(d));
+  const auto cell = [&](double v, int d) { return static_cast<std::int64_t>(std::floor((v - lo[d]) / g)); };
+  std::vector<std::pair<std::uint64_t, std::uint32_t>> entries;
+  entries.reserve(boxes.size() * 4);
+  for (std::uint32_t i = 0; i < boxes.size(); ++i) {
+    std::int64_t c0[3], c1[3];
+    for (int d = 0; d < 3; ++d) {
+      c0[d] = cell(boxes[i].min_coord(d), d);
+      c1[d] = cell(boxes[i].max_coord(d), d);
+      if (c1[d] - c0[d] > 8 || c1[d] >= (1 << 20)) return false;
+    }
+    for (std::int64_t x = c0[0]; x <= c1[0]; ++x)
+      for (std::int64_t y = c0[1]; y <= c1[1]; ++y)
+        for (std::int64_t z = c0[2]; z <= c1[2]; ++z)
+          entries.emplace_back((static_cast<std::uint64_t>(x) << 40) | (static_cast<std::uint64_t>(y) << 20) |
+                                   static_cast<std::uint64_t>(z),
+                               i);
+  }
+  std::sort(entries.begin(), entries.end());
+  for (std::size_t a = 0; a < entries.size();) {
+    std::size_t e = a;
+    while (e < entries.size() && entries[e].first == entries[a].first) ++e;
+    const std::uint64_t key = entries[a].first;
+    for (std::size_t i = a; i < e; ++i)
+      for (std::size_t j = i + 1; j < e; ++j) {
+        const Box &p = boxes[entries[i].second], &q = boxes[entries[j].second];
+        bool overlap = true;
+        std::uint64_t owner = 0;
+        for (int d = 0; d < 3 && overlap; ++d) {
+          const double l = std::max(p.min_coord(d), q.min_coord(d)), u = std::min(p.max_coord(d), q.max_coord(d));
+          overlap = l <= u;
+          owner = (owner << 20) | static_cast<std::uint64_t>(cell(l, d));
+        }
+        if (overlap && owner == key)
+          report(static_cast<index_t>(p.info()), static_cast<index_t>(q.info()));
+      }
+    a = e;
+  }
+  return true;
+}
+
 }  // namespace
 
 std::size_t self_intersections(const Mesh& mesh, const std::vector<char>& skip,
                                std::size_t max_reported,
                                std::vector<std::array<index_t, 2>>& pairs,
-                               const std::vector<char>* seed) {
+                               const std::vector<char>* seed, double grid_cell) {
   std::vector<Point> pts;
   pts.reserve(mesh.positions.size());
   for (const auto& p : mesh.positions) pts.emplace_back(p.x, p.y, p.z);
@@ -131,13 +184,16 @@ std::size_t self_intersections(const Mesh& mesh, const std::vector<char>& skip,
     });
     batch.clear();
   };
-  CGAL::box_self_intersection_d<CGAL::Sequential_tag>(
-      boxes.begin(), boxes.end(), [&](const Box& a, const Box& b) {
-        const auto ta = static_cast<index_t>(a.info()), tb = static_cast<index_t>(b.info());
-        if (seed && !(*seed)[ta] && !(*seed)[tb]) return;
-        batch.push_back({std::min(ta, tb), std::max(ta, tb)});
-        if (batch.size() == kBatch) decide();
-      });
+  const auto candidate = [&](index_t ta, index_t tb) {
+    if (seed && !(*seed)[ta] && !(*seed)[tb]) return;
+    batch.push_back({std::min(ta, tb), std::max(ta, tb)});
+    if (batch.size() == kBatch) decide();
+  };
+  if (!(grid_cell > 0.0) || !grid_pairs(boxes, grid_cell, candidate))
+    CGAL::box_self_intersection_d<CGAL::Sequential_tag>(
+        boxes.begin(), boxes.end(), [&](const Box& a, const Box& b) {
+          candidate(static_cast<index_t>(a.info()), static_cast<index_t>(b.info()));
+        });
   decide();
   std::sort(found.begin(), found.end());
   found.erase(std::unique(found.begin(), found.end()), found.end());

@@ -143,12 +143,14 @@ std::vector<ComponentInfo> component_info(const Mesh& mesh, const Components& co
 
 /// Self-intersecting triangle pairs (CGAL box intersection + exact
 /// predicates; check_cgal.cpp). Triangles in `skip` (degenerate) are ignored;
-/// with `seed`, only pairs with at least one seed triangle are tested.
-/// Returns the number of pairs; at most max_reported are stored in `pairs`
-/// (sorted).
+/// with `seed`, only pairs with at least one seed triangle are tested;
+/// grid_cell > 0: candidate pairs from a uniform grid of that cell instead of
+/// CGAL's box sweep (small triangles; the sweep is used when a triangle spans
+/// more than 8 cells). Returns the number of pairs; at most max_reported are
+/// stored in `pairs` (sorted).
 std::size_t self_intersections(const Mesh& mesh, const std::vector<char>& skip,
                                std::size_t max_reported,
                                std::vector<std::array<index_t, 2>>& pairs,
-                               const std::vector<char>* seed = nullptr);
+                               const std::vector<char>* seed = nullptr, double grid_cell = 0.0);
 
 }  // namespace geom::detail

@@ -657,7 +657,7 @@ std::vector<std::array<index_t, 2>> feature_intersections(const Mesh& mesh,
     tri_of.push_back(static_cast<index_t>(t));
   }
   std::vector<std::array<index_t, 2>> out;
-  for (const auto& p : intersecting_triangles(sub, &seed)) out.push_back({tri_of[p[0]], tri_of[p[1]]});
+  for (const auto& p : intersecting_triangles(sub, &seed, h)) out.push_back({tri_of[p[0]], tri_of[p[1]]});
   return out;
 }
 

@@ -2,6 +2,7 @@
 #include <geom/mesh/mesh_ops.hpp>
 
 #include <algorithm>
+#include <random>
 #include <chrono>
 
 #include "mesh/mesh_fixtures.hpp"
@@ -141,6 +142,43 @@ TEST_CASE("intersecting_triangles: all pairs, or only those with a seed triangle
   CHECK(intersecting_triangles(m, &only0) == std::vector<Pair>{{0, 1}, {0, 3}});
   const std::vector<char> wrong{1, 0};
   CHECK_GEOM_ERROR((void)intersecting_triangles(m, &wrong), InvalidArgument, "seed has 2 flags for 4 triangles");
+  // The grid broad phase gives the same pairs (and falls back to the box
+  // sweep when a triangle spans more than 8 cells).
+  for (double g : {0.25, 0.7, 3.0}) {
+    INFO("grid cell " << g);
+    CHECK(intersecting_triangles(m, nullptr, g) == std::vector<Pair>{{0, 1}, {0, 3}});
+    CHECK(intersecting_triangles(m, &only1, g) == std::vector<Pair>{{0, 1}});
+    CHECK(intersecting_triangles(m, &only2, g).empty());
+  }
+  CHECK_GEOM_ERROR((void)intersecting_triangles(m, nullptr, -1.0), InvalidArgument, "grid_cell must be");
+}
+
+TEST_CASE("intersecting_triangles: the grid broad phase agrees with the box sweep", "[mesh]") {
+  // A soup of small random triangles, some of them flat in one axis (as on
+  // the faces of a box) or sharing corners, at grid cells around their size.
+  std::mt19937_64 g(99);
+  std::uniform_real_distribution<double> u(0.0, 4.0), d(-0.3, 0.3);
+  Mesh m;
+  for (int i = 0; i < 1500; ++i) {
+    const vec3 c(u(g), u(g), i % 3 == 0 ? 1.0 : u(g));
+    const auto flat = [&](vec3 p) {
+      if (i % 3 == 0) p.z = 1.0;
+      return p;
+    };
+    const index_t base = static_cast<index_t>(m.positions.size());
+    m.positions.push_back(c);
+    m.positions.push_back(flat(c + vec3(d(g), d(g), d(g))));
+    m.positions.push_back(flat(c + vec3(d(g), d(g), d(g))));
+    m.triangles.push_back({base, base + 1, base + 2});
+    if (i > 0 && i % 5 == 0)  // a triangle sharing a corner with the previous one
+      m.triangles.push_back({base, base - 2, base + 1});
+  }
+  const auto sweep = intersecting_triangles(m);
+  REQUIRE(sweep.size() > 10);
+  for (double cell : {0.1, 0.3, 1.0}) CHECK(intersecting_triangles(m, nullptr, cell) == sweep);
+  std::vector<char> seed(m.triangles.size(), 0);
+  for (std::size_t t = 0; t < seed.size(); t += 7) seed[t] = 1;
+  CHECK(intersecting_triangles(m, &seed, 0.3) == intersecting_triangles(m, &seed));
 }
 
 TEST_CASE("check_mesh: triangles sharing a vertex or an edge", "[mesh]") {

@@ -93,10 +93,13 @@ struct MeshReport {
 /// test), sorted; degenerate triangles (zero area, repeated corners) are left
 /// out. With `seed` (one flag per triangle), only pairs involving a seed
 /// triangle are tested: the check of a local change to a mesh known to be
-/// free of self-intersections.
-/// @throws Error(InvalidArgument) if the mesh fails Mesh::validate() or seed
-/// has the wrong size.
+/// free of self-intersections. `grid_cell` > 0: candidate pairs from a uniform
+/// grid of that cell (for meshes of small triangles of about that size, such
+/// as a marching-cubes mesh; faster than the box sweep on flat axis-aligned
+/// regions); the result is the same.
+/// @throws Error(InvalidArgument) if the mesh fails Mesh::validate(), seed
+/// has the wrong size, or grid_cell is negative or not finite.
 [[nodiscard]] std::vector<std::array<index_t, 2>> intersecting_triangles(
-    const Mesh& mesh, const std::vector<char>* seed = nullptr);
+    const Mesh& mesh, const std::vector<char>* seed = nullptr, double grid_cell = 0.0);
 
 }  // namespace geom
