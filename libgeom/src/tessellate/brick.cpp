@@ -165,6 +165,37 @@ void symmetric_eigen(double a[3][3], double w[3], double v[3][3]) {
   for (int i = 0; i < 3; ++i) w[i] = a[i][i];
 }
 
+}  // namespace
+
+GradientEvaluator& thread_gradient_evaluator(const Tape& tape) {
+  thread_local std::optional<GradientEvaluator> evaluator;
+  thread_local const void* current = nullptr;
+  if (!evaluator) evaluator.emplace(tape);
+  else if (current != tape.code().data()) evaluator->set_tape(tape);
+  current = tape.code().data();
+  return *evaluator;
+}
+
+bool project_to_surface(GradientEvaluator& ge, vec3& x, double h, int fixed_axis, vec3& normal) {
+  const vec3 start = x;
+  double f = 0.0;
+  vec3 g(0.0);
+  for (int it = 0; it < 4; ++it) {
+    g = ge.gradient(x, &f);
+    if (fixed_axis >= 0) g[fixed_axis] = 0.0;
+    const double g2 = glm::dot(g, g);
+    if (!(g2 > 1e-24) || !std::isfinite(f)) return false;
+    x -= (f / g2) * g;
+  }
+  g = ge.gradient(x, &f);
+  const double gl = glm::length(g);
+  if (!(gl > 1e-12) || !(std::fabs(f) <= 1e-9 * h * gl) || glm::length(x - start) > 0.5 * h) return false;
+  normal = g / gl;
+  return true;
+}
+
+namespace {
+
 // Refine a sharp edge's point p (edge direction d) with the field: on each of
 // the two faces (normals na, nb, the loop vertices telling which side is
 // which), project a point a distance delta from p onto the surface by Newton
@@ -174,14 +205,7 @@ void symmetric_eigen(double a[3][3], double w[3], double v[3][3]) {
 // to another surface, a normal that does not match its face).
 bool refine_edge_point(const BlockMesh& m, const std::uint32_t* ids, int len, const vec3& na, const vec3& nb,
                        const vec3& d, double h, double cos_angle, const Tape& tape, vec3& p) {
-  // One evaluator per thread, rebound when the tape changes (features are
-  // rare: a few evaluations per feature cell).
-  thread_local std::optional<GradientEvaluator> evaluator;
-  thread_local const void* current = nullptr;
-  if (!evaluator) evaluator.emplace(tape);
-  else if (current != tape.code().data()) evaluator->set_tape(tape);
-  current = tape.code().data();
-  GradientEvaluator& ge = *evaluator;
+  GradientEvaluator& ge = thread_gradient_evaluator(tape);
   vec3 q = p;
   for (const double delta : {0.25 * h, 0.0625 * h}) {
     vec3 s[2], nrm[2];
@@ -199,19 +223,7 @@ bool refine_edge_point(const BlockMesh& m, const std::uint32_t* ids, int len, co
       }
       if (side < 0.0) u = -u;
       vec3 x = q + delta * u;
-      const vec3 start = x;
-      double f = 0.0;
-      vec3 g(0.0);
-      for (int it = 0; it < 4; ++it) {
-        g = ge.gradient(x, &f);
-        const double g2 = glm::dot(g, g);
-        if (!(g2 > 1e-24) || !std::isfinite(f)) return false;
-        x -= (f / g2) * g;
-      }
-      g = ge.gradient(x, &f);
-      const double gl = glm::length(g);
-      if (!(gl > 1e-12) || !(std::fabs(f) <= 1e-9 * h * gl) || glm::length(x - start) > 0.5 * h) return false;
-      nrm[k] = g / gl;
+      if (!project_to_surface(ge, x, h, -1, nrm[k])) return false;
       if (glm::dot(nrm[k], faces[k]) < cos_angle) return false;
       s[k] = x;
     }

@@ -147,6 +147,17 @@ Mesh merge_blocks(std::vector<BlockMesh>& blocks, bool normals,
                   std::vector<std::uint8_t>* feature_flags = nullptr,
                   std::vector<std::uint64_t>* keys = nullptr);
 
+/// A gradient evaluator of this thread bound to `tape` (rebound when the
+/// tape changes): for the few field evaluations of feature refinement.
+GradientEvaluator& thread_gradient_evaluator(const Tape& tape);
+
+/// Newton steps along the gradient from x onto the zero set (with
+/// `fixed_axis` in 0..2: within the plane x[fixed_axis] = const), then the
+/// checks of a usable projection: a non-degenerate gradient, |f| at most
+/// 1e-9 h |grad f|, and a move of at most h/2. On success x is on the surface
+/// and `normal` is the unit gradient there.
+bool project_to_surface(GradientEvaluator& ge, vec3& x, double h, int fixed_axis, vec3& normal);
+
 /// Close the gaps of feature chains at cells whose feature point could not
 /// be used (gaps.cpp): on mesh edges between plain vertices of one cell face
 /// whose normals are across the feature angle, insert the sharp edge's

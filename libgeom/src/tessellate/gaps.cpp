@@ -17,7 +17,6 @@
 #include <cmath>
 #include <cstdint>
 #include <mutex>
-#include <optional>
 #include <unordered_map>
 #include <utility>
 #include <vector>
@@ -86,20 +85,7 @@ bool face_crossing(const vec3& pu, const vec3& nu, const vec3& pw, const vec3& n
       const double dl = glm::length(dir);
       if (!(dl > 1e-12 * h)) return false;
       vec3 q = x + (std::min(delta, dl) / dl) * dir;
-      const vec3 start = q;
-      double f = 0.0;
-      vec3 g(0.0);
-      for (int it = 0; it < 4; ++it) {
-        g = ge.gradient(q, &f);
-        g[axis] = 0.0;
-        const double g2 = glm::dot(g, g);
-        if (!(g2 > 1e-24) || !std::isfinite(f)) return false;
-        q -= (f / g2) * g;
-      }
-      g = ge.gradient(q, &f);
-      const double gl = glm::length(g);
-      if (!(gl > 1e-12) || !(std::fabs(f) <= 1e-9 * h * gl) || glm::length(q - start) > 0.5 * h) return false;
-      n[k] = g / gl;
+      if (!project_to_surface(ge, q, h, axis, n[k])) return false;
       if (glm::dot(n[k], sides[k]) < cos_angle) return false;  // jumped to another surface
       s[k] = q;
     }
@@ -179,17 +165,12 @@ std::size_t close_feature_gaps(Mesh& mesh, std::vector<std::uint8_t>& flags, std
   std::vector<vec3> X(cands.size());
   std::vector<char> found(cands.size(), 0);
   tbb::parallel_for(std::size_t(0), cands.size(), [&](std::size_t i) {
-    thread_local std::optional<GradientEvaluator> evaluator;
-    thread_local const void* current = nullptr;
-    if (!evaluator) evaluator.emplace(*f.tape);
-    else if (current != f.tape->code().data()) evaluator->set_tape(*f.tape);
-    current = f.tape->code().data();
+    GradientEvaluator& ge = thread_gradient_evaluator(*f.tape);
     const Cand& c = cands[i];
     vec3 lo = lat.point(c.lo[0], c.lo[1], c.lo[2]), hi = lo;
     for (int d = 0; d < 3; ++d)
       if (d != c.axis) hi[d] = lat.coord(d, c.lo[d] + 1);
-    found[i] = face_crossing(P[c.a], N[c.a], P[c.b], N[c.b], c.axis, lo[c.axis], lo, hi, h, f.cos_angle, *evaluator,
-                             X[i]) ? 1 : 0;
+    found[i] = face_crossing(P[c.a], N[c.a], P[c.b], N[c.b], c.axis, lo[c.axis], lo, hi, h, f.cos_angle, ge, X[i]) ? 1 : 0;
   });
 
   // 3. The triangles on both sides of each edge, and the plain patches: the
