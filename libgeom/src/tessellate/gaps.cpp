@@ -221,8 +221,9 @@ std::size_t close_feature_gaps(Mesh& mesh, std::vector<std::uint8_t>& flags, std
   const auto dkey = [](index_t a, index_t b) { return (std::uint64_t(a) << 32) | b; };
 
   // A patch: triangles of one cell without feature vertices, connected by
-  // edges, starting at t; empty if it has an interior vertex (a centre
-  // vertex: it would be left unused) or the boundary is not one loop.
+  // edges, starting at t0; false if it has an interior vertex (a centre
+  // vertex: it would be left unused), more than 16 triangles, or a boundary
+  // that is not one loop.
   struct Patch {
     std::vector<std::uint32_t> tris;
     std::vector<index_t> loop;  // boundary, in the triangles' orientation
