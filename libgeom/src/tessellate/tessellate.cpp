@@ -418,51 +418,55 @@ Mesh tessellate(const Solid& solid, const TessellateSettings& s, TessellateStats
     // test): with max_error the coarse result is checked anyway, and the
     // checked rounds run only if that check has to fall back to this mesh.
     const auto merge_rounds = [&](bool check) {
-    for (int round = 0;; ++round) {
-      if (round > 0) {
-        features.disabled = &disabled;
-        tbb::parallel_for(std::size_t(0), blocks.size(), [&](std::size_t b) {
-          detail::triangulate_block(blocks[b], lat, &features);
-        });
-      }
-      mesh = detail::merge_blocks(blocks, s.normals || s.features, s.features ? &flags : nullptr,
-                                  s.features || s.max_error > 0.0 ? &keys : nullptr);
-      if (!s.features) break;
-      detail::flip_feature_edges(mesh, flags);
-      st.feature_gap_vertices = detail::close_feature_gaps(mesh, flags, keys, lat, features);
-      if (st.feature_gap_vertices > 0) detail::flip_feature_edges(mesh, flags);  // links to the new fans
-      if (!check) break;
-      // The guarantee: features never make the mesh self-intersect. Loops
-      // whose feature vertex takes part in an intersection are triangulated
-      // plainly in the next round.
-      const auto pairs = detail::feature_intersections(mesh, flags, h);
-      if (round == 4) {
-        // Still intersecting after four rounds (not seen in the tests): plain
-        // marching cubes, which never self-intersects, without features.
-        if (!pairs.empty()) {
-          tbb::parallel_for(std::size_t(0), blocks.size(),
-                            [&](std::size_t b) { detail::triangulate_block(blocks[b], lat, nullptr); });
-          mesh = detail::merge_blocks(blocks, true, &flags, &keys);
-          st.feature_gap_vertices = 0;
+      for (int round = 0;; ++round) {
+        if (round > 0) {
+          features.disabled = &disabled;
+          tbb::parallel_for(std::size_t(0), blocks.size(), [&](std::size_t b) {
+            detail::triangulate_block(blocks[b], lat, &features);
+          });
         }
+        mesh = detail::merge_blocks(blocks, s.normals || s.features, s.features ? &flags : nullptr,
+                                    s.features || s.max_error > 0.0 ? &keys : nullptr);
+        if (!s.features) break;
+        detail::flip_feature_edges(mesh, flags);
+        st.feature_gap_vertices = detail::close_feature_gaps(mesh, flags, keys, lat, features);
+        if (st.feature_gap_vertices > 0) detail::flip_feature_edges(mesh, flags);  // links to the new fans
+        if (!check) break;
+        // The guarantee: features never make the mesh self-intersect. Loops
+        // whose feature vertex takes part in an intersection are triangulated
+        // plainly in the next round.
+        const auto pairs = detail::feature_intersections(mesh, flags, h);
+        if (round == 4) {
+          // Still intersecting after four rounds (not seen in the tests): plain
+          // marching cubes, which never self-intersects, without features.
+          if (!pairs.empty()) {
+            tbb::parallel_for(std::size_t(0), blocks.size(),
+                              [&](std::size_t b) { detail::triangulate_block(blocks[b], lat, nullptr); });
+            mesh = detail::merge_blocks(blocks, true, &flags, &keys);
+            st.feature_gap_vertices = 0;
+          }
+          st.feature_rounds = round + 1;
+          break;
+        }
+        const std::size_t before = disabled.size();
+        for (const auto& pr : pairs)
+          for (index_t t : pr)
+            for (index_t v : mesh.triangles[t])
+              if (flags[v]) disabled.push_back(keys[v]);
+        std::sort(disabled.begin(), disabled.end());
+        disabled.erase(std::unique(disabled.begin(), disabled.end()), disabled.end());
         st.feature_rounds = round + 1;
-        break;
+        if (disabled.size() == before) break;
       }
-      const std::size_t before = disabled.size();
-      for (const auto& pr : pairs)
-        for (index_t t : pr)
-          for (index_t v : mesh.triangles[t])
-            if (flags[v]) disabled.push_back(keys[v]);
-      std::sort(disabled.begin(), disabled.end());
-      disabled.erase(std::unique(disabled.begin(), disabled.end()), disabled.end());
-      st.feature_rounds = round + 1;
-      if (disabled.size() == before) break;
-    }
     };
     const bool checked_rounds = !s.features || !(s.max_error > 0.0);
-    merge_rounds(checked_rounds);
-    for (auto f : flags) st.feature_vertices += f;
-    if (!s.normals) mesh.normals = {};  // the feature mode needed them
+    const auto feature_rounds = [&](bool check) {
+      merge_rounds(check);
+      st.feature_vertices = 0;
+      for (auto f : flags) st.feature_vertices += f;
+      if (!s.normals) mesh.normals = {};  // the feature mode needed them
+    };
+    feature_rounds(checked_rounds);
     // Clipped: some vertex lies on a plane of the bounds.
     const double eps = 1e-7 * h;
     for (const vec3& p : mesh.positions) {
@@ -502,10 +506,7 @@ Mesh tessellate(const Solid& solid, const TessellateSettings& s, TessellateStats
       if (fell_back && !checked_rounds) {
         // The fine mesh is the answer now: make sure of it (the feature
         // rounds with their intersection test), then coarsen that.
-        merge_rounds(true);
-        st.feature_vertices = 0;
-        for (auto f : flags) st.feature_vertices += f;
-        if (!s.normals) mesh.normals = {};
+        feature_rounds(true);
         st.triangles_before_coarsening = mesh.triangles.size();
         flat = detail::flatten_bricks(mesh, keys, lat, fo, tape_of, progress, &fs);
         st.flat_nodes = fs.flat;
