@@ -16,9 +16,25 @@
 // are a triangulation of a simple polygon in the brick's mean plane, hence a
 // height field over it; no new triangle lies in a face plane and no diagonal
 // runs inside a face, so on a face they touch only along the shared chords.
+//
+// Feature nodes (feature mode: a node holding feature vertices, e.g. a brick
+// along a box edge): the triangles are cut along the sharp edges between
+// feature vertices into patches, each a flat disc with one loop, and each
+// patch is re-triangulated from its loop's kept vertices. A loop vertex is
+// kept at a corner (a chain vertex with other than two sharp edges), where a
+// loop leaves a chain, on a node edge, and where three or more nodes use it;
+// so between two kept vertices a loop runs either inside one chain (both
+// patches replace it by the same chord) or along one neighbour (which, having
+// the same kept vertices, replaces it by the same chord): still crack-free
+// and closed. Fan triangles reach out of their cell, so these patches are not
+// confined to the node's box: the no-intersection argument above does not
+// hold for them, and the final check of the coarsening (coarsen_checked:
+// exact self-intersection test, falling back to the fine mesh) is what keeps
+// the guarantee there.
 #include "flatten_impl.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <memory>
 #include <tuple>
@@ -69,6 +85,16 @@ struct Node {
   bool candidate = false;
   vec3 normal{0.0};
   std::vector<index_t> loop;   // boundary loop, in the triangles' orientation
+  // Feature nodes (some vertex is a feature vertex): the triangles split by
+  // the sharp edges between feature vertices into flat discs (patches), each
+  // with its own loop; `loop` and `normal` above are unused then.
+  struct Patch {
+    std::vector<index_t> loop;
+    std::vector<char> sharp;  // per loop position i: edge (loop[i], loop[i+1]) is a sharp edge inside the node
+    std::vector<char> must;   // per loop position: a vertex the node's structure keeps (corner, patches meeting)
+    vec3 normal{0.0};
+  };
+  std::vector<Patch> patches;
   std::vector<index_t> verts;  // every vertex of its triangles
   std::vector<index_t> kept;   // the loop's kept vertices when last triangulated
   std::vector<Mesh::Triangle> out;
@@ -82,6 +108,13 @@ struct Scratch {
   std::vector<vec2> pts2;
   std::vector<vec3> samples, grads;
   std::vector<double> values;
+  struct HalfEdge {
+    index_t a, b, t;  // directed edge a -> b of local triangle t
+    bool operator<(const HalfEdge& o) const { return a != o.a ? a < o.a : b < o.b; }
+  };
+  std::vector<HalfEdge> half;
+  std::vector<index_t> parent;  // union-find over local triangles
+  std::vector<vec3> tri_normal;
 };
 
 }  // namespace
@@ -127,52 +160,212 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
     const vec3 c = (mesh.positions[tr[0]] + mesh.positions[tr[1]] + mesh.positions[tr[2]]) / 3.0;
     cen[t] = (c - lat.origin) / lat.h;
   });
-  std::vector<std::pair<std::int64_t, index_t>> by_brick(nt);
+  std::vector<std::int64_t> brick_of(nt);
   tbb::parallel_for(std::size_t(0), nt, [&](std::size_t t) {
     std::int64_t b[3];
     for (int d = 0; d < 3; ++d)
       b[d] = std::clamp<std::int64_t>(static_cast<std::int64_t>(std::floor(cen[t][d] / static_cast<double>(B))), 0,
                                       nb[static_cast<std::size_t>(d)] - 1);
-    by_brick[t] = {(b[2] * nb[1] + b[1]) * nb[0] + b[0], static_cast<index_t>(t)};
+    brick_of[t] = (b[2] * nb[1] + b[1]) * nb[0] + b[0];
   });
-  // Nearly sorted already (bricks are merged in this order).
-  if (!std::is_sorted(by_brick.begin(), by_brick.end())) tbb::parallel_sort(by_brick.begin(), by_brick.end());
+  // The triangles of each brick, bricks in order, triangles in their order
+  // (a counting sort: the bricks are few).
+  const auto n_bricks = static_cast<std::size_t>(nb[0] * nb[1] * nb[2]);
+  std::vector<index_t> count(n_bricks, 0);
+  for (std::size_t t = 0; t < nt; ++t) ++count[static_cast<std::size_t>(brick_of[t])];
   std::vector<Node> nodes;
-  for (std::size_t t = 0; t < nt;) {
-    std::size_t e = t;
-    while (e < nt && by_brick[e].first == by_brick[t].first) ++e;
-    Node n;
-    n.brick = by_brick[t].first;
-    std::int64_t id = n.brick;
-    n.lo[0] = (id % nb[0]) * B;
-    id /= nb[0];
-    n.lo[1] = (id % nb[1]) * B;
-    n.lo[2] = (id / nb[1]) * B;
-    n.size = B;
-    for (std::size_t q = t; q < e; ++q) n.tris.push_back(by_brick[q].second);
-    nodes.push_back(std::move(n));
-    t = e;
+  for (std::size_t b = 0; b < n_bricks; ++b) {
+    if (count[b] > 0) {
+      Node n;
+      n.brick = static_cast<std::int64_t>(b);
+      std::int64_t id = n.brick;
+      n.lo[0] = (id % nb[0]) * B;
+      id /= nb[0];
+      n.lo[1] = (id % nb[1]) * B;
+      n.lo[2] = (id / nb[1]) * B;
+      n.size = B;
+      n.tris.reserve(count[b]);
+      nodes.push_back(std::move(n));
+    }
+  }
+  {
+    std::vector<std::uint32_t> node_of_brick(n_bricks, 0);
+    for (std::size_t i = 0; i < nodes.size(); ++i) node_of_brick[static_cast<std::size_t>(nodes[i].brick)] = static_cast<std::uint32_t>(i);
+    for (std::size_t t = 0; t < nt; ++t)
+      nodes[node_of_brick[static_cast<std::size_t>(brick_of[t])]].tris.push_back(static_cast<index_t>(t));
   }
   progress.check();
 
   tbb::enumerable_thread_specific<Scratch> scratch;
+  const auto is_feature = [&](index_t v) { return o.flags && v < o.flags->size() && (*o.flags)[v] != 0; };
+  // Feature node candidate: every vertex with axis 3 is a feature vertex; the
+  // triangles, cut along the sharp edges between feature vertices, form at
+  // most kMaxPatches discs, each with one loop and its normals inside a cone,
+  // and no sharp edge has the same disc on both sides. Its triangles may
+  // reach out of the node (fans around feature points are flipped across
+  // cells), so its boundary is found from the edges' twins, not from faces.
+  constexpr std::size_t kMaxPatches = 8;
+  const auto analyze_feature = [&](Node& n, Scratch& s) {
+    const std::size_t F = n.tris.size();
+    auto& half = s.half;
+    half.clear();
+    s.tri_normal.resize(F);
+    s.parent.resize(F);
+    const std::uint32_t mark = ++s.mark;
+    n.verts.clear();
+    for (std::size_t i = 0; i < F; ++i) {
+      const auto& tr = mesh.triangles[n.tris[i]];
+      for (int k = 0; k < 3; ++k) {
+        const index_t v = tr[k];
+        if (where[v].axis == 3 && !is_feature(v)) return;  // a marching-cubes centre vertex
+        if (s.stamp[v] != mark) {
+          s.stamp[v] = mark;
+          n.verts.push_back(v);
+        }
+        half.push_back({v, tr[(k + 1) % 3], static_cast<index_t>(i)});
+      }
+      const vec3 &p0 = mesh.positions[tr[0]], &p1 = mesh.positions[tr[1]], &p2 = mesh.positions[tr[2]];
+      s.tri_normal[i] = glm::cross(p1 - p0, p2 - p0);
+      s.parent[i] = static_cast<index_t>(i);
+    }
+    std::sort(half.begin(), half.end());
+    const auto twin = [&](index_t a, index_t b) -> const Scratch::HalfEdge* {
+      auto it = std::lower_bound(half.begin(), half.end(), Scratch::HalfEdge{a, b, 0});
+      return it != half.end() && it->a == a && it->b == b ? &*it : nullptr;
+    };
+    const auto find = [&](index_t x) {
+      while (s.parent[x] != x) x = s.parent[x] = s.parent[s.parent[x]];
+      return x;
+    };
+    const auto sharp = [&](const Scratch::HalfEdge& e, const Scratch::HalfEdge& r) {
+      if (!is_feature(e.a) || !is_feature(e.b)) return false;
+      const vec3 &m0 = s.tri_normal[e.t], &m1 = s.tri_normal[r.t];
+      return !(glm::dot(m0, m1) >= o.cos_sharp * glm::length(m0) * glm::length(m1));
+    };
+    for (const auto& e : half)
+      if (e.a < e.b)
+        if (const auto* r = twin(e.b, e.a); r && !sharp(e, *r)) s.parent[find(e.t)] = find(r->t);
+    // Patches numbered in the order of their first triangle (deterministic).
+    std::vector<index_t> patch_of(F);
+    std::vector<index_t> root_patch(F, static_cast<index_t>(-1));
+    n.patches.clear();
+    for (std::size_t i = 0; i < F; ++i) {
+      const index_t r = find(static_cast<index_t>(i));
+      if (root_patch[r] == static_cast<index_t>(-1)) {
+        if (n.patches.size() == kMaxPatches) return;
+        root_patch[r] = static_cast<index_t>(n.patches.size());
+        n.patches.emplace_back();
+      }
+      patch_of[i] = root_patch[r];
+      n.patches[patch_of[i]].normal += s.tri_normal[i];
+    }
+    for (auto& p : n.patches) {
+      const double len = glm::length(p.normal);
+      if (!(len > 0.0)) return;
+      p.normal /= len;
+    }
+    for (std::size_t i = 0; i < F; ++i) {
+      const vec3& m = s.tri_normal[i];
+      if (!(glm::dot(m, n.patches[patch_of[i]].normal) >= o.cos_cone * glm::length(m))) return;
+    }
+    // Loop edges of each patch: no twin in the node, or a twin in another
+    // patch (a sharp edge). Per vertex: the loops through it and its sharp
+    // edges.
+    std::vector<std::vector<std::pair<index_t, index_t>>> edges(n.patches.size());
+    std::vector<std::vector<char>> edge_sharp(n.patches.size());
+    std::vector<std::pair<index_t, int>> sharp_degree;  // (vertex, +1) per sharp edge end
+    for (const auto& e : half) {
+      const auto* r = twin(e.b, e.a);
+      const index_t p = patch_of[e.t];
+      if (r && patch_of[r->t] == p) continue;  // inside the patch
+      if (r && !sharp(e, *r)) return;          // cannot happen (joined above); be safe
+      edges[p].emplace_back(e.a, e.b);
+      if (r && e.a < e.b) {
+        sharp_degree.emplace_back(e.a, 1);
+        sharp_degree.emplace_back(e.b, 1);
+      }
+    }
+    std::sort(sharp_degree.begin(), sharp_degree.end());
+    const auto degree = [&](index_t v) {
+      auto lo = std::lower_bound(sharp_degree.begin(), sharp_degree.end(), std::make_pair(v, 0));
+      auto hi = std::upper_bound(sharp_degree.begin(), sharp_degree.end(), std::make_pair(v, 1));
+      return static_cast<int>(hi - lo);
+    };
+    std::vector<index_t> on_loops;  // every loop vertex once per patch
+    for (std::size_t p = 0; p < n.patches.size(); ++p) {
+      auto& b = edges[p];
+      // A disc: V - E + F = 1 with E = (3F + loop edges) / 2, one loop.
+      std::size_t fp = 0, vp = 0;
+      const std::uint32_t pm = ++s.mark;
+      for (std::size_t i = 0; i < F; ++i) {
+        if (patch_of[i] != p) continue;
+        ++fp;
+        for (index_t v : mesh.triangles[n.tris[i]])
+          if (s.stamp[v] != pm) {
+            s.stamp[v] = pm;
+            ++vp;
+          }
+      }
+      if (b.size() < 3 || (3 * fp + b.size()) % 2 != 0) return;
+      if (static_cast<std::int64_t>(vp) - static_cast<std::int64_t>((3 * fp + b.size()) / 2) +
+              static_cast<std::int64_t>(fp) != 1)
+        return;
+      std::sort(b.begin(), b.end());
+      for (std::size_t i = 1; i < b.size(); ++i)
+        if (b[i].first == b[i - 1].first) return;
+      auto& P = n.patches[p];
+      index_t v = b.front().first;
+      do {
+        P.loop.push_back(v);
+        auto it = std::lower_bound(b.begin(), b.end(), std::make_pair(v, index_t(0)));
+        if (it == b.end() || it->first != v || P.loop.size() > b.size()) return;
+        v = it->second;
+      } while (v != P.loop.front());
+      if (P.loop.size() != b.size()) return;
+      const std::size_t m = P.loop.size();
+      P.sharp.resize(m);
+      for (std::size_t i = 0; i < m; ++i) {
+        const auto* r = twin(P.loop[(i + 1) % m], P.loop[i]);
+        P.sharp[i] = r != nullptr;  // a twin in the node is in another patch: sharp
+      }
+      on_loops.insert(on_loops.end(), P.loop.begin(), P.loop.end());
+    }
+    std::sort(on_loops.begin(), on_loops.end());
+    for (auto& P : n.patches) {
+      P.must.resize(P.loop.size());
+      for (std::size_t i = 0; i < P.loop.size(); ++i) {
+        const index_t v = P.loop[i];
+        const int pc = static_cast<int>(std::upper_bound(on_loops.begin(), on_loops.end(), v) -
+                                        std::lower_bound(on_loops.begin(), on_loops.end(), v));
+        const int sd = degree(v);
+        // Droppable: inside one patch's loop without sharp edges, or inside
+        // a chain between exactly two patches.
+        P.must[i] = !((pc == 1 && sd == 0) || (pc == 2 && sd == 2));
+      }
+    }
+    n.candidate = true;
+  };
   // Candidate: the node's triangles form one disc bounded by one loop on the
   // node's boundary, with every normal inside a cone.
   const auto analyze = [&](Node& n) {
     n.candidate = false;
+    n.patches.clear();
     Scratch& s = scratch.local();
     if (s.stamp.size() != nv) s.stamp.assign(nv, 0);
     const std::uint32_t mark = ++s.mark;
     auto& boundary = s.boundary;
     boundary.clear();
     n.verts.clear();
+    for (index_t t : n.tris)
+      for (index_t v : mesh.triangles[t])
+        if (is_feature(v)) return analyze_feature(n, s);
     vec3 nrm(0.0);
     for (index_t t : n.tris) {
       const auto& tr = mesh.triangles[t];
       for (int k = 0; k < 3; ++k) {
         const index_t v = tr[k];
         const KeyEdge& w = where[v];
-        if (w.axis == 3) return;  // centre or feature vertex: stays fine
+        if (w.axis == 3) return;  // a centre vertex: stays fine
         for (unsigned d = 0; d < 3; ++d) {
           const std::int64_t hi = w.c[d] + (d == w.axis ? 1 : 0);
           if (w.c[d] < n.lo[d] || hi > n.lo[d] + n.size) return;  // not inside the node
@@ -242,6 +435,7 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
     nodes[i].state = Node::Split;
     nodes[i].tris = {};
     nodes[i].out = {};
+    nodes[i].patches = {};
   };
   // Analyze nodes [first, end); non-candidates above the smallest size are
   // split into their eight children (appended and analyzed in turn).
@@ -271,85 +465,187 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
   const double limit = 0.9 * o.max_error;
   const double cell = lat.h[0];
   const double max_edge2 = o.max_edge > 0.0 ? o.max_edge * o.max_edge : 0.0;
+  // Which nodes use each vertex on a feature node's loop (a triangle using
+  // it has its centroid in the same brick or a neighbouring one).
+  std::vector<char> watched(nv, 0), near_feature(n_bricks, 0);
+  std::vector<std::pair<index_t, std::uint32_t>> users;
+  const auto count_users = [&] {
+    users.clear();
+    bool any = false;
+    std::fill(near_feature.begin(), near_feature.end(), 0);
+    for (const Node& n : nodes) {
+      if (n.state != Node::Flat || n.patches.empty()) continue;
+      any = true;
+      for (const auto& P : n.patches)
+        for (index_t v : P.loop) watched[v] = 1;
+      const std::int64_t b0 = n.brick % nb[0], b1 = (n.brick / nb[0]) % nb[1], b2 = n.brick / (nb[0] * nb[1]);
+      for (std::int64_t k = std::max<std::int64_t>(b2 - 1, 0); k <= std::min(b2 + 1, nb[2] - 1); ++k)
+        for (std::int64_t j = std::max<std::int64_t>(b1 - 1, 0); j <= std::min(b1 + 1, nb[1] - 1); ++j)
+          for (std::int64_t i = std::max<std::int64_t>(b0 - 1, 0); i <= std::min(b0 + 1, nb[0] - 1); ++i)
+            near_feature[static_cast<std::size_t>((k * nb[1] + j) * nb[0] + i)] = 1;
+    }
+    if (!any) return;
+    tbb::enumerable_thread_specific<std::vector<std::pair<index_t, std::uint32_t>>> found;
+    tbb::parallel_for(std::size_t(0), nodes.size(), [&](std::size_t ni) {
+      const Node& n = nodes[ni];
+      if (n.state == Node::Split || !near_feature[static_cast<std::size_t>(n.brick)]) return;
+      auto& f = found.local();
+      for (index_t t : n.tris)
+        for (index_t v : mesh.triangles[t])
+          if (watched[v]) f.emplace_back(v, static_cast<std::uint32_t>(ni));
+    });
+    for (const auto& f : found) users.insert(users.end(), f.begin(), f.end());
+    tbb::parallel_sort(users.begin(), users.end());
+    users.erase(std::unique(users.begin(), users.end()), users.end());
+    for (const auto& u : users) watched[u.first] = 0;
+  };
+  const auto n_users = [&](index_t v) {
+    auto lo = std::lower_bound(users.begin(), users.end(), std::make_pair(v, std::uint32_t(0)));
+    auto hi = lo;
+    while (hi != users.end() && hi->first == v) ++hi;
+    return hi - lo;
+  };
+
+  // Triangulate the kept vertices `poly` of a loop in the plane of `nrm` and
+  // test the triangles (appended to `tris`, their sample points to
+  // s.samples). Feature loops run through vertices off the node's faces:
+  // the face-plane rules hold between marching-cubes vertices only.
+  const auto triangulate_loop = [&](const std::vector<index_t>& poly, const vec3& nrm, const Node& n, bool feature,
+                                    Scratch& s, std::vector<Mesh::Triangle>& tris) {
+    if (poly.size() < 3) return false;
+    const vec3 u = glm::normalize(std::fabs(nrm.x) < 0.6 ? glm::cross(nrm, vec3(1, 0, 0)) : glm::cross(nrm, vec3(0, 1, 0)));
+    const vec3 w = glm::cross(nrm, u);
+    s.pts2.resize(poly.size());
+    for (std::size_t i = 0; i < poly.size(); ++i) {
+      const vec3& p = mesh.positions[poly[i]];
+      s.pts2[i] = {glm::dot(p, u), glm::dot(p, w)};
+    }
+    // The kept vertices must still turn around the normal the way the loop
+    // does (a chord across a bulging run can reverse a small polygon; the
+    // triangulation would then face the other way along the loop).
+    double area2 = 0.0;
+    for (std::size_t i = 0; i < poly.size(); ++i) {
+      const vec2 &p = s.pts2[i], &q = s.pts2[(i + 1) % poly.size()];
+      area2 += p.x * q.y - p.y * q.x;
+    }
+    if (!(area2 > 0.0)) return false;
+    std::vector<Mesh::Triangle> local;
+    try {
+      local = triangulate_polygon(std::vector<std::vector<vec2>>{s.pts2});
+    } catch (const Error&) {
+      return false;  // the projected loop is not simple
+    }
+    const std::size_t m = poly.size();
+    const auto boundary_edge = [&](index_t i, index_t j) {
+      const index_t d = i > j ? i - j : j - i;
+      return d == 1 || d == m - 1;
+    };
+    for (auto& t : local) {
+      const index_t a = poly[t[0]], c1 = poly[t[1]], c2 = poly[t[2]];
+      const vec3 &pa = mesh.positions[a], &pb = mesh.positions[c1], &pc = mesh.positions[c2];
+      const vec3 tn = glm::cross(pb - pa, pc - pa);
+      const double tl = glm::length(tn);
+      const double e2 = std::max({glm::dot(pb - pa, pb - pa), glm::dot(pc - pb, pc - pb), glm::dot(pa - pc, pa - pc)});
+      if (!(tl > 1e-9 * e2) || !(glm::dot(tn, nrm) >= 0.5 * tl)) return false;
+      if (max_edge2 > 0.0 && e2 > max_edge2) return false;
+      // No diagonal inside a face plane of the node (so no triangle in
+      // one either); a boundary chord lies in exactly one face (in two it
+      // would run along a node edge, shared by four nodes).
+      for (int k = 0; k < 3; ++k) {
+        const index_t p = poly[t[k]], q = poly[t[(k + 1) % 3]];
+        if (feature && (where[p].axis == 3 || where[q].axis == 3)) continue;
+        const int both = common_planes(p, q, n);
+        if (boundary_edge(t[k], t[(k + 1) % 3]) ? (feature ? both > 1 : both != 1) : both != 0) return false;
+      }
+      // The centroid, the edge midpoints, the centres of the corner
+      // sub-triangles, points just inside each edge and next to each
+      // corner, and a barycentric grid of about two cells' spacing on
+      // large triangles.
+      s.samples.push_back((pa + pb + pc) / 3.0);
+      for (const auto& [p, q, r] : {std::tie(pa, pb, pc), std::tie(pb, pc, pa), std::tie(pc, pa, pb)}) {
+        s.samples.push_back(0.5 * (p + q));
+        s.samples.push_back(0.5 * p + 0.25 * (q + r));
+        s.samples.push_back(0.45 * (p + q) + 0.1 * r);
+        s.samples.push_back(0.9 * p + 0.05 * (q + r));
+      }
+      const int g = std::min(8, static_cast<int>(std::ceil(std::sqrt(e2) / cell)));
+      if (g > 2)
+        for (int i = 1; i < g; ++i)
+          for (int j = 1; i + j < g; ++j)
+            s.samples.push_back(pa + (double(i) / g) * (pb - pa) + (double(j) / g) * (pc - pa));
+      tris.push_back({a, c1, c2});
+    }
+    return true;
+  };
+
   const auto run_rounds = [&] {
     for (;;) {
       progress.check();
       ++st.rounds;
       std::fill(kept.begin(), kept.end(), 0);
-      for (const Node& n : nodes) {
-        if (n.state == Node::Fine)
+      count_users();
+      const auto keep = [&](index_t v) { std::atomic_ref<char>(kept[v]).store(1, std::memory_order_relaxed); };
+      tbb::parallel_for(std::size_t(0), nodes.size(), [&](std::size_t ni) {
+        const Node& n = nodes[ni];
+        if (n.state == Node::Fine) {
           for (index_t t : n.tris)
-            for (index_t v : mesh.triangles[t]) kept[v] = 1;
-        else if (n.state == Node::Flat)
+            for (index_t v : mesh.triangles[t]) keep(v);
+        } else if (n.state == Node::Flat && n.patches.empty()) {
           for (index_t v : n.loop)
-            if (planes(v, n) >= 2) kept[v] = 1;
-      }
+            if (planes(v, n) >= 2) keep(v);
+        } else if (n.state == Node::Flat) {
+          // A feature node keeps a loop vertex where the node's structure
+          // needs it, on a node edge, where three or more nodes meet, and
+          // where its loop passes from one neighbour (or the inside of a
+          // chain) to another: between two kept vertices a loop then runs
+          // along one neighbour only, which keeps the same two vertices.
+          for (const auto& P : n.patches) {
+            const std::size_t m = P.loop.size();
+            for (std::size_t i = 0; i < m; ++i) {
+              const index_t v = P.loop[i];
+              const std::size_t ip = (i + m - 1) % m;
+              // (With two users, both of its boundary edges are shared with
+              // the other one.)
+              if (P.must[i] || P.sharp[ip] != P.sharp[i] || (where[v].axis < 3 && planes(v, n) >= 2) ||
+                  (!P.sharp[i] && n_users(v) >= 3))
+                keep(v);
+            }
+          }
+        }
+      });
       std::vector<char> failed(nodes.size(), 0);
       tbb::parallel_for(std::size_t(0), nodes.size(), [&](std::size_t ni) {
         Node& n = nodes[ni];
         if (n.state != Node::Flat) return;
-        std::vector<index_t> poly;
-        for (index_t v : n.loop)
-          if (kept[v]) poly.push_back(v);
-        if (!n.out.empty() && poly == n.kept) return;  // unchanged since it passed
+        const bool feature = !n.patches.empty();
+        std::vector<index_t> poly, all;
+        if (!feature) {
+          for (index_t v : n.loop)
+            if (kept[v]) all.push_back(v);
+        } else {
+          for (const auto& P : n.patches) {
+            for (index_t v : P.loop)
+              if (kept[v]) all.push_back(v);
+            all.push_back(static_cast<index_t>(-1));
+          }
+        }
+        if (!n.out.empty() && all == n.kept) return;  // unchanged since it passed
         const auto fail = [&] {
           failed[ni] = 1;
           n.out.clear();
         };
-        if (poly.size() < 3) return fail();
         Scratch& s = scratch.local();
-        const vec3 nrm = n.normal;
-        const vec3 u = glm::normalize(std::fabs(nrm.x) < 0.6 ? glm::cross(nrm, vec3(1, 0, 0)) : glm::cross(nrm, vec3(0, 1, 0)));
-        const vec3 w = glm::cross(nrm, u);
-        s.pts2.resize(poly.size());
-        for (std::size_t i = 0; i < poly.size(); ++i) {
-          const vec3& p = mesh.positions[poly[i]];
-          s.pts2[i] = {glm::dot(p, u), glm::dot(p, w)};
-        }
-        std::vector<Mesh::Triangle> tris;
-        try {
-          tris = triangulate_polygon(std::vector<std::vector<vec2>>{s.pts2});
-        } catch (const Error&) {
-          return fail();  // the projected loop is not simple
-        }
-        const std::size_t m = poly.size();
-        const auto boundary_edge = [&](index_t i, index_t j) {
-          const index_t d = i > j ? i - j : j - i;
-          return d == 1 || d == m - 1;
-        };
         s.samples.clear();
-        for (auto& t : tris) {
-          const index_t a = poly[t[0]], c1 = poly[t[1]], c2 = poly[t[2]];
-          const vec3 &pa = mesh.positions[a], &pb = mesh.positions[c1], &pc = mesh.positions[c2];
-          const vec3 tn = glm::cross(pb - pa, pc - pa);
-          const double tl = glm::length(tn);
-          const double e2 = std::max({glm::dot(pb - pa, pb - pa), glm::dot(pc - pb, pc - pb), glm::dot(pa - pc, pa - pc)});
-          if (!(tl > 1e-9 * e2) || !(glm::dot(tn, nrm) >= 0.5 * tl)) return fail();
-          if (max_edge2 > 0.0 && e2 > max_edge2) return fail();
-          // No diagonal inside a face plane of the node (so no triangle in
-          // one either); a boundary chord lies in exactly one face (in two it
-          // would run along a node edge, shared by four nodes).
-          for (int k = 0; k < 3; ++k) {
-            const int both = common_planes(poly[t[k]], poly[t[(k + 1) % 3]], n);
-            if (boundary_edge(t[k], t[(k + 1) % 3]) ? both != 1 : both != 0) return fail();
+        std::vector<Mesh::Triangle> tris;
+        if (!feature) {
+          if (!triangulate_loop(all, n.normal, n, false, s, tris)) return fail();
+        } else {
+          for (const auto& P : n.patches) {
+            poly.clear();
+            for (index_t v : P.loop)
+              if (kept[v]) poly.push_back(v);
+            if (!triangulate_loop(poly, P.normal, n, true, s, tris)) return fail();
           }
-          // The centroid, the edge midpoints, the centres of the corner
-          // sub-triangles, points just inside each edge and next to each
-          // corner, and a barycentric grid
-          // of about two cells' spacing on large triangles.
-          s.samples.push_back((pa + pb + pc) / 3.0);
-          for (const auto& [p, q, r] : {std::tie(pa, pb, pc), std::tie(pb, pc, pa), std::tie(pc, pa, pb)}) {
-            s.samples.push_back(0.5 * (p + q));
-            s.samples.push_back(0.5 * p + 0.25 * (q + r));
-            s.samples.push_back(0.45 * (p + q) + 0.1 * r);
-            s.samples.push_back(0.9 * p + 0.05 * (q + r));
-          }
-          const int g = std::min(8, static_cast<int>(std::ceil(std::sqrt(e2) / cell)));
-          if (g > 2)
-            for (int i = 1; i < g; ++i)
-              for (int j = 1; i + j < g; ++j)
-                s.samples.push_back(pa + (double(i) / g) * (pb - pa) + (double(j) / g) * (pc - pa));
-          t = {a, c1, c2};
         }
         // Surface -> mesh: the dropped fine vertices lie on the surface.
         for (index_t v : n.verts) {
@@ -361,8 +657,20 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
                                                        mesh.positions[t[2]]));
           if (!(best <= limit * limit)) return fail();
         }
-        // Mesh -> surface: the field at points of the new triangles.
-        if (const Tape* tape = tape_of(n.brick)) {
+        // Mesh -> surface: the field at points of the new triangles, with
+        // the brick's tape when they are all in the brick (a feature node's
+        // triangles may reach into the next one).
+        std::int64_t tape_id = n.brick;
+        if (feature) {
+          const vec3 blo = lat.origin + lat.h * vec3(double(n.lo[0] / B * B), double(n.lo[1] / B * B), double(n.lo[2] / B * B));
+          const Box3 bb(blo, blo + lat.h * double(B));
+          for (const vec3& q : s.samples)
+            if (!bb.contains(q)) {
+              tape_id = -1;
+              break;
+            }
+        }
+        if (const Tape* tape = tape_of(tape_id)) {
           if (!s.ge) s.ge = std::make_unique<GradientEvaluator>(*tape);
           else s.ge->set_tape(*tape);
           s.values.resize(s.samples.size());
@@ -372,7 +680,7 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
             if (!(std::fabs(s.values[q]) <= limit * glm::length(s.grads[q]))) return fail();
         }
         n.out = std::move(tris);
-        n.kept = std::move(poly);
+        n.kept = std::move(all);
       });
       const std::size_t before = nodes.size();
       std::size_t n_failed = 0;
@@ -390,7 +698,6 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
     }
   };
   run_rounds();
-
 
   // The new mesh, nodes in order, vertices compacted in their order.
   Mesh out;

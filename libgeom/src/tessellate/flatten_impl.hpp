@@ -22,6 +22,10 @@ struct FlattenOptions {
   double cos_cone = 0.766;     ///< every fine normal within acos of this of the brick's mean normal
   int brick = 8;               ///< cells per brick side
   std::array<std::int64_t, 3> bricks{};  ///< bricks per axis
+  /// Per vertex: a feature vertex (feature mode; null: none). Nodes holding
+  /// feature vertices are cut along their sharp edges into flat patches.
+  const std::vector<std::uint8_t>* flags = nullptr;
+  double cos_sharp = 0.866;    ///< an edge between feature vertices is sharp when its normals differ by more
 };
 
 struct FlattenStats {

@@ -492,6 +492,10 @@ Mesh tessellate(const Solid& solid, const TessellateSettings& s, TessellateStats
       fo.max_edge = s.max_cell;
       fo.brick = kBrick;
       fo.bricks = bricks;
+      if (s.features) {
+        fo.flags = &flags;
+        fo.cos_sharp = std::cos(s.feature_angle);
+      }
       const auto tape_of = [&](std::int64_t id) -> const Tape* {
         auto it = std::lower_bound(order.begin(), order.end(), id,
                                    [](const Leaf& l, std::int64_t v) { return l.order < v; });
@@ -500,6 +504,7 @@ Mesh tessellate(const Solid& solid, const TessellateSettings& s, TessellateStats
       detail::FlattenStats fs;
       Mesh flat = detail::flatten_bricks(mesh, keys, lat, fo, tape_of, progress, &fs);
       st.flat_nodes = fs.flat;
+      st.triangles_after_flattening = flat.triangles.size();
       st.time_flatten = seconds_since(t_coarsen);
       bool fell_back = false;
       Mesh coarse = detail::coarsen_checked(flat, tape, co, h, progress, &cs, &mesh, &fell_back);
@@ -510,6 +515,7 @@ Mesh tessellate(const Solid& solid, const TessellateSettings& s, TessellateStats
         st.triangles_before_coarsening = mesh.triangles.size();
         flat = detail::flatten_bricks(mesh, keys, lat, fo, tape_of, progress, &fs);
         st.flat_nodes = fs.flat;
+        st.triangles_after_flattening = flat.triangles.size();
         coarse = detail::coarsen_checked(flat, tape, co, h, progress, &cs, &mesh);
       }
       mesh = std::move(coarse);

@@ -5,6 +5,8 @@
 #include <cmath>
 #include <random>
 
+#include <glm/gtc/matrix_transform.hpp>
+
 #include <geom/implicit/implicit.hpp>
 #include <geom/mesh/check.hpp>
 #include <geom/mesh/mesh_ops.hpp>
@@ -69,6 +71,37 @@ TEST_CASE("adaptive: a box coarsens to its 12 triangles with exact corners", "[t
   CHECK(st.triangles_before_coarsening > 20000);
   CHECK(st.flat_nodes + st.collapses > 100);  // whole flat bricks, then collapses
   CHECK(m.has_normals());
+}
+
+TEST_CASE("adaptive: bricks along sharp edges are re-triangulated patch by patch", "[tessellate]") {
+  // The bricks holding the box's edges and corners are cut along their sharp
+  // chains into flat patches and re-triangulated before the collapses (they
+  // used to stay fine: at this cell 11840 triangles were left for the
+  // collapses, 6852 of them in edge bricks, now about 2000; rotated by 0.7,
+  // 20836 then and 12452 now); rotated, the chains cross the lattice at
+  // every angle. Closed, manifold, no self-intersections, corners
+  // exact.
+  const vec3 size(2.0, 1.5, 1.0);
+  for (const double angle : {0.0, 0.7}) {
+    INFO("angle " << angle);
+    const vec3 axis = glm::normalize(vec3(1.0, 2.0, 3.0));
+    const Solid b = box(size).rotate(axis, angle);
+    TessellateStats st;
+    const Mesh m = tessellate(b, settings(1.0 / 64, Box3(vec3(-1.45), vec3(1.45)), true, 8e-3), &st);
+    require_valid(m);
+    // (Rotated, fewer patches pass: the chains zigzag within the error.)
+    CHECK(st.triangles_after_flattening * (angle == 0.0 ? 25 : 10) < st.triangles_before_coarsening);
+    if (angle == 0.0) CHECK(m.num_triangles() <= 40);
+    CHECK(m.num_triangles() * 50 < st.triangles_before_coarsening);
+    // Every corner of the box is a vertex of the mesh.
+    const mat4 R = glm::rotate(mat4(1.0), angle, axis);
+    for (int c = 0; c < 8; ++c) {
+      const vec3 corner(R * vec4(0.5 * size * vec3(c & 1 ? 1 : -1, c & 2 ? 1 : -1, c & 4 ? 1 : -1), 1.0));
+      double best = INFINITY;
+      for (const vec3& p : m.positions) best = std::min(best, glm::length(p - corner));
+      CHECK(best < 1e-9);
+    }
+  }
 }
 
 TEST_CASE("adaptive: at most the plain error with at least 3x fewer triangles", "[tessellate]") {
