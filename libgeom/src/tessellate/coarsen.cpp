@@ -10,6 +10,7 @@
 #include "coarsen_impl.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cstdint>
 #include <unordered_map>
 #include <cmath>
@@ -125,6 +126,7 @@ Mesh coarsen_serial(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o,
   TapeCache tapes(tape, all.min - vec3(o.cell), 8.0 * o.cell);
   Box3 fan_box;
   std::vector<vec3> samples, probes;
+  std::vector<std::array<vec3, 3>> fans;  // per new face: its two other corners, and (e2, -, -)
   std::vector<double> values;
   const double max_edge2 = o.max_edge > 0.0 ? o.max_edge * o.max_edge : 0.0;
   // Only halfedges leaving a vertex whose neighbourhood changed in the
@@ -141,9 +143,9 @@ Mesh coarsen_serial(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o,
     if (k0 == Line && !along_sharp) return false;        // stay on the feature line
     if (k0 == Smooth && along_sharp) return false;       // cannot happen; be safe
     const vec3 p1 = P(m, v1);
-    std::size_t new_faces = 0;
-    samples.clear();
-    probes.clear();
+    // The new faces (v1 and the two other corners, in order): geometry
+    // first, the sample points only once every cheap test has passed.
+    fans.clear();
     for (const auto f : m.vf_range(v0)) {
       vec3 q[3];
       int i0 = -1;
@@ -165,35 +167,9 @@ Mesh coarsen_serial(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o,
       if (max_edge2 > 0.0 && e2 > max_edge2) return false;
       const auto& old = m.normal(f);
       if ((n.x * old[0] + n.y * old[1] + n.z * old[2]) < o.cos_normal * len) return false;  // turns too far
-      ++new_faces;
-      // Centroid, the midpoints of the two edges through v1, the centres of
-      // the corner sub-triangles: the new parts of the surface.
-      const vec3& a = q[(i0 + 1) % 3];
-      const vec3& b = q[(i0 + 2) % 3];
-      probes.push_back((p1 + a + b) / 3.0);
-      samples.push_back(probes.back());
-      samples.push_back(0.5 * (p1 + a));
-      samples.push_back(0.5 * (p1 + b));
-      samples.push_back(0.5 * p1 + 0.25 * (a + b));
-      samples.push_back(0.5 * a + 0.25 * (p1 + b));
-      samples.push_back(0.5 * b + 0.25 * (p1 + a));
-      // Just inside each edge (an edge on a feature line has its midpoint on
-      // the surface while the triangle next to it may leave it).
-      samples.push_back(0.45 * (p1 + a) + 0.1 * b);
-      samples.push_back(0.45 * (a + b) + 0.1 * p1);
-      samples.push_back(0.45 * (b + p1) + 0.1 * a);
-      // Near each corner (a sliver's error can sit next to one corner).
-      samples.push_back(0.9 * p1 + 0.05 * (a + b));
-      samples.push_back(0.9 * a + 0.05 * (p1 + b));
-      samples.push_back(0.9 * b + 0.05 * (p1 + a));
-      // Large triangles: a barycentric grid of about two cells' spacing too.
-      const int g = std::min(8, static_cast<int>(std::ceil(std::sqrt(e2) / (2.0 * o.cell))));
-      if (g > 2)
-        for (int i = 1; i < g; ++i)
-          for (int j = 1; i + j < g; ++j)
-            samples.push_back(p1 + (double(i) / g) * (a - p1) + (double(j) / g) * (b - p1));
+      fans.push_back({q[(i0 + 1) % 3], q[(i0 + 2) % 3], vec3(e2)});
     }
-    if (new_faces == 0) return false;
+    if (fans.empty()) return false;
     if (!m.is_collapse_ok(h)) return false;
     // Keep every vertex at valence >= 3 (a tetrahedron must not fold into a
     // doubled triangle): v1 ends with val(v0) + val(v1) − 4 neighbours, the
@@ -201,13 +177,51 @@ Mesh coarsen_serial(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o,
     if (m.valence(v0) + m.valence(v1) < 7) return false;
     for (const HalfedgeHandle side : {h, m.opposite_halfedge_handle(h)})
       if (!m.is_boundary(side) && m.valence(m.to_vertex_handle(m.next_halfedge_handle(side))) <= 3) return false;
+    probes.clear();
+    samples.clear();
     fan_box = Box3();
-    for (const vec3& q : samples) fan_box.expand(q);
+    for (const auto& fan : fans) {
+      const vec3 &a = fan[0], &b = fan[1];
+      probes.push_back((p1 + a + b) / 3.0);
+      fan_box.expand(p1);
+      fan_box.expand(a);
+      fan_box.expand(b);
+    }
+    // (The sample points are convex combinations of the corners: the box of
+    // the corners holds them all.)
     const Tape& local = tapes.for_box(fan_box);
     if (&local != last_tape) {
       ge.set_tape(local);
       last_tape = &local;
     }
+    const auto add_samples = [&] {
+      for (const auto& fan : fans) {
+        const vec3 &a = fan[0], &b = fan[1];
+        const double e2 = fan[2].x;
+        // The midpoints of the two edges through v1, the centres of the
+        // corner sub-triangles: the new parts of the surface.
+        samples.push_back(0.5 * (p1 + a));
+        samples.push_back(0.5 * (p1 + b));
+        samples.push_back(0.5 * p1 + 0.25 * (a + b));
+        samples.push_back(0.5 * a + 0.25 * (p1 + b));
+        samples.push_back(0.5 * b + 0.25 * (p1 + a));
+        // Just inside each edge (an edge on a feature line has its midpoint
+        // on the surface while the triangle next to it may leave it).
+        samples.push_back(0.45 * (p1 + a) + 0.1 * b);
+        samples.push_back(0.45 * (a + b) + 0.1 * p1);
+        samples.push_back(0.45 * (b + p1) + 0.1 * a);
+        // Near each corner (a sliver's error can sit next to one corner).
+        samples.push_back(0.9 * p1 + 0.05 * (a + b));
+        samples.push_back(0.9 * a + 0.05 * (p1 + b));
+        samples.push_back(0.9 * b + 0.05 * (p1 + a));
+        // Large triangles: a barycentric grid of about two cells' spacing too.
+        const int g = std::min(8, static_cast<int>(std::ceil(std::sqrt(e2) / (2.0 * o.cell))));
+        if (g > 2)
+          for (int i = 1; i < g; ++i)
+            for (int j = 1; i + j < g; ++j)
+              samples.push_back(p1 + (double(i) / g) * (a - p1) + (double(j) / g) * (b - p1));
+      }
+    };
     // Distance to first order: |f| / |∇f| with the gradient at the sample
     // (fields that are not distances, such as quadrics or CSG of them, change
     // their gradient between the vertices and the sample: a cap's plane next
@@ -223,7 +237,7 @@ Mesh coarsen_serial(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o,
         if (!(std::fabs(values[s]) <= limit * glm::length(grads[s]))) return false;
       return true;
     };
-    if (!within(probes) || !within(samples)) {
+    if (!within(probes) || (add_samples(), !within(samples))) {
       ++st.rejected_error;
       return false;
     }

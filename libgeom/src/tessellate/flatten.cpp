@@ -131,7 +131,9 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
   const std::int64_t B = o.brick;
   constexpr std::int64_t kMinNode = 2;
   const auto& nb = o.bricks;
-  std::vector<KeyEdge> where(nv);
+  // (Per-vertex and per-triangle arrays left uninitialized: every entry is
+  // written by a parallel loop, which also takes the first-touch page faults.)
+  std::unique_ptr<KeyEdge[]> where(new KeyEdge[nv]);
   tbb::parallel_for(std::size_t(0), nv, [&](std::size_t v) { where[v] = decode_key(keys[v]); });
   // Number of face planes of node n through vertex v (0: inside or not on
   // its boundary, 1: on a face, 2: on an edge).
@@ -154,13 +156,13 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
 
   // Triangle centroids in lattice units (a marching-cubes triangle lies in
   // one cell and never in one of its faces, so its centroid names the cell).
-  std::vector<vec3> cen(nt);
+  std::unique_ptr<vec3[]> cen(new vec3[nt]);
   tbb::parallel_for(std::size_t(0), nt, [&](std::size_t t) {
     const auto& tr = mesh.triangles[t];
     const vec3 c = (mesh.positions[tr[0]] + mesh.positions[tr[1]] + mesh.positions[tr[2]]) / 3.0;
     cen[t] = (c - lat.origin) / lat.h;
   });
-  std::vector<std::int64_t> brick_of(nt);
+  std::unique_ptr<std::int64_t[]> brick_of(new std::int64_t[nt]);
   tbb::parallel_for(std::size_t(0), nt, [&](std::size_t t) {
     std::int64_t b[3];
     for (int d = 0; d < 3; ++d)
@@ -188,11 +190,14 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
       nodes.push_back(std::move(n));
     }
   }
+  std::vector<std::uint32_t> node_of(nt);  // the current (unsplit) node of each triangle
   {
     std::vector<std::uint32_t> node_of_brick(n_bricks, 0);
     for (std::size_t i = 0; i < nodes.size(); ++i) node_of_brick[static_cast<std::size_t>(nodes[i].brick)] = static_cast<std::uint32_t>(i);
-    for (std::size_t t = 0; t < nt; ++t)
-      nodes[node_of_brick[static_cast<std::size_t>(brick_of[t])]].tris.push_back(static_cast<index_t>(t));
+    for (std::size_t t = 0; t < nt; ++t) {
+      node_of[t] = node_of_brick[static_cast<std::size_t>(brick_of[t])];
+      nodes[node_of[t]].tris.push_back(static_cast<index_t>(t));
+    }
   }
   progress.check();
 
@@ -430,6 +435,7 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
         kids[c].lo[static_cast<std::size_t>(d)] = nodes[i].lo[static_cast<std::size_t>(d)] + ((c >> d) & 1) * half;
       kids[c].size = half;
       kids[c].brick = nodes[i].brick;
+      for (index_t t : kids[c].tris) node_of[t] = static_cast<std::uint32_t>(nodes.size());
       nodes.push_back(std::move(kids[c]));
     }
     nodes[i].state = Node::Split;
@@ -455,6 +461,41 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
       first = end;
     }
   };
+  // The triangles around each vertex of a brick holding feature vertices
+  // (every later feature node's loop is made of those), to count the nodes
+  // using a loop vertex.
+  std::vector<index_t> adj_start, adj;
+  {
+    std::vector<char> watched(nv, 0);
+    std::atomic<bool> any{false};
+    tbb::parallel_for(std::size_t(0), nodes.size(), [&](std::size_t i) {
+      const Node& n = nodes[i];
+      bool feature = false;
+      for (index_t t : n.tris)
+        for (index_t v : mesh.triangles[t]) feature = feature || is_feature(v);
+      if (!feature) return;
+      any.store(true, std::memory_order_relaxed);
+      for (index_t t : n.tris)
+        for (index_t v : mesh.triangles[t]) std::atomic_ref<char>(watched[v]).store(1, std::memory_order_relaxed);
+    });
+    if (any) {
+      // (The order of a vertex's triangles depends on the threads; only the
+      // number of distinct nodes among them is used.)
+      adj_start.assign(nv + 1, 0);
+      tbb::parallel_for(std::size_t(0), nt, [&](std::size_t t) {
+        for (index_t v : mesh.triangles[t])
+          if (watched[v]) std::atomic_ref<index_t>(adj_start[v + 1]).fetch_add(1, std::memory_order_relaxed);
+      });
+      for (std::size_t v = 0; v < nv; ++v) adj_start[v + 1] += adj_start[v];
+      adj.resize(adj_start[nv]);
+      std::vector<index_t> fill(adj_start.begin(), adj_start.end() - 1);
+      tbb::parallel_for(std::size_t(0), nt, [&](std::size_t t) {
+        for (index_t v : mesh.triangles[t])
+          if (watched[v])
+            adj[std::atomic_ref<index_t>(fill[v]).fetch_add(1, std::memory_order_relaxed)] = static_cast<index_t>(t);
+      });
+    }
+  }
   settle(0);
   for (const Node& n : nodes) st.candidates += n.state == Node::Flat ? 1 : 0;
 
@@ -465,45 +506,17 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
   const double limit = 0.9 * o.max_error;
   const double cell = lat.h[0];
   const double max_edge2 = o.max_edge > 0.0 ? o.max_edge * o.max_edge : 0.0;
-  // Which nodes use each vertex on a feature node's loop (a triangle using
-  // it has its centroid in the same brick or a neighbouring one).
-  std::vector<char> watched(nv, 0), near_feature(n_bricks, 0);
-  std::vector<std::pair<index_t, std::uint32_t>> users;
-  const auto count_users = [&] {
-    users.clear();
-    bool any = false;
-    std::fill(near_feature.begin(), near_feature.end(), 0);
-    for (const Node& n : nodes) {
-      if (n.state != Node::Flat || n.patches.empty()) continue;
-      any = true;
-      for (const auto& P : n.patches)
-        for (index_t v : P.loop) watched[v] = 1;
-      const std::int64_t b0 = n.brick % nb[0], b1 = (n.brick / nb[0]) % nb[1], b2 = n.brick / (nb[0] * nb[1]);
-      for (std::int64_t k = std::max<std::int64_t>(b2 - 1, 0); k <= std::min(b2 + 1, nb[2] - 1); ++k)
-        for (std::int64_t j = std::max<std::int64_t>(b1 - 1, 0); j <= std::min(b1 + 1, nb[1] - 1); ++j)
-          for (std::int64_t i = std::max<std::int64_t>(b0 - 1, 0); i <= std::min(b0 + 1, nb[0] - 1); ++i)
-            near_feature[static_cast<std::size_t>((k * nb[1] + j) * nb[0] + i)] = 1;
-    }
-    if (!any) return;
-    tbb::enumerable_thread_specific<std::vector<std::pair<index_t, std::uint32_t>>> found;
-    tbb::parallel_for(std::size_t(0), nodes.size(), [&](std::size_t ni) {
-      const Node& n = nodes[ni];
-      if (n.state == Node::Split || !near_feature[static_cast<std::size_t>(n.brick)]) return;
-      auto& f = found.local();
-      for (index_t t : n.tris)
-        for (index_t v : mesh.triangles[t])
-          if (watched[v]) f.emplace_back(v, static_cast<std::uint32_t>(ni));
-    });
-    for (const auto& f : found) users.insert(users.end(), f.begin(), f.end());
-    tbb::parallel_sort(users.begin(), users.end());
-    users.erase(std::unique(users.begin(), users.end()), users.end());
-    for (const auto& u : users) watched[u.first] = 0;
-  };
+  // Distinct nodes using v (at most 3 counted).
   const auto n_users = [&](index_t v) {
-    auto lo = std::lower_bound(users.begin(), users.end(), std::make_pair(v, std::uint32_t(0)));
-    auto hi = lo;
-    while (hi != users.end() && hi->first == v) ++hi;
-    return hi - lo;
+    std::uint32_t seen[2];
+    int k = 0;
+    for (index_t q = adj_start[v]; q < adj_start[v + 1]; ++q) {
+      const std::uint32_t u = node_of[adj[q]];
+      if ((k > 0 && seen[0] == u) || (k > 1 && seen[1] == u)) continue;
+      if (k == 2) return 3;
+      seen[k++] = u;
+    }
+    return k;
   };
 
   // Triangulate the kept vertices `poly` of a loop in the plane of `nrm` and
@@ -583,7 +596,6 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
       progress.check();
       ++st.rounds;
       std::fill(kept.begin(), kept.end(), 0);
-      count_users();
       const auto keep = [&](index_t v) { std::atomic_ref<char>(kept[v]).store(1, std::memory_order_relaxed); };
       tbb::parallel_for(std::size_t(0), nodes.size(), [&](std::size_t ni) {
         const Node& n = nodes[ni];
