@@ -182,12 +182,16 @@ bool project_to_surface(GradientEvaluator& ge, vec3& x, double h, int fixed_axis
   vec3 g(0.0);
   for (int it = 0; it < 4; ++it) {
     g = ge.gradient(x, &f);
-    if (fixed_axis >= 0) g[fixed_axis] = 0.0;
-    const double g2 = glm::dot(g, g);
+    vec3 step = g;
+    if (fixed_axis >= 0) step[fixed_axis] = 0.0;
+    const double g2 = glm::dot(step, step);
     if (!(g2 > 1e-24) || !std::isfinite(f)) return false;
-    x -= (f / g2) * g;
+    // Converged (within 1e-12 h; a plane after one step): the gradient here
+    // is the normal, without another evaluation.
+    if (it > 0 && std::fabs(f) <= 1e-12 * h * std::sqrt(g2)) break;
+    x -= (f / g2) * step;
+    if (it == 3) g = ge.gradient(x, &f);
   }
-  g = ge.gradient(x, &f);
   const double gl = glm::length(g);
   if (!(gl > 1e-12) || !(std::fabs(f) <= 1e-9 * h * gl) || glm::length(x - start) > 0.5 * h) return false;
   normal = g / gl;
@@ -195,6 +199,34 @@ bool project_to_surface(GradientEvaluator& ge, vec3& x, double h, int fixed_axis
 }
 
 namespace {
+
+// project_to_surface (no fixed axis) on two points at once: one evaluation
+// of both per Newton step. False if either fails.
+bool project_pair(GradientEvaluator& ge, vec3 (&x)[2], double h, vec3 (&normal)[2]) {
+  const vec3 start[2] = {x[0], x[1]};
+  vec3 pts[2] = {x[0], x[1]}, g[2];
+  double f[2];
+  bool done[2] = {false, false};
+  for (int it = 0; it < 5 && !(done[0] && done[1]); ++it) {
+    ge.eval(pts, f, g);
+    for (int k = 0; k < 2; ++k) {
+      if (done[k]) continue;
+      const double g2 = glm::dot(g[k], g[k]);
+      if (!(g2 > 1e-24) || !std::isfinite(f[k])) return false;
+      if ((it > 0 && std::fabs(f[k]) <= 1e-12 * h * std::sqrt(g2)) || it == 4) {
+        const double gl = std::sqrt(g2);
+        if (!(gl > 1e-12) || !(std::fabs(f[k]) <= 1e-9 * h * gl) || glm::length(pts[k] - start[k]) > 0.5 * h)
+          return false;
+        normal[k] = g[k] / gl;
+        x[k] = pts[k];
+        done[k] = true;
+        continue;
+      }
+      pts[k] -= (f[k] / g2) * g[k];
+    }
+  }
+  return done[0] && done[1];
+}
 
 // Refine a sharp edge's point p (edge direction d) with the field: on each of
 // the two faces (normals na, nb, the loop vertices telling which side is
@@ -222,11 +254,11 @@ bool refine_edge_point(const BlockMesh& m, const std::uint32_t* ids, int len, co
         if (glm::dot(n, faces[k]) > glm::dot(n, faces[1 - k])) side += glm::dot(m.positions[ids[i]] - q, u);
       }
       if (side < 0.0) u = -u;
-      vec3 x = q + delta * u;
-      if (!project_to_surface(ge, x, h, -1, nrm[k])) return false;
-      if (glm::dot(nrm[k], faces[k]) < cos_angle) return false;
-      s[k] = x;
+      s[k] = q + delta * u;
     }
+    if (!project_pair(ge, s, h, nrm)) return false;
+    for (int k = 0; k < 2; ++k)
+      if (glm::dot(nrm[k], faces[k]) < cos_angle) return false;
     // Nearest point to q on both planes: q + la n0 + lb n1.
     const double a00 = 1.0, a01 = glm::dot(nrm[0], nrm[1]), a11 = 1.0;
     const double r0 = glm::dot(nrm[0], s[0] - q), r1 = glm::dot(nrm[1], s[1] - q);

@@ -361,42 +361,58 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
     auto& boundary = s.boundary;
     boundary.clear();
     n.verts.clear();
-    for (index_t t : n.tris)
-      for (index_t v : mesh.triangles[t])
-        if (is_feature(v)) return analyze_feature(n, s);
+    // A feature vertex anywhere: a feature node. Otherwise every vertex must
+    // be a lattice-edge vertex inside the node.
+    const auto rest_has_feature = [&](std::size_t from) {
+      for (std::size_t i = from; i < n.tris.size(); ++i)
+        for (index_t v : mesh.triangles[n.tris[i]])
+          if (is_feature(v)) return true;
+      return false;
+    };
+    const auto common = [&](const KeyEdge& wa, const KeyEdge& wb) {
+      int k = 0;
+      for (unsigned d = 0; d < 3; ++d)
+        if (d != wa.axis && d != wb.axis && wa.c[d] == wb.c[d] && (wa.c[d] == n.lo[d] || wa.c[d] == n.lo[d] + n.size))
+          ++k;
+      return k;
+    };
+    s.tri_normal.resize(n.tris.size());
     vec3 nrm(0.0);
-    for (index_t t : n.tris) {
-      const auto& tr = mesh.triangles[t];
+    for (std::size_t i = 0; i < n.tris.size(); ++i) {
+      const auto& tr = mesh.triangles[n.tris[i]];
+      const KeyEdge* w[3];
       for (int k = 0; k < 3; ++k) {
         const index_t v = tr[k];
-        const KeyEdge& w = where[v];
-        if (w.axis == 3) return;  // a centre vertex: stays fine
-        for (unsigned d = 0; d < 3; ++d) {
-          const std::int64_t hi = w.c[d] + (d == w.axis ? 1 : 0);
-          if (w.c[d] < n.lo[d] || hi > n.lo[d] + n.size) return;  // not inside the node
+        if (is_feature(v)) return analyze_feature(n, s);
+        w[k] = &where[v];
+        bool bad = w[k]->axis == 3;  // a centre vertex: stays fine
+        for (unsigned d = 0; d < 3 && !bad; ++d) {
+          const std::int64_t hi = w[k]->c[d] + (d == w[k]->axis ? 1 : 0);
+          bad = w[k]->c[d] < n.lo[d] || hi > n.lo[d] + n.size;  // not inside the node
+        }
+        if (bad) {
+          if (rest_has_feature(i)) analyze_feature(n, s);
+          return;
         }
         if (s.stamp[v] != mark) {
           s.stamp[v] = mark;
           n.verts.push_back(v);
         }
-        // A marching-cubes edge lies in a face of the node exactly when it
-        // is on the boundary of the node's triangles (it then belongs to a
-        // cell face shared with a cell outside; no triangle lies in a face).
-        const index_t c = tr[(k + 1) % 3];
-        if (common_planes(v, c, n) > 0) boundary.emplace_back(v, c);
       }
+      // A marching-cubes edge lies in a face of the node exactly when it
+      // is on the boundary of the node's triangles (it then belongs to a
+      // cell face shared with a cell outside; no triangle lies in a face).
+      for (int k = 0; k < 3; ++k)
+        if (common(*w[k], *w[(k + 1) % 3]) > 0) boundary.emplace_back(tr[k], tr[(k + 1) % 3]);
       const vec3 &p0 = mesh.positions[tr[0]], &p1 = mesh.positions[tr[1]], &p2 = mesh.positions[tr[2]];
-      nrm += glm::cross(p1 - p0, p2 - p0);
+      s.tri_normal[i] = glm::cross(p1 - p0, p2 - p0);
+      nrm += s.tri_normal[i];
     }
     const double len = glm::length(nrm);
     if (!(len > 0.0)) return;
     nrm /= len;
-    for (index_t t : n.tris) {
-      const auto& tr = mesh.triangles[t];
-      const vec3 &p0 = mesh.positions[tr[0]], &p1 = mesh.positions[tr[1]], &p2 = mesh.positions[tr[2]];
-      const vec3 m = glm::cross(p1 - p0, p2 - p0);
+    for (const vec3& m : s.tri_normal)
       if (!(glm::dot(m, nrm) >= o.cos_cone * glm::length(m))) return;
-    }
     // Every interior edge is shared by two triangles (the marching-cubes
     // mesh is a closed 2-manifold), so E = (3F + boundary) / 2.
     const std::size_t n_edges = (3 * n.tris.size() + boundary.size()) / 2;
