@@ -108,12 +108,9 @@ struct Scratch {
   std::vector<vec2> pts2;
   std::vector<vec3> samples, grads;
   std::vector<double> values;
-  struct HalfEdge {
-    index_t a, b, t;  // directed edge a -> b of local triangle t
-    bool operator<(const HalfEdge& o) const { return a != o.a ? a < o.a : b < o.b; }
-  };
-  std::vector<HalfEdge> half;
+  std::vector<index_t> twin;    // per local half-edge: its twin's local half-edge, or -1
   std::vector<index_t> parent;  // union-find over local triangles
+  std::vector<index_t> patch_of, root_patch, sharp_degree, on_loops;
   std::vector<vec3> tri_normal;
 };
 
@@ -191,17 +188,22 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
     }
   }
   std::vector<std::uint32_t> node_of(nt);  // the current (unsplit) node of each triangle
+  std::vector<index_t> local_index(nt);    // and its place in that node's list
   {
     std::vector<std::uint32_t> node_of_brick(n_bricks, 0);
     for (std::size_t i = 0; i < nodes.size(); ++i) node_of_brick[static_cast<std::size_t>(nodes[i].brick)] = static_cast<std::uint32_t>(i);
     for (std::size_t t = 0; t < nt; ++t) {
       node_of[t] = node_of_brick[static_cast<std::size_t>(brick_of[t])];
+      local_index[t] = static_cast<index_t>(nodes[node_of[t]].tris.size());
       nodes[node_of[t]].tris.push_back(static_cast<index_t>(t));
     }
   }
   progress.check();
 
   tbb::enumerable_thread_specific<Scratch> scratch;
+  // The triangles around each vertex of bricks holding feature vertices
+  // (filled below, before the first analysis).
+  std::vector<index_t> adj_start, adj;
   const auto is_feature = [&](index_t v) { return o.flags && v < o.flags->size() && (*o.flags)[v] != 0; };
   // Feature node candidate: every vertex with axis 3 is a feature vertex; the
   // triangles, cut along the sharp edges between feature vertices, form at
@@ -210,12 +212,11 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
   // reach out of the node (fans around feature points are flipped across
   // cells), so its boundary is found from the edges' twins, not from faces.
   constexpr std::size_t kMaxPatches = 8;
-  const auto analyze_feature = [&](Node& n, Scratch& s) {
+  const auto analyze_feature = [&](Node& n, std::uint32_t self, Scratch& s) {
     const std::size_t F = n.tris.size();
-    auto& half = s.half;
-    half.clear();
     s.tri_normal.resize(F);
     s.parent.resize(F);
+    s.twin.resize(3 * F);
     const std::uint32_t mark = ++s.mark;
     n.verts.clear();
     for (std::size_t i = 0; i < F; ++i) {
@@ -227,36 +228,52 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
           s.stamp[v] = mark;
           n.verts.push_back(v);
         }
-        half.push_back({v, tr[(k + 1) % 3], static_cast<index_t>(i)});
       }
       const vec3 &p0 = mesh.positions[tr[0]], &p1 = mesh.positions[tr[1]], &p2 = mesh.positions[tr[2]];
       s.tri_normal[i] = glm::cross(p1 - p0, p2 - p0);
       s.parent[i] = static_cast<index_t>(i);
     }
-    std::sort(half.begin(), half.end());
-    const auto twin = [&](index_t a, index_t b) -> const Scratch::HalfEdge* {
-      auto it = std::lower_bound(half.begin(), half.end(), Scratch::HalfEdge{a, b, 0});
-      return it != half.end() && it->a == a && it->b == b ? &*it : nullptr;
-    };
+    // Half-edge 3i + k runs from corner k to corner k + 1 of triangle i; its
+    // twin (found among the triangles around its end) if in the node.
+    constexpr index_t kNone = static_cast<index_t>(-1);
+    for (std::size_t i = 0; i < F; ++i) {
+      const auto& tr = mesh.triangles[n.tris[i]];
+      for (int k = 0; k < 3; ++k) {
+        const index_t a = tr[k], b = tr[(k + 1) % 3];
+        index_t tw = kNone;
+        for (index_t q = adj_start[b]; q < adj_start[b + 1] && tw == kNone; ++q) {
+          const index_t r = adj[q];
+          if (node_of[r] != self) continue;
+          const auto& u = mesh.triangles[r];
+          for (int j = 0; j < 3; ++j)
+            if (u[j] == b && u[(j + 1) % 3] == a) tw = 3 * local_index[r] + static_cast<index_t>(j);
+        }
+        s.twin[3 * i + static_cast<std::size_t>(k)] = tw;
+      }
+    }
+    const auto head = [&](index_t e) { return mesh.triangles[n.tris[e / 3]][e % 3]; };
+    const auto tail = [&](index_t e) { return mesh.triangles[n.tris[e / 3]][(e % 3 + 1) % 3]; };
     const auto find = [&](index_t x) {
       while (s.parent[x] != x) x = s.parent[x] = s.parent[s.parent[x]];
       return x;
     };
-    const auto sharp = [&](const Scratch::HalfEdge& e, const Scratch::HalfEdge& r) {
-      if (!is_feature(e.a) || !is_feature(e.b)) return false;
-      const vec3 &m0 = s.tri_normal[e.t], &m1 = s.tri_normal[r.t];
+    const auto sharp = [&](index_t e, index_t r) {
+      if (!is_feature(head(e)) || !is_feature(tail(e))) return false;
+      const vec3 &m0 = s.tri_normal[e / 3], &m1 = s.tri_normal[r / 3];
       return !(glm::dot(m0, m1) >= o.cos_sharp * glm::length(m0) * glm::length(m1));
     };
-    for (const auto& e : half)
-      if (e.a < e.b)
-        if (const auto* r = twin(e.b, e.a); r && !sharp(e, *r)) s.parent[find(e.t)] = find(r->t);
+    const auto n_half = static_cast<index_t>(3 * F);
+    for (index_t e = 0; e < n_half; ++e)
+      if (const index_t r = s.twin[e]; r != kNone && e < r && !sharp(e, r)) s.parent[find(e / 3)] = find(r / 3);
     // Patches numbered in the order of their first triangle (deterministic).
-    std::vector<index_t> patch_of(F);
-    std::vector<index_t> root_patch(F, static_cast<index_t>(-1));
+    auto& patch_of = s.patch_of;
+    patch_of.assign(F, kNone);
+    auto& root_patch = s.root_patch;
+    root_patch.assign(F, kNone);
     n.patches.clear();
     for (std::size_t i = 0; i < F; ++i) {
       const index_t r = find(static_cast<index_t>(i));
-      if (root_patch[r] == static_cast<index_t>(-1)) {
+      if (root_patch[r] == kNone) {
         if (n.patches.size() == kMaxPatches) return;
         root_patch[r] = static_cast<index_t>(n.patches.size());
         n.patches.emplace_back();
@@ -276,27 +293,32 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
     // Loop edges of each patch: no twin in the node, or a twin in another
     // patch (a sharp edge). Per vertex: the loops through it and its sharp
     // edges.
-    std::vector<std::vector<std::pair<index_t, index_t>>> edges(n.patches.size());
-    std::vector<std::vector<char>> edge_sharp(n.patches.size());
-    std::vector<std::pair<index_t, int>> sharp_degree;  // (vertex, +1) per sharp edge end
-    for (const auto& e : half) {
-      const auto* r = twin(e.b, e.a);
-      const index_t p = patch_of[e.t];
-      if (r && patch_of[r->t] == p) continue;  // inside the patch
-      if (r && !sharp(e, *r)) return;          // cannot happen (joined above); be safe
-      edges[p].emplace_back(e.a, e.b);
-      if (r && e.a < e.b) {
-        sharp_degree.emplace_back(e.a, 1);
-        sharp_degree.emplace_back(e.b, 1);
+    struct LoopEdge {
+      index_t a, b;
+      bool sharp;
+      bool operator<(const LoopEdge& o) const { return a < o.a; }
+    };
+    std::vector<std::vector<LoopEdge>> edges(n.patches.size());
+    auto& sharp_degree = s.sharp_degree;  // one entry per sharp edge end
+    sharp_degree.clear();
+    for (index_t e = 0; e < n_half; ++e) {
+      const index_t r = s.twin[e];
+      const index_t p = patch_of[e / 3];
+      if (r != kNone && patch_of[r / 3] == p) continue;  // inside the patch
+      if (r != kNone && !sharp(e, r)) return;            // cannot happen (joined above); be safe
+      edges[p].push_back({head(e), tail(e), r != kNone});
+      if (r != kNone && e < r) {
+        sharp_degree.push_back(head(e));
+        sharp_degree.push_back(tail(e));
       }
     }
     std::sort(sharp_degree.begin(), sharp_degree.end());
     const auto degree = [&](index_t v) {
-      auto lo = std::lower_bound(sharp_degree.begin(), sharp_degree.end(), std::make_pair(v, 0));
-      auto hi = std::upper_bound(sharp_degree.begin(), sharp_degree.end(), std::make_pair(v, 1));
-      return static_cast<int>(hi - lo);
+      return static_cast<int>(std::upper_bound(sharp_degree.begin(), sharp_degree.end(), v) -
+                              std::lower_bound(sharp_degree.begin(), sharp_degree.end(), v));
     };
-    std::vector<index_t> on_loops;  // every loop vertex once per patch
+    auto& on_loops = s.on_loops;  // every loop vertex once per patch
+    on_loops.clear();
     for (std::size_t p = 0; p < n.patches.size(); ++p) {
       auto& b = edges[p];
       // A disc: V - E + F = 1 with E = (3F + loop edges) / 2, one loop.
@@ -317,22 +339,17 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
         return;
       std::sort(b.begin(), b.end());
       for (std::size_t i = 1; i < b.size(); ++i)
-        if (b[i].first == b[i - 1].first) return;
+        if (b[i].a == b[i - 1].a) return;
       auto& P = n.patches[p];
-      index_t v = b.front().first;
+      index_t v = b.front().a;
       do {
+        auto it = std::lower_bound(b.begin(), b.end(), LoopEdge{v, 0, false});
+        if (it == b.end() || it->a != v || P.loop.size() >= b.size()) return;
         P.loop.push_back(v);
-        auto it = std::lower_bound(b.begin(), b.end(), std::make_pair(v, index_t(0)));
-        if (it == b.end() || it->first != v || P.loop.size() > b.size()) return;
-        v = it->second;
+        P.sharp.push_back(it->sharp);  // a twin in the node is in another patch: sharp
+        v = it->b;
       } while (v != P.loop.front());
       if (P.loop.size() != b.size()) return;
-      const std::size_t m = P.loop.size();
-      P.sharp.resize(m);
-      for (std::size_t i = 0; i < m; ++i) {
-        const auto* r = twin(P.loop[(i + 1) % m], P.loop[i]);
-        P.sharp[i] = r != nullptr;  // a twin in the node is in another patch: sharp
-      }
       on_loops.insert(on_loops.end(), P.loop.begin(), P.loop.end());
     }
     std::sort(on_loops.begin(), on_loops.end());
@@ -352,7 +369,9 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
   };
   // Candidate: the node's triangles form one disc bounded by one loop on the
   // node's boundary, with every normal inside a cone.
-  const auto analyze = [&](Node& n) {
+  const auto analyze = [&](std::size_t index) {
+    Node& n = nodes[index];
+    const auto self = static_cast<std::uint32_t>(index);
     n.candidate = false;
     n.patches.clear();
     Scratch& s = scratch.local();
@@ -383,7 +402,7 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
       const KeyEdge* w[3];
       for (int k = 0; k < 3; ++k) {
         const index_t v = tr[k];
-        if (is_feature(v)) return analyze_feature(n, s);
+        if (is_feature(v)) return analyze_feature(n, self, s);
         w[k] = &where[v];
         bool bad = w[k]->axis == 3;  // a centre vertex: stays fine
         for (unsigned d = 0; d < 3 && !bad; ++d) {
@@ -391,7 +410,7 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
           bad = w[k]->c[d] < n.lo[d] || hi > n.lo[d] + n.size;  // not inside the node
         }
         if (bad) {
-          if (rest_has_feature(i)) analyze_feature(n, s);
+          if (rest_has_feature(i)) analyze_feature(n, self, s);
           return;
         }
         if (s.stamp[v] != mark) {
@@ -451,7 +470,10 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
         kids[c].lo[static_cast<std::size_t>(d)] = nodes[i].lo[static_cast<std::size_t>(d)] + ((c >> d) & 1) * half;
       kids[c].size = half;
       kids[c].brick = nodes[i].brick;
-      for (index_t t : kids[c].tris) node_of[t] = static_cast<std::uint32_t>(nodes.size());
+      for (std::size_t q = 0; q < kids[c].tris.size(); ++q) {
+        node_of[kids[c].tris[q]] = static_cast<std::uint32_t>(nodes.size());
+        local_index[kids[c].tris[q]] = static_cast<index_t>(q);
+      }
       nodes.push_back(std::move(kids[c]));
     }
     nodes[i].state = Node::Split;
@@ -464,7 +486,7 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
   const auto settle = [&](std::size_t first) {
     while (first < nodes.size()) {
       const std::size_t end = nodes.size();
-      tbb::parallel_for(first, end, [&](std::size_t i) { analyze(nodes[i]); });
+      tbb::parallel_for(first, end, [&](std::size_t i) { analyze(i); });
       for (std::size_t i = first; i < end; ++i) {
         if (nodes[i].candidate) {
           nodes[i].state = Node::Flat;
@@ -480,7 +502,6 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
   // The triangles around each vertex of a brick holding feature vertices
   // (every later feature node's loop is made of those), to count the nodes
   // using a loop vertex.
-  std::vector<index_t> adj_start, adj;
   {
     std::vector<char> watched(nv, 0);
     std::atomic<bool> any{false};
