@@ -581,18 +581,23 @@ void flip_feature_edges(Mesh& mesh, const std::vector<std::uint8_t>& feature) {
   const auto key = [](index_t a, index_t b) { return (std::uint64_t(a) << 32) | b; };
   std::unordered_map<std::uint64_t, std::uint32_t, EdgeHash> outer;
   auto& T = mesh.triangles;
-  for (std::uint32_t t = 0; t < T.size(); ++t)
-    if (feature[T[t][0]]) outer.emplace(key(T[t][1], T[t][2]), t);
+  // The fans, and the triangles with two feature vertices (in order).
+  const std::vector<std::uint32_t> fans = parallel_filter(T.size(), [&](std::size_t t) { return feature[T[t][0]] != 0; });
+  const std::vector<std::uint32_t> pairs = parallel_filter(T.size(), [&](std::size_t t) {
+    return (feature[T[t][0]] ? 1 : 0) + (feature[T[t][1]] ? 1 : 0) + (feature[T[t][2]] ? 1 : 0) >= 2;
+  });
+  outer.reserve(fans.size());
+  for (std::uint32_t t : fans) outer.emplace(key(T[t][1], T[t][2]), t);
   std::vector<std::uint8_t> used(T.size(), 0);
   std::unordered_map<std::uint64_t, char, EdgeHash> joined;  // feature pairs already linked
   // (including by an edge that is already there: a flip must not double it)
-  for (const auto& t : mesh.triangles)
+  for (std::uint32_t t : pairs)
     for (int k = 0; k < 3; ++k) {
-      const index_t a = t[k], b = t[(k + 1) % 3];
+      const index_t a = T[t][k], b = T[t][(k + 1) % 3];
       if (feature[a] && feature[b]) joined.emplace(key(std::min(a, b), std::max(a, b)), 1);
     }
   const auto& P = mesh.positions;
-  for (std::uint32_t t1 = 0; t1 < T.size(); ++t1) {
+  for (const std::uint32_t t1 : fans) {
     if (used[t1] || !feature[T[t1][0]]) continue;
     const index_t F = T[t1][0], A = T[t1][1], B = T[t1][2];
     const auto it = outer.find(key(B, A));

@@ -3,9 +3,12 @@
 // Marching cubes over one block of lattice corners, shared by the octree
 // (tessellate.cpp) and dense-grid (dense.cpp) paths.
 
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <vector>
+
+#include <tbb/parallel_for.h>
 
 #include <geom/core/types.hpp>
 #include <geom/mesh/mesh.hpp>
@@ -103,6 +106,22 @@ inline std::uint64_t center_key(const std::array<std::int64_t, 3>& cell, unsigne
 /// A vertex's lattice edge, decoded from its key: the edge's lower corner and
 /// axis; axis kCenterAxis: a vertex inside a cell (centre, feature or gap
 /// vertex; c is then meaningless for gap vertices).
+/// The indices i in [0, n) with keep(i), in increasing order; the tests
+/// run in parallel (in chunks, concatenated in order).
+template <class Keep>
+std::vector<std::uint32_t> parallel_filter(std::size_t n, const Keep& keep) {
+  constexpr std::size_t kChunk = 16384;
+  const std::size_t chunks = (n + kChunk - 1) / kChunk;
+  std::vector<std::vector<std::uint32_t>> part(chunks);
+  tbb::parallel_for(std::size_t(0), chunks, [&](std::size_t c) {
+    for (std::size_t i = c * kChunk; i < std::min(n, (c + 1) * kChunk); ++i)
+      if (keep(i)) part[c].push_back(static_cast<std::uint32_t>(i));
+  });
+  std::vector<std::uint32_t> out;
+  for (const auto& p : part) out.insert(out.end(), p.begin(), p.end());
+  return out;
+}
+
 struct KeyEdge {
   std::int64_t c[3];
   unsigned axis;

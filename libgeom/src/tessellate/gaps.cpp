@@ -186,11 +186,10 @@ std::size_t close_feature_gaps(Mesh& mesh, std::vector<std::uint8_t>& flags, std
     if (found[i]) ring[cands[i].a] = ring[cands[i].b] = 1;
   std::vector<std::uint32_t> near;
   for (int level = 1; level <= 2; ++level) {
-    near.clear();
-    for (std::uint32_t t = 0; t < T.size(); ++t)
-      if ((ring[T[t][0]] && ring[T[t][0]] <= level) || (ring[T[t][1]] && ring[T[t][1]] <= level) ||
-          (ring[T[t][2]] && ring[T[t][2]] <= level))
-        near.push_back(t);
+    near = parallel_filter(T.size(), [&](std::size_t t) {
+      return (ring[T[t][0]] && ring[T[t][0]] <= level) || (ring[T[t][1]] && ring[T[t][1]] <= level) ||
+             (ring[T[t][2]] && ring[T[t][2]] <= level);
+    });
     if (level == 1)
       for (std::uint32_t t : near)
         for (index_t v : T[t])
