@@ -696,15 +696,23 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
             if (!triangulate_loop(poly, P.normal, n, true, s, tris)) return fail();
           }
         }
-        // Surface -> mesh: the dropped fine vertices lie on the surface.
+        // Surface -> mesh: the dropped fine vertices lie on the surface; each
+        // must be within the limit of some new triangle (the one that was
+        // last found first: neighbouring vertices share it).
+        std::size_t hit = 0;
         for (index_t v : n.verts) {
           if (kept[v]) continue;
           const vec3& p = mesh.positions[v];
-          double best = INFINITY;
-          for (const auto& t : tris)
-            best = std::min(best, dist2_point_triangle(p, mesh.positions[t[0]], mesh.positions[t[1]],
-                                                       mesh.positions[t[2]]));
-          if (!(best <= limit * limit)) return fail();
+          bool near = false;
+          for (std::size_t q = 0; q < tris.size() && !near; ++q) {
+            const std::size_t t = (hit + q) % tris.size();
+            if (dist2_point_triangle(p, mesh.positions[tris[t][0]], mesh.positions[tris[t][1]],
+                                     mesh.positions[tris[t][2]]) <= limit * limit) {
+              near = true;
+              hit = t;
+            }
+          }
+          if (!near) return fail();
         }
         // Mesh -> surface: the field at points of the new triangles, with
         // the brick's tape when they are all in the brick (a feature node's
