@@ -122,8 +122,8 @@ std::vector<std::uint32_t> parallel_filter(std::size_t n, const Keep& keep) {
   return out;
 }
 
-struct KeyEdge {
-  std::int64_t c[3];
+struct KeyEdge {  // 16 bytes: flatten keeps one per vertex
+  std::int32_t c[3];
   unsigned axis;
 };
 
@@ -131,9 +131,9 @@ inline KeyEdge decode_key(std::uint64_t key) {
   constexpr std::uint64_t mask = (std::uint64_t(1) << kKeyBits) - 1;
   KeyEdge d;
   d.axis = static_cast<unsigned>(key & 3u);
-  d.c[0] = static_cast<std::int64_t>((key >> 2) & mask);
-  d.c[1] = static_cast<std::int64_t>((key >> (2 + kKeyBits)) & mask);
-  d.c[2] = static_cast<std::int64_t>((key >> (2 + 2 * kKeyBits)) & mask);
+  d.c[0] = static_cast<std::int32_t>((key >> 2) & mask);
+  d.c[1] = static_cast<std::int32_t>((key >> (2 + kKeyBits)) & mask);
+  d.c[2] = static_cast<std::int32_t>((key >> (2 + 2 * kKeyBits)) & mask);
   return d;
 }
 

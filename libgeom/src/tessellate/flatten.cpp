@@ -152,51 +152,50 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
   };
 
   // Triangle centroids in lattice units (a marching-cubes triangle lies in
-  // one cell and never in one of its faces, so its centroid names the cell).
-  std::unique_ptr<vec3[]> cen(new vec3[nt]);
-  tbb::parallel_for(std::size_t(0), nt, [&](std::size_t t) {
+  // one cell and never in one of its faces, so its centroid names the cell);
+  // computed when needed rather than stored (large meshes: memory traffic).
+  const auto cen = [&](std::size_t t) {
     const auto& tr = mesh.triangles[t];
     const vec3 c = (mesh.positions[tr[0]] + mesh.positions[tr[1]] + mesh.positions[tr[2]]) / 3.0;
-    cen[t] = (c - lat.origin) / lat.h;
-  });
+    return vec3((c - lat.origin) / lat.h);
+  };
   std::unique_ptr<std::int64_t[]> brick_of(new std::int64_t[nt]);
   tbb::parallel_for(std::size_t(0), nt, [&](std::size_t t) {
+    const vec3 c = cen(t);
     std::int64_t b[3];
     for (int d = 0; d < 3; ++d)
-      b[d] = std::clamp<std::int64_t>(static_cast<std::int64_t>(std::floor(cen[t][d] / static_cast<double>(B))), 0,
+      b[d] = std::clamp<std::int64_t>(static_cast<std::int64_t>(std::floor(c[d] / static_cast<double>(B))), 0,
                                       nb[static_cast<std::size_t>(d)] - 1);
     brick_of[t] = (b[2] * nb[1] + b[1]) * nb[0] + b[0];
   });
-  // The triangles of each brick, bricks in order, triangles in their order
-  // (a counting sort: the bricks are few).
-  const auto n_bricks = static_cast<std::size_t>(nb[0] * nb[1] * nb[2]);
-  std::vector<index_t> count(n_bricks, 0);
-  for (std::size_t t = 0; t < nt; ++t) ++count[static_cast<std::size_t>(brick_of[t])];
-  std::vector<Node> nodes;
-  for (std::size_t b = 0; b < n_bricks; ++b) {
-    if (count[b] > 0) {
-      Node n;
-      n.brick = static_cast<std::int64_t>(b);
-      std::int64_t id = n.brick;
-      n.lo[0] = (id % nb[0]) * B;
-      id /= nb[0];
-      n.lo[1] = (id % nb[1]) * B;
-      n.lo[2] = (id / nb[1]) * B;
-      n.size = B;
-      n.tris.reserve(count[b]);
-      nodes.push_back(std::move(n));
-    }
+  // The triangles of each brick, bricks in order, triangles in their order.
+  // The triangles come nearly in brick order (merged brick by brick): the
+  // distinct bricks from the runs, then each run's node by a search.
+  std::vector<std::int64_t> distinct;
+  for (std::size_t t = 0; t < nt; ++t)
+    if (t == 0 || brick_of[t] != brick_of[t - 1]) distinct.push_back(brick_of[t]);
+  std::sort(distinct.begin(), distinct.end());
+  distinct.erase(std::unique(distinct.begin(), distinct.end()), distinct.end());
+  std::vector<Node> nodes(distinct.size());
+  for (std::size_t i = 0; i < distinct.size(); ++i) {
+    Node& n = nodes[i];
+    n.brick = distinct[i];
+    std::int64_t id = n.brick;
+    n.lo[0] = (id % nb[0]) * B;
+    id /= nb[0];
+    n.lo[1] = (id % nb[1]) * B;
+    n.lo[2] = (id / nb[1]) * B;
+    n.size = B;
   }
   std::vector<std::uint32_t> node_of(nt);  // the current (unsplit) node of each triangle
   std::vector<index_t> local_index(nt);    // and its place in that node's list
-  {
-    std::vector<std::uint32_t> node_of_brick(n_bricks, 0);
-    for (std::size_t i = 0; i < nodes.size(); ++i) node_of_brick[static_cast<std::size_t>(nodes[i].brick)] = static_cast<std::uint32_t>(i);
-    for (std::size_t t = 0; t < nt; ++t) {
-      node_of[t] = node_of_brick[static_cast<std::size_t>(brick_of[t])];
-      local_index[t] = static_cast<index_t>(nodes[node_of[t]].tris.size());
-      nodes[node_of[t]].tris.push_back(static_cast<index_t>(t));
-    }
+  for (std::size_t t = 0; t < nt; ++t) {
+    node_of[t] = t > 0 && brick_of[t] == brick_of[t - 1]
+                     ? node_of[t - 1]
+                     : static_cast<std::uint32_t>(std::lower_bound(distinct.begin(), distinct.end(), brick_of[t]) -
+                                                  distinct.begin());
+    local_index[t] = static_cast<index_t>(nodes[node_of[t]].tris.size());
+    nodes[node_of[t]].tris.push_back(static_cast<index_t>(t));
   }
   progress.check();
 
@@ -460,8 +459,9 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
     Node kids[8];
     for (index_t t : nodes[i].tris) {
       int c = 0;
+      const vec3 ct = cen(t);
       for (int d = 0; d < 3; ++d)
-        if (cen[t][d] >= static_cast<double>(nodes[i].lo[static_cast<std::size_t>(d)] + half)) c |= 1 << d;
+        if (ct[d] >= static_cast<double>(nodes[i].lo[static_cast<std::size_t>(d)] + half)) c |= 1 << d;
       kids[c].tris.push_back(t);
     }
     for (int c = 0; c < 8; ++c) {
