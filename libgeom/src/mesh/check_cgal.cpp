@@ -6,6 +6,7 @@
 // check must handle) is not, so the same method is applied to the soup here.
 #include <algorithm>
 #include <cmath>
+#include <initializer_list>
 #include <cstdint>
 #include <array>
 #include <mutex>
@@ -58,6 +59,61 @@ bool coplanar_apart_at_vertex(const vec3& v, const vec3& a1, const vec3& a2, con
   return outside(a1, a2, b1, b2) || outside(a2, a1, b1, b2) || outside(b1, b2, a1, a2) || outside(b2, b1, a1, a2);
 }
 
+// Sign of orient3d(a, b, c, d) = det[b - a, c - a, d - a] when floating
+// point certifies it (Shewchuk's stage-A error bound), else 0.
+int orient3d_sign(const vec3& a, const vec3& b, const vec3& c, const vec3& d) {
+  const double adx = a.x - d.x, bdx = b.x - d.x, cdx = c.x - d.x;
+  const double ady = a.y - d.y, bdy = b.y - d.y, cdy = c.y - d.y;
+  const double adz = a.z - d.z, bdz = b.z - d.z, cdz = c.z - d.z;
+  const double bdxcdy = bdx * cdy, cdxbdy = cdx * bdy;
+  const double cdxady = cdx * ady, adxcdy = adx * cdy;
+  const double adxbdy = adx * bdy, bdxady = bdx * ady;
+  const double det = adz * (bdxcdy - cdxbdy) + bdz * (cdxady - adxcdy) + cdz * (adxbdy - bdxady);
+  const double permanent = (std::fabs(bdxcdy) + std::fabs(cdxbdy)) * std::fabs(adz) +
+                           (std::fabs(cdxady) + std::fabs(adxcdy)) * std::fabs(bdz) +
+                           (std::fabs(adxbdy) + std::fabs(bdxady)) * std::fabs(cdz);
+  const double bound = 7.771561172376103e-16 * permanent;
+  return det > bound ? 1 : -det > bound ? -1 : 0;
+}
+
+// All of p, q (and r, unless null) strictly on one side of the plane of
+// triangle (a, b, c), certified.
+bool strictly_one_side(const vec3& a, const vec3& b, const vec3& c, const vec3& p, const vec3& q, const vec3* r) {
+  const int sp = orient3d_sign(a, b, c, p);
+  if (sp == 0 || orient3d_sign(a, b, c, q) != sp) return false;
+  return !r || orient3d_sign(a, b, c, *r) == sp;
+}
+
+// The axis whose coordinate all the points share exactly (they lie in one
+// axis-aligned plane, so 2-D orientations there are exact), or -1.
+int common_axis_plane(std::initializer_list<const vec3*> pts) {
+  for (int k = 0; k < 3; ++k) {
+    bool same = true;
+    for (const vec3* p : pts) same = same && (*p)[k] == (**pts.begin())[k];
+    if (same) return k;
+  }
+  return -1;
+}
+
+// Two triangles in the axis plane `axis` are certified apart: some edge line
+// of one has the other's three corners strictly on the side away from its
+// own third corner.
+bool apart_in_plane(const vec3* a[3], const vec3* b[3], int axis) {
+  const int i = (axis + 1) % 3, j = (axis + 2) % 3;
+  const auto separates = [&](const vec3* const t[3], const vec3* const o[3]) {
+    for (int e = 0; e < 3; ++e) {
+      const vec3 &p = *t[e], &q = *t[(e + 1) % 3], &r = *t[(e + 2) % 3];
+      const int side = orient2d_sign(p, q, r, i, j);
+      if (side == 0) continue;
+      bool all = true;
+      for (int k = 0; k < 3 && all; ++k) all = orient2d_sign(p, q, *o[k], i, j) == -side;
+      if (all) return true;
+    }
+    return false;
+  };
+  return separates(a, b) || separates(b, a);
+}
+
 bool intersect(const Mesh& mesh, const std::vector<Point>& pts, index_t ta, index_t tb) {
   const auto& A = mesh.triangles[ta];
   const auto& B = mesh.triangles[tb];
@@ -70,15 +126,34 @@ bool intersect(const Mesh& mesh, const std::vector<Point>& pts, index_t ta, inde
         ++shared;
       }
   const auto P = [&](index_t v) -> const Point& { return pts[v]; };
+  const auto& X = mesh.positions;
+  if (shared == 0) {
+    // Certified separation by either triangle's plane (most candidate pairs
+    // of the box sweep), else the exact test.
+    if (strictly_one_side(X[A[0]], X[A[1]], X[A[2]], X[B[0]], X[B[1]], &X[B[2]]) ||
+        strictly_one_side(X[B[0]], X[B[1]], X[B[2]], X[A[0]], X[A[1]], &X[A[2]]))
+      return false;
+    // Both in one axis plane (a flat face of a part): exact 2-D separation.
+    const vec3* a[3] = {&X[A[0]], &X[A[1]], &X[A[2]]};
+    const vec3* b[3] = {&X[B[0]], &X[B[1]], &X[B[2]]};
+    if (const int axis = common_axis_plane({a[0], a[1], a[2], b[0], b[1], b[2]}); axis >= 0 && apart_in_plane(a, b, axis))
+      return false;
+    return CGAL::do_intersect(Triangle(P(A[0]), P(A[1]), P(A[2])), Triangle(P(B[0]), P(B[1]), P(B[2])));
+  }
+  if (shared >= 3) return true;  // the same triangle twice
   const Triangle tA(P(A[0]), P(A[1]), P(A[2]));
   const Triangle tB(P(B[0]), P(B[1]), P(B[2]));
-  if (shared == 0) return CGAL::do_intersect(tA, tB);
-  if (shared >= 3) return true;  // the same triangle twice
   if (shared == 1) {
     int ia = 0;
     while (in_b[static_cast<std::size_t>(ia)] < 0) ++ia;
     const int ib = in_b[static_cast<std::size_t>(ia)];
-    const auto& X = mesh.positions;
+    // The other two corners of one strictly on one side of the other's
+    // plane: they meet only at the shared vertex (certified).
+    if (strictly_one_side(X[A[0]], X[A[1]], X[A[2]], X[B[static_cast<std::size_t>((ib + 1) % 3)]],
+                          X[B[static_cast<std::size_t>((ib + 2) % 3)]], nullptr) ||
+        strictly_one_side(X[B[0]], X[B[1]], X[B[2]], X[A[static_cast<std::size_t>((ia + 1) % 3)]],
+                          X[A[static_cast<std::size_t>((ia + 2) % 3)]], nullptr))
+      return false;
     if (coplanar_apart_at_vertex(X[A[static_cast<std::size_t>(ia)]], X[A[static_cast<std::size_t>((ia + 1) % 3)]],
                                  X[A[static_cast<std::size_t>((ia + 2) % 3)]], X[B[static_cast<std::size_t>((ib + 1) % 3)]],
                                  X[B[static_cast<std::size_t>((ib + 2) % 3)]]))
@@ -96,6 +171,14 @@ bool intersect(const Mesh& mesh, const std::vector<Point>& pts, index_t ta, inde
   index_t s = B[0];
   for (const index_t v : B)
     if (v != p && v != q) s = v;
+  if (orient3d_sign(X[p], X[q], X[r], X[s]) != 0) return false;  // certified not coplanar
+  // In one axis plane: folded exactly when r and s are on the same side of
+  // the line p-q (exact 2-D signs; unfolded neighbours on a flat face).
+  if (const int axis = common_axis_plane({&X[p], &X[q], &X[r], &X[s]}); axis >= 0) {
+    const int i = (axis + 1) % 3, j = (axis + 2) % 3;
+    const int sr = orient2d_sign(X[p], X[q], X[r], i, j), ss = orient2d_sign(X[p], X[q], X[s], i, j);
+    if (sr != 0 && ss != 0) return sr == ss;
+  }
   if (!CGAL::coplanar(P(p), P(q), P(r), P(s))) return false;
   return CGAL::coplanar_orientation(P(p), P(q), P(r), P(s)) == CGAL::POSITIVE;
 }

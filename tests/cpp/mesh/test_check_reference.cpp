@@ -6,6 +6,7 @@
 #include <geom/mesh/mesh_ops.hpp>
 
 #include <algorithm>
+#include <random>
 
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Polygon_mesh_processing/self_intersections.h>
@@ -40,6 +41,19 @@ std::vector<std::array<index_t, 2>> pmp_pairs(const Mesh& m) {
   return r;
 }
 
+// Can PMP take m (a valid polygon mesh without degenerate faces)?
+bool pmp_accepts(const Mesh& m) {
+  SM sm;
+  std::vector<SM::Vertex_index> v;
+  for (const auto& p : m.positions) v.push_back(sm.add_vertex(K::Point_3(p.x, p.y, p.z)));
+  for (const auto& t : m.triangles) {
+    if (sm.add_face(v[t[0]], v[t[1]], v[t[2]]) == SM::null_face()) return false;
+    const vec3 &a = m.positions[t[0]], &b = m.positions[t[1]], &c = m.positions[t[2]];
+    if (glm::length(glm::cross(b - a, c - a)) == 0.0) return false;
+  }
+  return true;
+}
+
 void compare(const Mesh& m) {
   const MeshReport r = check_mesh(m, CheckOptions{true, 0.0, 100000});
   const auto ref = pmp_pairs(m);
@@ -67,4 +81,35 @@ TEST_CASE("check_mesh: self-intersections agree with CGAL PMP", "[mesh]") {
       if (p.z > 0.5) p.z = -1.2 * p.z;  // the cap pushed through the bottom
     compare(s);
   }
+}
+
+TEST_CASE("check_mesh: self-intersections of random small triangle sets agree with CGAL PMP", "[mesh]") {
+  // Corners on a coarse integer grid, half of the sets in one axis plane:
+  // coplanar pairs, touching corners and edges, shared vertices and edges
+  // (check_mesh's certified floating-point fast paths must agree with the
+  // exact predicates everywhere).
+  std::mt19937 g(20261213);
+  std::uniform_int_distribution<int> coord(0, 3), pick(0, 7), flat(0, 1);
+  int compared = 0, intersecting = 0;
+  for (int trial = 0; trial < 3000; ++trial) {
+    Mesh m;
+    const bool planar = flat(g) == 1;
+    for (int i = 0; i < 8; ++i)
+      m.positions.push_back(vec3(coord(g), coord(g), planar ? 1.0 : double(coord(g))) * 0.5);
+    for (int t = 0; t < 4; ++t) {
+      const int a = pick(g), b = pick(g), c = pick(g);
+      if (a == b || b == c || a == c) continue;
+      m.triangles.push_back({static_cast<index_t>(a), static_cast<index_t>(b), static_cast<index_t>(c)});
+    }
+    if (m.triangles.size() < 2 || !pmp_accepts(m)) continue;
+    ++compared;
+    const MeshReport r = check_mesh(m, CheckOptions{true, 0.0, 100000});
+    const auto ref = pmp_pairs(m);
+    INFO("trial " << trial);
+    CHECK(r.intersecting_pairs == ref);
+    intersecting += ref.empty() ? 0 : 1;
+  }
+  CHECK(compared >= 1000);
+  CHECK(intersecting >= 200);
+  CHECK(compared - intersecting >= 200);
 }
