@@ -8,8 +8,9 @@ degenerate, below a fifth of its median). Against it, at the same finest cell h:
 - plain marching cubes decimated by OpenMesh's quadric decimater with the
   same bound (Mesh.decimate, max_error = E) -- the usual "mesh, then simplify"
   pipeline.
-Reported: triangles, measured maximum error, time (best of 3 for the two
-libgeom runs, one run of the decimater), and the ratios.
+Reported: triangles, measured maximum error, time (best of at least 3 runs,
+more while they add up to less than 2 s, for the libgeom runs; one run of
+the decimater), and the ratios.
 
 --reference: instead, check the drill's error estimate against a reference
 (the plain mesh at h/4): the distance from each sample point whose estimate
@@ -19,7 +20,12 @@ Usage: python bench/tessellate/bench_adaptive.py [--quick | --reference]
 """
 
 import argparse
+import os
 import time
+
+# numpy's OpenBLAS threads spin after each call and would take the cores from
+# the libgeom run timed right after an error measurement.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import numpy as np
 
@@ -66,11 +72,14 @@ def reference_check(drill, bounds, h=0.1):
 
 
 def timed(fn, repeat=1):
-    best, out = float("inf"), None
-    for _ in range(repeat):
+    """Best time of `repeat` runs; with repeat > 1, more runs (up to 15) until
+    they add up to 2 s: runs of a few milliseconds differ by 20 % here."""
+    best, out, total, n = float("inf"), None, 0.0, 0
+    while n < repeat or (repeat > 1 and n < 15 and total < 2.0):
         t = time.perf_counter()
         out = fn()
-        best = min(best, time.perf_counter() - t)
+        dt = time.perf_counter() - t
+        best, total, n = min(best, dt), total + dt, n + 1
     return best, out
 
 

@@ -205,6 +205,8 @@ def test_adaptive_max_error_fewer_triangles_same_error():
     assert err(ad) <= 1.05 * e
     assert st["triangles_before_coarsening"] > ad.num_faces and st["collapses"] > 0
     assert st["flat_nodes"] > 0  # whole flat bricks re-triangulated before the collapses
+    # (feature bricks too, patch by patch: most triangles are gone before the collapses)
+    assert ad.num_faces < st["triangles_after_flattening"] < st["triangles_before_coarsening"] / 4
     edges = np.linalg.norm(ad.vertices[ad.faces] - ad.vertices[np.roll(ad.faces, 1, axis=1)], axis=2)
     assert edges.max() <= 0.5 + 1e-12
     # min_cell is the name for the finest cell: the same setting as cell.
