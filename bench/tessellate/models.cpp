@@ -66,15 +66,29 @@ int main(int argc, char** argv) {
   const auto t0 = std::chrono::steady_clock::now();
   const Mesh m = tessellate(s, set, &st);
   const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  rusage ru{};
-  getrusage(RUSAGE_SELF, &ru);
+  // Peak RSS of this process: VmHWM (per address space, so it starts anew
+  // at exec). ru_maxrss is kept across exec on Linux: run from a Python
+  // process that had grown (the dense-grid comparisons), every driver run
+  // reported the parent's peak.
+  double peak_kb = -1.0;
+  if (std::FILE* f = std::fopen("/proc/self/status", "r")) {
+    char line[256];
+    while (std::fgets(line, sizeof line, f))
+      if (std::sscanf(line, "VmHWM: %lf kB", &peak_kb) == 1) break;
+    std::fclose(f);
+  }
+  if (peak_kb < 0.0) {
+    rusage ru{};
+    getrusage(RUSAGE_SELF, &ru);
+    peak_kb = static_cast<double>(ru.ru_maxrss);
+  }
   std::printf(
       "{\"model\": \"%s\", \"resolution\": %d, \"threads\": %d, \"seconds\": %.4f, "
       "\"triangles\": %zu, \"vertices\": %zu, \"volume\": %.9g, \"peak_rss_mb\": %.1f, "
       "\"bricks\": %zu, \"surface_cells\": %zu, \"corner_evaluations\": %zu, "
       "\"time_octree\": %.4f, \"time_cells\": %.4f, \"time_merge\": %.4f}\n",
       argv[1], set.resolution, set.threads, t, m.num_triangles(), m.num_vertices(),
-      signed_volume(m), ru.ru_maxrss / 1024.0, st.bricks, st.surface_cells, st.corner_evaluations,
+      signed_volume(m), peak_kb / 1024.0, st.bricks, st.surface_cells, st.corner_evaluations,
       st.time_octree, st.time_cells, st.time_merge);
   return 0;
 }

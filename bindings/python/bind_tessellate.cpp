@@ -51,6 +51,7 @@ py::dict stats_dict(const TessellateStats& s) {
   d["collapses"] = s.collapses;
   d["flat_nodes"] = s.flat_nodes;
   d["triangles_after_flattening"] = s.triangles_after_flattening;
+  d["planar_regions"] = s.planar_regions;
   d["time_coarsen"] = s.time_coarsen;
   d["time_flatten"] = s.time_flatten;
   d["summary"] = s.summary();

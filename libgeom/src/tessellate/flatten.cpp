@@ -784,4 +784,184 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
   return out;
 }
 
+Mesh merge_planar_regions(const Mesh& mesh, double max_edge, std::size_t* regions) {
+  if (regions) *regions = 0;
+  const auto& T = mesh.triangles;
+  const auto& P = mesh.positions;
+  const std::size_t nt = T.size(), nv = P.size();
+  if (nt < 4) return mesh;
+  std::vector<vec3> nrm(nt);
+  std::vector<char> usable(nt, 0);
+  tbb::parallel_for(std::size_t(0), nt, [&](std::size_t t) {
+    const vec3 c = glm::cross(P[T[t][1]] - P[T[t][0]], P[T[t][2]] - P[T[t][0]]);
+    const double l = glm::length(c);
+    usable[t] = l > 0.0 && std::isfinite(l);
+    nrm[t] = usable[t] ? c / l : vec3(0.0);
+  });
+  // The triangles around each vertex; the twin of a -> b is the triangle
+  // around b holding b -> a.
+  std::vector<index_t> start(nv + 1, 0), around(3 * nt);
+  for (const auto& t : T)
+    for (index_t v : t) ++start[v + 1];
+  for (std::size_t v = 0; v < nv; ++v) start[v + 1] += start[v];
+  {
+    std::vector<index_t> fill(start.begin(), start.end() - 1);
+    for (std::size_t t = 0; t < nt; ++t)
+      for (index_t v : T[t]) around[fill[v]++] = static_cast<index_t>(t);
+  }
+  const auto twin = [&](index_t a, index_t b) -> std::int64_t {
+    for (index_t q = start[b]; q < start[b + 1]; ++q) {
+      const auto& u = T[around[q]];
+      for (int j = 0; j < 3; ++j)
+        if (u[j] == b && u[(j + 1) % 3] == a) return static_cast<std::int64_t>(around[q]);
+    }
+    return -1;
+  };
+  // Regions: union-find across edges between coplanar usable triangles.
+  std::vector<index_t> parent(nt);
+  for (std::size_t t = 0; t < nt; ++t) parent[t] = static_cast<index_t>(t);
+  const auto find = [&](index_t x) {
+    while (parent[x] != x) x = parent[x] = parent[parent[x]];
+    return x;
+  };
+  for (std::size_t t = 0; t < nt; ++t) {
+    if (!usable[t]) continue;
+    for (int k = 0; k < 3; ++k) {
+      const index_t a = T[t][k], b = T[t][(k + 1) % 3];
+      if (a > b) continue;
+      const std::int64_t r = twin(a, b);
+      if (r < 0 || !usable[static_cast<std::size_t>(r)]) continue;
+      if (glm::dot(nrm[t], nrm[static_cast<std::size_t>(r)]) >= 1.0 - 1e-12)
+        parent[find(static_cast<index_t>(t))] = find(static_cast<index_t>(r));
+    }
+  }
+  // Regions of at least three triangles (an inner vertex needs three), in
+  // the order of their first triangle; the others are left alone.
+  constexpr std::uint32_t kNo = 0xffffffffu;
+  std::vector<std::uint32_t> size_of(nt, 0);
+  for (std::size_t t = 0; t < nt; ++t) ++size_of[find(static_cast<index_t>(t))];
+  std::vector<std::uint32_t> region_of(nt, kNo), id_of_root(nt, kNo);
+  std::vector<std::vector<index_t>> members;
+  for (std::size_t t = 0; t < nt; ++t) {
+    const index_t r = find(static_cast<index_t>(t));
+    if (size_of[r] < 3) continue;
+    if (id_of_root[r] == kNo) {
+      id_of_root[r] = static_cast<std::uint32_t>(members.size());
+      members.emplace_back();
+      members.back().reserve(size_of[r]);
+    }
+    region_of[t] = id_of_root[r];
+    members[region_of[t]].push_back(static_cast<index_t>(t));
+  }
+  if (members.empty()) return mesh;
+  // Re-triangulate each region (in parallel; results by region).
+  std::vector<std::vector<Mesh::Triangle>> redone(members.size());
+  std::vector<char> done(members.size(), 0);
+  tbb::parallel_for(std::size_t(0), members.size(), [&](std::size_t g) {
+    const auto& tris = members[g];
+    // Boundary half-edges: twin outside the region.
+    std::vector<std::pair<index_t, index_t>> boundary;
+    std::vector<index_t> verts;
+    for (index_t t : tris)
+      for (int k = 0; k < 3; ++k) {
+        const index_t a = T[t][k], b = T[t][(k + 1) % 3];
+        verts.push_back(a);
+        const std::int64_t r = twin(a, b);
+        if (r < 0 || region_of[static_cast<std::size_t>(r)] != g) boundary.emplace_back(a, b);
+      }
+    std::sort(verts.begin(), verts.end());
+    verts.erase(std::unique(verts.begin(), verts.end()), verts.end());
+    std::sort(boundary.begin(), boundary.end());
+    for (std::size_t i = 1; i < boundary.size(); ++i)
+      if (boundary[i].first == boundary[i - 1].first) return;  // pinched: not simple loops
+    if (boundary.size() < 3) return;
+    // Inner vertices: not on the boundary; nothing to gain without them.
+    std::size_t on_boundary = boundary.size();
+    const std::size_t inner = verts.size() - on_boundary;
+    if (inner == 0) return;
+    // Loops.
+    std::vector<char> used(boundary.size(), 0);
+    std::vector<std::vector<index_t>> loops;
+    for (std::size_t s0 = 0; s0 < boundary.size(); ++s0) {
+      if (used[s0]) continue;
+      std::vector<index_t> loop;
+      std::size_t e = s0;
+      while (!used[e]) {
+        used[e] = 1;
+        loop.push_back(boundary[e].first);
+        const index_t next = boundary[e].second;
+        auto it = std::lower_bound(boundary.begin(), boundary.end(), std::make_pair(next, index_t(0)));
+        if (it == boundary.end() || it->first != next) return;
+        e = static_cast<std::size_t>(it - boundary.begin());
+      }
+      if (e != s0 || loop.size() < 3) return;
+      loops.push_back(std::move(loop));
+    }
+    // In the region's plane, right-handed (u, w, n): counter-clockwise there
+    // is the triangles' orientation.
+    const vec3 n = nrm[tris.front()];
+    const vec3 u = glm::normalize(std::fabs(n.x) < 0.6 ? glm::cross(n, vec3(1, 0, 0)) : glm::cross(n, vec3(0, 1, 0)));
+    const vec3 w = glm::cross(n, u);
+    std::vector<std::vector<vec2>> loops2;
+    std::vector<index_t> ids;
+    for (const auto& L : loops) {
+      std::vector<vec2> q;
+      for (index_t v : L) {
+        q.push_back({glm::dot(P[v], u), glm::dot(P[v], w)});
+        ids.push_back(v);
+      }
+      loops2.push_back(std::move(q));
+    }
+    std::vector<Mesh::Triangle> out;
+    try {
+      out = triangulate_polygon(loops2);
+    } catch (const Error&) {
+      return;  // the loops cross in the plane
+    }
+    if (out.size() + 2 * inner != tris.size()) return;
+    const double max_edge2 = max_edge > 0.0 ? max_edge * max_edge : 0.0;
+    for (auto& t : out) {
+      t = {ids[t[0]], ids[t[1]], ids[t[2]]};
+      const vec3 &a = P[t[0]], &b = P[t[1]], &c = P[t[2]];
+      const vec3 m = glm::cross(b - a, c - a);
+      const double l = glm::length(m);
+      const double e2 = std::max({glm::dot(b - a, b - a), glm::dot(c - b, c - b), glm::dot(a - c, a - c)});
+      if (!(l > 1e-9 * e2) || !(glm::dot(m, n) > 0.999 * l)) return;  // degenerate, or facing away
+      if (max_edge2 > 0.0 && e2 > max_edge2) return;
+    }
+    redone[g] = std::move(out);
+    done[g] = 1;
+  });
+  std::size_t count = 0;
+  for (char d : done) count += d ? 1 : 0;
+  if (regions) *regions = count;
+  if (count == 0) return mesh;
+  // Triangles: each region where its first triangle was.
+  std::vector<Mesh::Triangle> tris;
+  tris.reserve(nt);
+  std::vector<char> emitted(members.size(), 0);
+  for (std::size_t t = 0; t < nt; ++t) {
+    const std::uint32_t g = region_of[t];
+    if (g == kNo || !done[g]) {
+      tris.push_back(T[t]);
+    } else if (!emitted[g]) {
+      emitted[g] = 1;
+      tris.insert(tris.end(), redone[g].begin(), redone[g].end());
+    }
+  }
+  Mesh out;
+  std::vector<index_t> remap(nv, static_cast<index_t>(-1));
+  for (const auto& t : tris)
+    for (index_t v : t) remap[v] = 0;
+  for (std::size_t v = 0; v < nv; ++v)
+    if (remap[v] == 0) {
+      remap[v] = static_cast<index_t>(out.positions.size());
+      out.positions.push_back(P[v]);
+      if (!mesh.normals.empty()) out.normals.push_back(mesh.normals[v]);
+    }
+  out.triangles.reserve(tris.size());
+  for (const auto& t : tris) out.triangles.push_back({remap[t[0]], remap[t[1]], remap[t[2]]});
+  return out;
+}
+
 }  // namespace geom::detail

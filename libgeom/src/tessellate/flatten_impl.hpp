@@ -45,4 +45,15 @@ struct FlattenStats {
                                   const std::function<const Tape*(std::int64_t)>& tape_of,
                                   ProgressReporter& progress, FlattenStats* stats = nullptr);
 
+/// The mesh with every region of at least two triangles in one plane (edge-
+/// connected, unit normals equal to 1e-12) re-triangulated from its boundary
+/// loops (CGAL constrained Delaunay, no new vertices): the new triangles cover
+/// the same part of the plane, so the distance to the surface, closedness and
+/// freedom from self-intersections carry over, and only the region's inner
+/// vertices go. A region is left as it is when its loops are not simple, an
+/// edge would exceed `max_edge` (> 0), or the count does not come out as
+/// F - 2 * (inner vertices). Vertex order kept (unused ones dropped).
+/// `regions`: the number re-triangulated.
+[[nodiscard]] Mesh merge_planar_regions(const Mesh& mesh, double max_edge, std::size_t* regions = nullptr);
+
 }  // namespace geom::detail

@@ -502,9 +502,16 @@ Mesh tessellate(const Solid& solid, const TessellateSettings& s, TessellateStats
         return it != order.end() && it->order == id ? &it->tape : &tape;
       };
       detail::FlattenStats fs;
-      Mesh flat = detail::flatten_bricks(mesh, keys, lat, fo, tape_of, progress, &fs);
-      st.flat_nodes = fs.flat;
-      st.triangles_after_flattening = flat.triangles.size();
+      // Flat nodes, then planar regions re-triangulated whole (box faces:
+      // no error test needed, see merge_planar_regions).
+      const auto flatten = [&] {
+        Mesh f = detail::flatten_bricks(mesh, keys, lat, fo, tape_of, progress, &fs);
+        st.flat_nodes = fs.flat;
+        f = detail::merge_planar_regions(f, s.max_cell, &st.planar_regions);
+        st.triangles_after_flattening = f.triangles.size();
+        return f;
+      };
+      Mesh flat = flatten();
       st.time_flatten = seconds_since(t_coarsen);
       bool fell_back = false;
       Mesh coarse = detail::coarsen_checked(flat, tape, co, h, progress, &cs, &mesh, &fell_back);
@@ -513,9 +520,7 @@ Mesh tessellate(const Solid& solid, const TessellateSettings& s, TessellateStats
         // rounds with their intersection test), then coarsen that.
         feature_rounds(true);
         st.triangles_before_coarsening = mesh.triangles.size();
-        flat = detail::flatten_bricks(mesh, keys, lat, fo, tape_of, progress, &fs);
-        st.flat_nodes = fs.flat;
-        st.triangles_after_flattening = flat.triangles.size();
+        flat = flatten();
         coarse = detail::coarsen_checked(flat, tape, co, h, progress, &cs, &mesh);
       }
       mesh = std::move(coarse);

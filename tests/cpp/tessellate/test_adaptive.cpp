@@ -89,6 +89,9 @@ TEST_CASE("adaptive: bricks along sharp edges are re-triangulated patch by patch
     TessellateStats st;
     const Mesh m = tessellate(b, settings(1.0 / 64, Box3(vec3(-1.45), vec3(1.45)), true, 8e-3), &st);
     require_valid(m);
+    // Each face is one plane: re-triangulated whole from its boundary after
+    // the flat nodes, before the collapses.
+    CHECK(st.planar_regions >= 6);
     // (Rotated, fewer patches pass: the chains zigzag within the error.)
     CHECK(st.triangles_after_flattening * (angle == 0.0 ? 25 : 10) < st.triangles_before_coarsening);
     if (angle == 0.0) CHECK(m.num_triangles() <= 40);
@@ -187,6 +190,7 @@ TEST_CASE("adaptive: flat bricks of a sphere are re-triangulated without cracks,
     const Mesh m = tessellate(s, set, &st);
     require_valid(m);
     CHECK(st.flat_nodes > 100);
+    CHECK(st.planar_regions == 0);  // nothing on a sphere lies in one plane
     CHECK(m.num_triangles() * 10 < st.triangles_before_coarsening);
     CHECK(max_error(s, m, 24) <= 1.05 * err);
     CHECK(std::fabs(signed_volume(m) - 4.0 / 3.0 * M_PI) < 4.0 * M_PI * err);  // within err of the area

@@ -84,6 +84,7 @@ struct TessellateStats {
   int feature_rounds = 0;           ///< feature passes (a pass re-triangulates loops that intersected)
   std::size_t triangles_before_coarsening = 0;  ///< with max_error: the fine mesh's triangles
   std::size_t flat_nodes = 0;       ///< with max_error: bricks (or octants of them) re-triangulated from their boundary
+  std::size_t planar_regions = 0;   ///< with max_error: regions in one plane re-triangulated whole (after the flat nodes)
   std::size_t triangles_after_flattening = 0;  ///< with max_error: triangles left for the collapses
   std::size_t collapses = 0;        ///< with max_error: edges collapsed
   double time_coarsen = 0;         ///< with max_error: flat nodes + collapses + final check
