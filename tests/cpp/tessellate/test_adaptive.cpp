@@ -107,6 +107,33 @@ TEST_CASE("adaptive: bricks along sharp edges are re-triangulated patch by patch
   }
 }
 
+TEST_CASE("adaptive: plane faces with holes are re-triangulated whole, genus kept", "[tessellate]") {
+  // A cube with a cylinder hole: its top and bottom faces are planar regions
+  // with a hole each (annular loops), its four sides plain ones. The
+  // re-triangulation keeps every boundary vertex, so the mesh stays closed,
+  // of genus 1, with exact corners and the volume of the fine mesh.
+  const Solid part = box(vec3(2.0)) - cylinder(0.5, 4.0);
+  const Box3 region(vec3(-1.3), vec3(1.3));
+  const Mesh fine = tessellate(part, settings(2.0 / 32, region, true, 0.0));
+  TessellateStats st;
+  const Mesh m = tessellate(part, settings(2.0 / 32, region, true, 0.01), &st);
+  require_valid(m);
+  const MeshReport r = check_mesh(m);
+  CHECK(r.components == 1);
+  CHECK(r.genus == 1);
+  CHECK(st.planar_regions >= 6);
+  CHECK(m.num_triangles() * 20 < fine.num_triangles());
+  for (double x : {-1.0, 1.0})
+    for (double y : {-1.0, 1.0})
+      for (double z : {-1.0, 1.0}) {
+        double best = INFINITY;
+        for (const vec3& p : m.positions) best = std::min(best, glm::length(p - vec3(x, y, z)));
+        CHECK(best < 1e-9);
+      }
+  CHECK(std::fabs(signed_volume(m) - signed_volume(fine)) < 0.01 * 24.0);  // within max_error over the area
+  CHECK(max_error(part, m) <= 1.05 * 0.01);
+}
+
 TEST_CASE("adaptive: at most the plain error with at least 3x fewer triangles", "[tessellate]") {
   const Solid part = difference(box(vec3(2.0)), sphere(1.2, vec3(1.0))) - cylinder(0.4);
   const Box3 region(vec3(-1.05), vec3(1.05));
