@@ -1,5 +1,6 @@
 #include <geom/mesh/openmesh.hpp>
 
+#include <mutex>
 #include <string>
 
 #include <OpenMesh/Core/System/omstream.hh>
@@ -10,14 +11,37 @@
 namespace geom {
 
 namespace {
+// OpenMesh's streams are created on first use, without a lock: two threads
+// meeting there (the coarsening converts its slabs in parallel) corrupt
+// them. Create them while the library loads, single-threaded.
+[[maybe_unused]] const bool kStreamsReady = (::omerr(), ::omlog(), ::omout(), true);
+
 // OpenMesh reports rejected faces on omerr(); the library must not print.
+// Threads may convert meshes at once: the stream is switched off by the
+// first of them and back on by the last (its state is global).
 struct QuietOpenMesh {
-  bool was = ::omerr().is_enabled();
-  QuietOpenMesh() { ::omerr().disable(); }
-  ~QuietOpenMesh() {
-    if (was) ::omerr().enable();
+  static std::mutex& lock() {
+    static std::mutex m;
+    return m;
   }
+  static int depth;
+  static bool was;
+  QuietOpenMesh() {
+    const std::lock_guard<std::mutex> g(lock());
+    if (depth++ == 0) {
+      was = ::omerr().is_enabled();
+      ::omerr().disable();
+    }
+  }
+  ~QuietOpenMesh() {
+    const std::lock_guard<std::mutex> g(lock());
+    if (--depth == 0 && was) ::omerr().enable();
+  }
+  QuietOpenMesh(const QuietOpenMesh&) = delete;
+  QuietOpenMesh& operator=(const QuietOpenMesh&) = delete;
 };
+int QuietOpenMesh::depth = 0;
+bool QuietOpenMesh::was = false;
 }  // namespace
 
 TriMesh to_openmesh(const Mesh& mesh) {
