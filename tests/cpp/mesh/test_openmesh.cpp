@@ -3,7 +3,12 @@
 #include <geom/mesh/decimate.hpp>
 #include <geom/mesh/mesh_ops.hpp>
 
+#include <atomic>
 #include <chrono>
+#include <thread>
+#include <vector>
+
+#include <OpenMesh/Core/System/omstream.hh>
 #include <cstdio>
 #include <iostream>
 #include <sstream>
@@ -45,6 +50,36 @@ TEST_CASE("openmesh: non-manifold input is rejected without printing", "[mesh]")
   Mesh bad = fixture::cube();
   bad.triangles[0][0] = 100;
   CHECK_GEOM_ERROR((void)to_openmesh(bad), InvalidArgument, "triangles[0][0]=100");
+}
+
+TEST_CASE("openmesh: threads convert meshes at once, rejected ones too, without printing", "[mesh]") {
+  // OpenMesh's error stream is global: the coarsening converts its slabs in
+  // parallel, and a race on the stream crashed the CLI now and then. Four
+  // threads, each converting good and non-manifold meshes in turn; every
+  // result as on one thread, nothing printed, and the stream on afterwards.
+  const Mesh good = fixture::torus(2, 0.5, 20, 10);
+  const Mesh bad = weld_vertices(concatenate({fixture::cube(), fixture::cube(vec3(1, 1, 0), vec3(2, 2, 1))}));
+  std::ostringstream captured;
+  auto* old = std::cerr.rdbuf(captured.rdbuf());
+  std::atomic<int> converted{0}, rejected{0};
+  std::vector<std::thread> threads;
+  for (int k = 0; k < 4; ++k)
+    threads.emplace_back([&] {
+      for (int i = 0; i < 50; ++i) {
+        if (to_openmesh(good).n_faces() == good.num_triangles()) ++converted;
+        try {
+          (void)to_openmesh(bad);
+        } catch (const Error&) {
+          ++rejected;
+        }
+      }
+    });
+  for (auto& t : threads) t.join();
+  std::cerr.rdbuf(old);
+  CHECK(converted == 200);
+  CHECK(rejected == 200);
+  CHECK(captured.str().empty());
+  CHECK(::omerr().is_enabled());
 }
 
 // Conversion speed is measured in bench/mesh (no timed tests).
