@@ -42,7 +42,6 @@
 
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
-#include <tbb/parallel_sort.h>
 
 #include <geom/core/error.hpp>
 #include <geom/mesh/triangulate.hpp>
@@ -73,6 +72,27 @@ double dist2_point_triangle(const vec3& p, const vec3& a, const vec3& b, const v
   return len2(p - (a + ab * (vb * denom) + ac * (vc * denom)));
 }
 
+
+// The triangles around each vertex v with keep(v), as offsets `start`
+// (nv + 1 entries) into `around`; in parallel, so the order of a vertex's
+// triangles depends on the threads (callers only look for one triangle or
+// count distinct owners).
+template <class Keep>
+void triangles_around(const Mesh& mesh, const Keep& keep, std::vector<index_t>& start, std::vector<index_t>& around) {
+  const std::size_t nv = mesh.positions.size(), nt = mesh.triangles.size();
+  start.assign(nv + 1, 0);
+  tbb::parallel_for(std::size_t(0), nt, [&](std::size_t t) {
+    for (index_t v : mesh.triangles[t])
+      if (keep(v)) std::atomic_ref<index_t>(start[v + 1]).fetch_add(1, std::memory_order_relaxed);
+  });
+  for (std::size_t v = 0; v < nv; ++v) start[v + 1] += start[v];
+  around.resize(start[nv]);
+  std::vector<index_t> fill(start.begin(), start.end() - 1);
+  tbb::parallel_for(std::size_t(0), nt, [&](std::size_t t) {
+    for (index_t v : mesh.triangles[t])
+      if (keep(v)) around[std::atomic_ref<index_t>(fill[v]).fetch_add(1, std::memory_order_relaxed)] = static_cast<index_t>(t);
+  });
+}
 
 // A node of the flattening: a cube of `size` cells at lattice cell `lo`,
 // with the triangles whose centroid it holds.
@@ -515,23 +535,7 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
       for (index_t t : n.tris)
         for (index_t v : mesh.triangles[t]) std::atomic_ref<char>(watched[v]).store(1, std::memory_order_relaxed);
     });
-    if (any) {
-      // (The order of a vertex's triangles depends on the threads; only the
-      // number of distinct nodes among them is used.)
-      adj_start.assign(nv + 1, 0);
-      tbb::parallel_for(std::size_t(0), nt, [&](std::size_t t) {
-        for (index_t v : mesh.triangles[t])
-          if (watched[v]) std::atomic_ref<index_t>(adj_start[v + 1]).fetch_add(1, std::memory_order_relaxed);
-      });
-      for (std::size_t v = 0; v < nv; ++v) adj_start[v + 1] += adj_start[v];
-      adj.resize(adj_start[nv]);
-      std::vector<index_t> fill(adj_start.begin(), adj_start.end() - 1);
-      tbb::parallel_for(std::size_t(0), nt, [&](std::size_t t) {
-        for (index_t v : mesh.triangles[t])
-          if (watched[v])
-            adj[std::atomic_ref<index_t>(fill[v]).fetch_add(1, std::memory_order_relaxed)] = static_cast<index_t>(t);
-      });
-    }
+    if (any) triangles_around(mesh, [&](index_t v) { return watched[v] != 0; }, adj_start, adj);
   }
   settle(0);
   for (const Node& n : nodes) st.candidates += n.state == Node::Flat ? 1 : 0;
@@ -800,15 +804,8 @@ Mesh merge_planar_regions(const Mesh& mesh, double max_edge, std::size_t* region
   });
   // The triangles around each vertex; the twin of a -> b is the triangle
   // around b holding b -> a.
-  std::vector<index_t> start(nv + 1, 0), around(3 * nt);
-  for (const auto& t : T)
-    for (index_t v : t) ++start[v + 1];
-  for (std::size_t v = 0; v < nv; ++v) start[v + 1] += start[v];
-  {
-    std::vector<index_t> fill(start.begin(), start.end() - 1);
-    for (std::size_t t = 0; t < nt; ++t)
-      for (index_t v : T[t]) around[fill[v]++] = static_cast<index_t>(t);
-  }
+  std::vector<index_t> start, around;
+  triangles_around(mesh, [](index_t) { return true; }, start, around);
   const auto twin = [&](index_t a, index_t b) -> std::int64_t {
     for (index_t q = start[b]; q < start[b + 1]; ++q) {
       const auto& u = T[around[q]];
