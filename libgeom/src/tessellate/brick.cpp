@@ -3,6 +3,7 @@
 #include <cstddef>
 #include <limits>
 #include <optional>
+#include <span>
 #include <unordered_map>
 
 #include <tbb/parallel_for.h>
@@ -176,57 +177,57 @@ GradientEvaluator& thread_gradient_evaluator(const Tape& tape) {
   return *evaluator;
 }
 
-bool project_to_surface(GradientEvaluator& ge, vec3& x, double h, int fixed_axis, vec3& normal) {
-  const vec3 start = x;
-  double f = 0.0;
-  vec3 g(0.0);
-  for (int it = 0; it < 4; ++it) {
-    g = ge.gradient(x, &f);
-    vec3 step = g;
-    if (fixed_axis >= 0) step[fixed_axis] = 0.0;
-    const double g2 = glm::dot(step, step);
-    if (!(g2 > 1e-24) || !std::isfinite(f)) return false;
-    // Converged (within 1e-12 h; a plane after one step): the gradient here
-    // is the normal, without another evaluation.
-    if (it > 0 && std::fabs(f) <= 1e-12 * h * std::sqrt(g2)) break;
-    x -= (f / g2) * step;
-    if (it == 3) g = ge.gradient(x, &f);
+namespace {
+
+// Newton steps along the gradient (its fixed_axis component left out, if
+// >= 0) for up to two points at once, one evaluation of all per step; a
+// point stops when converged (within 1e-12 h; a plane after one step: the
+// gradient there is the normal, without another evaluation) or after four
+// steps. Each must end on the surface (1e-9 h) within h/2 of its start, with
+// a usable gradient; only then are x and normal (the unit gradient) set.
+bool project_points(GradientEvaluator& ge, std::span<vec3> x, double h, int fixed_axis, std::span<vec3> normal) {
+  constexpr std::size_t kMax = 2;
+  const std::size_t n = x.size();
+  if (n == 0 || n > kMax || normal.size() != n) return false;
+  vec3 pts[kMax], g[kMax];
+  double f[kMax];
+  bool done[kMax] = {false, false};
+  std::size_t left = n;
+  for (std::size_t k = 0; k < n; ++k) pts[k] = x[k];
+  for (int it = 0; it < 5 && left > 0; ++it) {
+    ge.eval(std::span<const vec3>(pts, n), std::span<double>(f, n), std::span<vec3>(g, n));
+    for (std::size_t k = 0; k < n; ++k) {
+      if (done[k]) continue;
+      vec3 step = g[k];
+      if (fixed_axis >= 0) step[fixed_axis] = 0.0;
+      const double g2 = glm::dot(step, step);
+      if (!(g2 > 1e-24) || !std::isfinite(f[k])) return false;
+      if ((it > 0 && std::fabs(f[k]) <= 1e-12 * h * std::sqrt(g2)) || it == 4) {
+        const double gl = glm::length(g[k]);
+        if (!(gl > 1e-12) || !(std::fabs(f[k]) <= 1e-9 * h * gl) || glm::length(pts[k] - x[k]) > 0.5 * h)
+          return false;
+        done[k] = true;
+        --left;
+        continue;
+      }
+      pts[k] -= (f[k] / g2) * step;
+    }
   }
-  const double gl = glm::length(g);
-  if (!(gl > 1e-12) || !(std::fabs(f) <= 1e-9 * h * gl) || glm::length(x - start) > 0.5 * h) return false;
-  normal = g / gl;
+  if (left > 0) return false;
+  for (std::size_t k = 0; k < n; ++k) {
+    normal[k] = g[k] / glm::length(g[k]);
+    x[k] = pts[k];
+  }
   return true;
 }
 
-namespace {
+}  // namespace
 
-// project_to_surface (no fixed axis) on two points at once: one evaluation
-// of both per Newton step. False if either fails.
-bool project_pair(GradientEvaluator& ge, vec3 (&x)[2], double h, vec3 (&normal)[2]) {
-  const vec3 start[2] = {x[0], x[1]};
-  vec3 pts[2] = {x[0], x[1]}, g[2];
-  double f[2];
-  bool done[2] = {false, false};
-  for (int it = 0; it < 5 && !(done[0] && done[1]); ++it) {
-    ge.eval(pts, f, g);
-    for (int k = 0; k < 2; ++k) {
-      if (done[k]) continue;
-      const double g2 = glm::dot(g[k], g[k]);
-      if (!(g2 > 1e-24) || !std::isfinite(f[k])) return false;
-      if ((it > 0 && std::fabs(f[k]) <= 1e-12 * h * std::sqrt(g2)) || it == 4) {
-        const double gl = std::sqrt(g2);
-        if (!(gl > 1e-12) || !(std::fabs(f[k]) <= 1e-9 * h * gl) || glm::length(pts[k] - start[k]) > 0.5 * h)
-          return false;
-        normal[k] = g[k] / gl;
-        x[k] = pts[k];
-        done[k] = true;
-        continue;
-      }
-      pts[k] -= (f[k] / g2) * g[k];
-    }
-  }
-  return done[0] && done[1];
+bool project_to_surface(GradientEvaluator& ge, vec3& x, double h, int fixed_axis, vec3& normal) {
+  return project_points(ge, std::span<vec3>(&x, 1), h, fixed_axis, std::span<vec3>(&normal, 1));
 }
+
+namespace {
 
 // Refine a sharp edge's point p (edge direction d) with the field: on each of
 // the two faces (normals na, nb, the loop vertices telling which side is
@@ -256,7 +257,7 @@ bool refine_edge_point(const BlockMesh& m, const std::uint32_t* ids, int len, co
       if (side < 0.0) u = -u;
       s[k] = q + delta * u;
     }
-    if (!project_pair(ge, s, h, nrm)) return false;
+    if (!project_points(ge, s, h, -1, nrm)) return false;
     for (int k = 0; k < 2; ++k)
       if (glm::dot(nrm[k], faces[k]) < cos_angle) return false;
     // Nearest point to q on both planes: q + la n0 + lb n1.

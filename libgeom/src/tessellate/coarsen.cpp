@@ -10,7 +10,6 @@
 #include "coarsen_impl.hpp"
 
 #include <algorithm>
-#include <array>
 #include <cstdint>
 #include <unordered_map>
 #include <cmath>
@@ -126,7 +125,11 @@ Mesh coarsen_serial(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o,
   TapeCache tapes(tape, all.min - vec3(o.cell), 8.0 * o.cell);
   Box3 fan_box;
   std::vector<vec3> samples, probes;
-  std::vector<std::array<vec3, 3>> fans;  // per new face: its two other corners, and (e2, -, -)
+  struct Fan {
+    vec3 a, b;  // the new face's corners other than v1, in order
+    double e2;  // its longest edge, squared
+  };
+  std::vector<Fan> fans;
   std::vector<double> values;
   const double max_edge2 = o.max_edge > 0.0 ? o.max_edge * o.max_edge : 0.0;
   // Only halfedges leaving a vertex whose neighbourhood changed in the
@@ -167,7 +170,7 @@ Mesh coarsen_serial(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o,
       if (max_edge2 > 0.0 && e2 > max_edge2) return false;
       const auto& old = m.normal(f);
       if ((n.x * old[0] + n.y * old[1] + n.z * old[2]) < o.cos_normal * len) return false;  // turns too far
-      fans.push_back({q[(i0 + 1) % 3], q[(i0 + 2) % 3], vec3(e2)});
+      fans.push_back({q[(i0 + 1) % 3], q[(i0 + 2) % 3], e2});
     }
     if (fans.empty()) return false;
     if (!m.is_collapse_ok(h)) return false;
@@ -181,7 +184,7 @@ Mesh coarsen_serial(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o,
     samples.clear();
     fan_box = Box3();
     for (const auto& fan : fans) {
-      const vec3 &a = fan[0], &b = fan[1];
+      const vec3 &a = fan.a, &b = fan.b;
       probes.push_back((p1 + a + b) / 3.0);
       fan_box.expand(p1);
       fan_box.expand(a);
@@ -196,8 +199,8 @@ Mesh coarsen_serial(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o,
     }
     const auto add_samples = [&] {
       for (const auto& fan : fans) {
-        const vec3 &a = fan[0], &b = fan[1];
-        const double e2 = fan[2].x;
+        const vec3 &a = fan.a, &b = fan.b;
+        const double e2 = fan.e2;
         // The midpoints of the two edges through v1, the centres of the
         // corner sub-triangles: the new parts of the surface.
         samples.push_back(0.5 * (p1 + a));

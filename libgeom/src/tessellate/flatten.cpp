@@ -73,6 +73,57 @@ double dist2_point_triangle(const vec3& p, const vec3& a, const vec3& b, const v
 }
 
 
+using EdgePair = std::pair<index_t, index_t>;
+const auto first_of = [](const EdgePair& e) { return e.first; };
+const auto second_of = [](const EdgePair& e) { return e.second; };
+
+// Directed edges sorted by their first vertex (`tail`), walked into closed
+// loops: each loop as the indices of its edges in order. False when a vertex
+// starts two edges or a walk does not come back to where it started.
+template <class Edge, class Tail, class Head>
+bool edge_loops(const std::vector<Edge>& edges, const Tail& tail, const Head& head,
+                std::vector<std::vector<std::size_t>>& loops) {
+  loops.clear();
+  for (std::size_t i = 1; i < edges.size(); ++i)
+    if (tail(edges[i]) == tail(edges[i - 1])) return false;
+  std::vector<char> used(edges.size(), 0);
+  for (std::size_t s0 = 0; s0 < edges.size(); ++s0) {
+    if (used[s0]) continue;
+    std::vector<std::size_t> loop;
+    std::size_t e = s0;
+    while (!used[e]) {
+      used[e] = 1;
+      loop.push_back(e);
+      const index_t next = head(edges[e]);
+      auto it = std::lower_bound(edges.begin(), edges.end(), next,
+                                 [&](const Edge& x, index_t v) { return tail(x) < v; });
+      if (it == edges.end() || tail(*it) != next) return false;
+      e = static_cast<std::size_t>(it - edges.begin());
+    }
+    if (e != s0) return false;
+    loops.push_back(std::move(loop));
+  }
+  return true;
+}
+
+// The mesh with these triangles and the vertices they use, in their order
+// (with their normals, if any).
+Mesh with_triangles(const Mesh& mesh, const std::vector<Mesh::Triangle>& tris) {
+  Mesh out;
+  std::vector<index_t> remap(mesh.positions.size(), static_cast<index_t>(-1));
+  for (const auto& t : tris)
+    for (index_t v : t) remap[v] = 0;
+  for (std::size_t v = 0; v < mesh.positions.size(); ++v)
+    if (remap[v] == 0) {
+      remap[v] = static_cast<index_t>(out.positions.size());
+      out.positions.push_back(mesh.positions[v]);
+      if (!mesh.normals.empty()) out.normals.push_back(mesh.normals[v]);
+    }
+  out.triangles.reserve(tris.size());
+  for (const auto& t : tris) out.triangles.push_back({remap[t[0]], remap[t[1]], remap[t[2]]});
+  return out;
+}
+
 // The triangles around each vertex v with keep(v), as offsets `start`
 // (nv + 1 entries) into `around`; in parallel, so the order of a vertex's
 // triangles depends on the threads (callers only look for one triangle or
@@ -131,6 +182,7 @@ struct Scratch {
   std::vector<index_t> twin;    // per local half-edge: its twin's local half-edge, or -1
   std::vector<index_t> parent;  // union-find over local triangles
   std::vector<index_t> patch_of, root_patch, sharp_degree, on_loops;
+  std::vector<std::vector<std::size_t>> loops;  // edge_loops output
   std::vector<vec3> tri_normal;
 };
 
@@ -357,18 +409,14 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
               static_cast<std::int64_t>(fp) != 1)
         return;
       std::sort(b.begin(), b.end());
-      for (std::size_t i = 1; i < b.size(); ++i)
-        if (b[i].a == b[i - 1].a) return;
+      if (!edge_loops(b, [](const LoopEdge& e) { return e.a; }, [](const LoopEdge& e) { return e.b; }, s.loops) ||
+          s.loops.size() != 1)
+        return;
       auto& P = n.patches[p];
-      index_t v = b.front().a;
-      do {
-        auto it = std::lower_bound(b.begin(), b.end(), LoopEdge{v, 0, false});
-        if (it == b.end() || it->a != v || P.loop.size() >= b.size()) return;
-        P.loop.push_back(v);
-        P.sharp.push_back(it->sharp);  // a twin in the node is in another patch: sharp
-        v = it->b;
-      } while (v != P.loop.front());
-      if (P.loop.size() != b.size()) return;
+      for (std::size_t e : s.loops[0]) {
+        P.loop.push_back(b[e].a);
+        P.sharp.push_back(b[e].sharp);  // a twin in the node is in another patch: sharp
+      }
       on_loops.insert(on_loops.end(), P.loop.begin(), P.loop.end());
     }
     std::sort(on_loops.begin(), on_loops.end());
@@ -459,17 +507,9 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
             static_cast<std::int64_t>(n.tris.size()) != 1 || boundary.size() < 3)
       return;
     std::sort(boundary.begin(), boundary.end());
-    for (std::size_t i = 1; i < boundary.size(); ++i)
-      if (boundary[i].first == boundary[i - 1].first) return;
+    if (!edge_loops(boundary, first_of, second_of, s.loops) || s.loops.size() != 1) return;
     n.loop.clear();
-    index_t v = boundary.front().first;
-    do {
-      n.loop.push_back(v);
-      auto it = std::lower_bound(boundary.begin(), boundary.end(), std::make_pair(v, index_t(0)));
-      if (it == boundary.end() || it->first != v || n.loop.size() > boundary.size()) return;
-      v = it->second;
-    } while (v != n.loop.front());
-    if (n.loop.size() != boundary.size()) return;
+    for (std::size_t e : s.loops[0]) n.loop.push_back(boundary[e].first);
     n.normal = nrm;
     n.candidate = true;
   };
@@ -761,8 +801,6 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
   run_rounds();
 
   // The new mesh, nodes in order, vertices compacted in their order.
-  Mesh out;
-  std::vector<index_t> remap(nv, static_cast<index_t>(-1));
   std::vector<Mesh::Triangle> tris;
   tris.reserve(nt);
   for (const Node& n : nodes) {
@@ -773,26 +811,15 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
       for (index_t t : n.tris) tris.push_back(mesh.triangles[t]);
     }
   }
-  for (const auto& t : tris)
-    for (index_t v : t) remap[v] = 0;
-  index_t next_index = 0;
-  for (std::size_t v = 0; v < nv; ++v)
-    if (remap[v] == 0) {
-      remap[v] = next_index++;
-      out.positions.push_back(mesh.positions[v]);
-      if (!mesh.normals.empty()) out.normals.push_back(mesh.normals[v]);
-    }
-  out.triangles.reserve(tris.size());
-  for (const auto& t : tris) out.triangles.push_back({remap[t[0]], remap[t[1]], remap[t[2]]});
   if (stats) *stats = st;
-  return out;
+  return with_triangles(mesh, tris);
 }
 
 Mesh merge_planar_regions(const Mesh& mesh, double max_edge, std::size_t* regions) {
   if (regions) *regions = 0;
   const auto& T = mesh.triangles;
   const auto& P = mesh.positions;
-  const std::size_t nt = T.size(), nv = P.size();
+  const std::size_t nt = T.size();
   if (nt < 4) return mesh;
   std::vector<vec3> nrm(nt);
   std::vector<char> usable(nt, 0);
@@ -869,30 +896,19 @@ Mesh merge_planar_regions(const Mesh& mesh, double max_edge, std::size_t* region
     std::sort(verts.begin(), verts.end());
     verts.erase(std::unique(verts.begin(), verts.end()), verts.end());
     std::sort(boundary.begin(), boundary.end());
-    for (std::size_t i = 1; i < boundary.size(); ++i)
-      if (boundary[i].first == boundary[i - 1].first) return;  // pinched: not simple loops
     if (boundary.size() < 3) return;
-    // Inner vertices: not on the boundary; nothing to gain without them.
-    std::size_t on_boundary = boundary.size();
-    const std::size_t inner = verts.size() - on_boundary;
+    // Loops (a vertex starting two boundary edges: pinched, not simple).
+    std::vector<std::vector<std::size_t>> edge_ids;
+    if (!edge_loops(boundary, first_of, second_of, edge_ids)) return;
+    // Inner vertices: not on the boundary (each boundary vertex starts one
+    // boundary edge now); nothing to gain without them.
+    const std::size_t inner = verts.size() - boundary.size();
     if (inner == 0) return;
-    // Loops.
-    std::vector<char> used(boundary.size(), 0);
     std::vector<std::vector<index_t>> loops;
-    for (std::size_t s0 = 0; s0 < boundary.size(); ++s0) {
-      if (used[s0]) continue;
-      std::vector<index_t> loop;
-      std::size_t e = s0;
-      while (!used[e]) {
-        used[e] = 1;
-        loop.push_back(boundary[e].first);
-        const index_t next = boundary[e].second;
-        auto it = std::lower_bound(boundary.begin(), boundary.end(), std::make_pair(next, index_t(0)));
-        if (it == boundary.end() || it->first != next) return;
-        e = static_cast<std::size_t>(it - boundary.begin());
-      }
-      if (e != s0 || loop.size() < 3) return;
-      loops.push_back(std::move(loop));
+    for (const auto& L : edge_ids) {
+      if (L.size() < 3) return;
+      loops.emplace_back();
+      for (std::size_t e : L) loops.back().push_back(boundary[e].first);
     }
     // In the region's plane, right-handed (u, w, n): counter-clockwise there
     // is the triangles' orientation.
@@ -946,19 +962,7 @@ Mesh merge_planar_regions(const Mesh& mesh, double max_edge, std::size_t* region
       tris.insert(tris.end(), redone[g].begin(), redone[g].end());
     }
   }
-  Mesh out;
-  std::vector<index_t> remap(nv, static_cast<index_t>(-1));
-  for (const auto& t : tris)
-    for (index_t v : t) remap[v] = 0;
-  for (std::size_t v = 0; v < nv; ++v)
-    if (remap[v] == 0) {
-      remap[v] = static_cast<index_t>(out.positions.size());
-      out.positions.push_back(P[v]);
-      if (!mesh.normals.empty()) out.normals.push_back(mesh.normals[v]);
-    }
-  out.triangles.reserve(tris.size());
-  for (const auto& t : tris) out.triangles.push_back({remap[t[0]], remap[t[1]], remap[t[2]]});
-  return out;
+  return with_triangles(mesh, tris);
 }
 
 }  // namespace geom::detail
