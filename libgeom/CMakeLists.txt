@@ -40,6 +40,16 @@ if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND "implicit" IN_LIST LIBGEOM_MODULES)
   set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/src/implicit/eval.cpp PROPERTIES
     COMPILE_OPTIONS "-O3;-fno-math-errno;-fno-rounding-math")
 endif()
+# The adaptive tessellation's mesh passes use no CGAL number types either
+# (CGAL runs in its own translation units): -O3 and the default rounding
+# mode there too, so RelWithDebInfo builds time them as Release ones do.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND "tessellate" IN_LIST LIBGEOM_MODULES)
+  set_source_files_properties(
+    ${CMAKE_CURRENT_SOURCE_DIR}/src/tessellate/flatten.cpp
+    ${CMAKE_CURRENT_SOURCE_DIR}/src/tessellate/coarsen.cpp
+    ${CMAKE_CURRENT_SOURCE_DIR}/src/tessellate/gaps.cpp
+    PROPERTIES COMPILE_OPTIONS "-O3;-fno-math-errno;-fno-rounding-math")
+endif()
 foreach(module IN LISTS LIBGEOM_MODULES)
   target_compile_definitions(geom PUBLIC LIBGEOM_HAS_${module})
 endforeach()

@@ -111,9 +111,71 @@ void check_input(const std::vector<std::vector<vec2>>& loops) {
     }
 }
 
+// Sign of the orientation of (a, b, c), or 0 when floating point cannot
+// certify it (Shewchuk's first error bound).
+int orient_sign(const vec2& a, const vec2& b, const vec2& c) {
+  const double l = (b.x - a.x) * (c.y - a.y), r = (b.y - a.y) * (c.x - a.x);
+  const double det = l - r, bound = 3.3306690738754716e-16 * (std::fabs(l) + std::fabs(r));
+  return det > bound ? 1 : det < -bound ? -1 : 0;
+}
+
+// One small loop that is certified strictly convex (every corner strictly on
+// the same side of every edge line): its Delaunay triangulation directly,
+// which is what the constrained triangulation gives (up to the choice among
+// cocircular corners), without building one. False: not such a loop.
+bool triangulate_convex(const std::vector<vec2>& L, std::vector<Mesh::Triangle>& out) {
+  const std::size_t n = L.size();
+  constexpr std::size_t kMaxConvex = 32;
+  if (n < 3 || n > kMaxConvex) return false;
+  for (const vec2& p : L)
+    if (!std::isfinite(p.x) || !std::isfinite(p.y)) return false;
+  const int side = orient_sign(L[0], L[1], L[2]);
+  if (side == 0) return false;
+  for (std::size_t i = 0; i < n; ++i) {
+    const vec2 &a = L[i], &b = L[(i + 1) % n];
+    for (std::size_t k = 2; k < n; ++k)
+      if (orient_sign(a, b, L[(i + k) % n]) != side) return false;
+  }
+  // Corner j of the counter-clockwise order.
+  const auto at = [&](std::size_t j) { return side > 0 ? j : n - 1 - j; };
+  const auto inside_circle = [&](std::size_t a, std::size_t b, std::size_t c, std::size_t d) {
+    const vec2 &pa = L[at(a)], &pb = L[at(b)], &pc = L[at(c)], &pd = L[at(d)];
+    const double ax = pa.x - pd.x, ay = pa.y - pd.y, bx = pb.x - pd.x, by = pb.y - pd.y;
+    const double cx = pc.x - pd.x, cy = pc.y - pd.y;
+    return (ax * ax + ay * ay) * (bx * cy - cx * by) - (bx * bx + by * by) * (ax * cy - cx * ay) +
+               (cx * cx + cy * cy) * (ax * by - bx * ay) > 0.0;
+  };
+  // The triangle on chord (i, j) takes the corner between them whose circle
+  // holds no other one (it sees the chord under the largest angle).
+  std::size_t stack[2 * kMaxConvex][2];
+  std::size_t top = 0;
+  stack[top][0] = 0;
+  stack[top++][1] = n - 1;
+  out.clear();
+  while (top > 0) {
+    const std::size_t i = stack[--top][0], j = stack[top][1];
+    if (j < i + 2) continue;
+    std::size_t k = i + 1;
+    for (std::size_t m = i + 2; m < j; ++m)
+      if (inside_circle(i, k, j, m)) k = m;
+    out.push_back({static_cast<index_t>(at(i)), static_cast<index_t>(at(k)), static_cast<index_t>(at(j))});
+    stack[top][0] = i;
+    stack[top++][1] = k;
+    stack[top][0] = k;
+    stack[top++][1] = j;
+  }
+  for (auto& t : out) std::rotate(t.begin(), std::min_element(t.begin(), t.end()), t.end());
+  std::sort(out.begin(), out.end());
+  return true;
+}
+
 }  // namespace
 
 std::vector<Mesh::Triangle> triangulate_polygon(const std::vector<std::vector<vec2>>& loops) {
+  if (loops.size() == 1) {
+    std::vector<Mesh::Triangle> out;
+    if (triangulate_convex(loops[0], out)) return out;
+  }
   check_input(loops);
   CDT cdt;
   std::size_t base = 0;

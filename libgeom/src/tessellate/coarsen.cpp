@@ -197,28 +197,37 @@ Mesh coarsen_serial(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o,
       ge.set_tape(local);
       last_tape = &local;
     }
-    const auto add_samples = [&] {
-      for (const auto& fan : fans) {
-        const vec3 &a = fan.a, &b = fan.b;
-        const double e2 = fan.e2;
-        // The midpoints of the two edges through v1, the centres of the
-        // corner sub-triangles: the new parts of the surface.
+    // Samples in two sets: first the points where failing collapses most
+    // often fail (the midpoints of the new edges, each once, and points just
+    // inside each edge: an edge on a feature line has its midpoint on the
+    // surface while the triangle next to it may leave it), then the rest.
+    const auto add_edge_samples = [&] {
+      for (std::size_t i = 0; i < fans.size(); ++i) {
+        const vec3 &a = fans[i].a, &b = fans[i].b;
         samples.push_back(0.5 * (p1 + a));
-        samples.push_back(0.5 * (p1 + b));
-        samples.push_back(0.5 * p1 + 0.25 * (a + b));
-        samples.push_back(0.5 * a + 0.25 * (p1 + b));
-        samples.push_back(0.5 * b + 0.25 * (p1 + a));
-        // Just inside each edge (an edge on a feature line has its midpoint
-        // on the surface while the triangle next to it may leave it).
+        // (p1, b) is the next fan's (p1, a) unless the fan ends there.
+        bool shared = false;
+        for (std::size_t j = 0; j < fans.size() && !shared; ++j) shared = j != i && fans[j].a == b;
+        if (!shared) samples.push_back(0.5 * (p1 + b));
         samples.push_back(0.45 * (p1 + a) + 0.1 * b);
         samples.push_back(0.45 * (a + b) + 0.1 * p1);
         samples.push_back(0.45 * (b + p1) + 0.1 * a);
+      }
+    };
+    const auto add_area_samples = [&] {
+      for (const auto& fan : fans) {
+        const vec3 &a = fan.a, &b = fan.b;
+        // The centres of the corner sub-triangles: the new parts of the
+        // surface.
+        samples.push_back(0.5 * p1 + 0.25 * (a + b));
+        samples.push_back(0.5 * a + 0.25 * (p1 + b));
+        samples.push_back(0.5 * b + 0.25 * (p1 + a));
         // Near each corner (a sliver's error can sit next to one corner).
         samples.push_back(0.9 * p1 + 0.05 * (a + b));
         samples.push_back(0.9 * a + 0.05 * (p1 + b));
         samples.push_back(0.9 * b + 0.05 * (p1 + a));
         // Large triangles: a barycentric grid of about two cells' spacing too.
-        const int g = std::min(8, static_cast<int>(std::ceil(std::sqrt(e2) / (2.0 * o.cell))));
+        const int g = std::min(8, static_cast<int>(std::ceil(std::sqrt(fan.e2) / (2.0 * o.cell))));
         if (g > 2)
           for (int i = 1; i < g; ++i)
             for (int j = 1; i + j < g; ++j)
@@ -240,7 +249,12 @@ Mesh coarsen_serial(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o,
         if (!(std::fabs(values[s]) <= limit * glm::length(grads[s]))) return false;
       return true;
     };
-    if (!within(probes) || (add_samples(), !within(samples))) {
+    const auto then = [&](auto&& add) {
+      samples.clear();
+      add();
+      return within(samples);
+    };
+    if (!within(probes) || !then(add_edge_samples) || !then(add_area_samples)) {
       ++st.rejected_error;
       return false;
     }

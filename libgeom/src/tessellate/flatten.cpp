@@ -177,7 +177,7 @@ struct Scratch {
   std::uint32_t mark = 0;
   std::vector<std::pair<index_t, index_t>> boundary;
   std::vector<vec2> pts2;
-  std::vector<vec3> samples, grads;
+  std::vector<vec3> probes, samples, grads;
   std::vector<double> values;
   std::vector<index_t> twin;    // per local half-edge: its twin's local half-edge, or -1
   std::vector<index_t> parent;  // union-find over local triangles
@@ -651,18 +651,21 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
         const int both = common_planes(p, q, n);
         if (boundary_edge(t[k], t[(k + 1) % 3]) ? (feature ? both > 1 : both != 1) : both != 0) return false;
       }
-      // The centroid, the edge midpoints, the centres of the corner
-      // sub-triangles, points just inside each edge and next to each
-      // corner, and a barycentric grid of about two cells' spacing on
-      // large triangles.
-      s.samples.push_back((pa + pb + pc) / 3.0);
-      for (const auto& [p, q, r] : {std::tie(pa, pb, pc), std::tie(pb, pc, pa), std::tie(pc, pa, pb)}) {
-        s.samples.push_back(0.5 * (p + q));
+      // The centroid (tested first), the edge midpoints, the centres of the
+      // corner sub-triangles, points just inside each edge and next to each
+      // corner, and a barycentric grid of about two cells' spacing on large
+      // triangles.
+      s.probes.push_back((pa + pb + pc) / 3.0);
+      const vec3* c[3] = {&pa, &pb, &pc};
+      for (int k = 0; k < 3; ++k) {
+        const vec3 &p = *c[k], &q = *c[(k + 1) % 3], &r = *c[(k + 2) % 3];
+        // (A diagonal's midpoint once, from the side where it runs forward.)
+        if (boundary_edge(t[k], t[(k + 1) % 3]) || t[k] < t[(k + 1) % 3]) s.samples.push_back(0.5 * (p + q));
         s.samples.push_back(0.5 * p + 0.25 * (q + r));
         s.samples.push_back(0.45 * (p + q) + 0.1 * r);
         s.samples.push_back(0.9 * p + 0.05 * (q + r));
       }
-      const int g = std::min(8, static_cast<int>(std::ceil(std::sqrt(e2) / cell)));
+      const int g = std::min(8, static_cast<int>(std::ceil(std::sqrt(e2) / (2.0 * cell))));
       if (g > 2)
         for (int i = 1; i < g; ++i)
           for (int j = 1; i + j < g; ++j)
@@ -728,6 +731,7 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
           n.out.clear();
         };
         Scratch& s = scratch.local();
+        s.probes.clear();
         s.samples.clear();
         std::vector<Mesh::Triangle> tris;
         if (!feature) {
@@ -765,20 +769,20 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
         if (feature) {
           const vec3 blo = lat.origin + lat.h * vec3(double(n.lo[0] / B * B), double(n.lo[1] / B * B), double(n.lo[2] / B * B));
           const Box3 bb(blo, blo + lat.h * double(B));
-          for (const vec3& q : s.samples)
-            if (!bb.contains(q)) {
-              tape_id = -1;
-              break;
-            }
+          for (const auto* set : {&s.probes, &s.samples})
+            for (const vec3& q : *set)
+              if (!bb.contains(q)) tape_id = -1;
         }
         if (const Tape* tape = tape_of(tape_id)) {
           if (!s.ge) s.ge = std::make_unique<GradientEvaluator>(*tape);
           else s.ge->set_tape(*tape);
-          s.values.resize(s.samples.size());
-          s.grads.resize(s.samples.size());
-          s.ge->eval(s.samples, s.values, s.grads);
-          for (std::size_t q = 0; q < s.samples.size(); ++q)
-            if (!(std::fabs(s.values[q]) <= limit * glm::length(s.grads[q]))) return fail();
+          for (const auto* set : {&s.probes, &s.samples}) {
+            s.values.resize(set->size());
+            s.grads.resize(set->size());
+            s.ge->eval(*set, s.values, s.grads);
+            for (std::size_t q = 0; q < set->size(); ++q)
+              if (!(std::fabs(s.values[q]) <= limit * glm::length(s.grads[q]))) return fail();
+          }
         }
         n.out = std::move(tris);
         n.kept = std::move(all);

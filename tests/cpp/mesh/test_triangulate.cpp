@@ -2,7 +2,9 @@
 #include <geom/mesh/check.hpp>
 #include <geom/mesh/mesh_ops.hpp>
 
+#include <algorithm>
 #include <numbers>
+#include <random>
 
 #include "support/test_support.hpp"
 
@@ -74,6 +76,51 @@ TEST_CASE("triangulate_polygon: 3D loops on a tilted plane", "[mesh]") {
   const Mesh f = triangulate_polygon({lift(square(0, 4))}, -n);
   for (const auto& t : f.triangles)
     CHECK(glm::dot(glm::cross(f.positions[t[1]] - f.positions[t[0]], f.positions[t[2]] - f.positions[t[0]]), n) < 0);
+}
+
+TEST_CASE("triangulate_polygon: convex loops get their Delaunay triangulation", "[mesh]") {
+  // Points at random angles on ellipses (strictly convex; no four cocircular
+  // in general), either orientation, 3 to 30 corners: n - 2 counter-clockwise
+  // triangles covering the polygon, and no corner inside any triangle's
+  // circumcircle (the Delaunay property the constrained triangulation has).
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> U(0.0, 1.0);
+  for (int trial = 0; trial < 300; ++trial) {
+    const int n = 3 + trial % 28;
+    std::vector<double> angles(static_cast<std::size_t>(n));
+    for (auto& a : angles) a = 2 * std::numbers::pi * U(rng);
+    std::sort(angles.begin(), angles.end());
+    if (std::adjacent_find(angles.begin(), angles.end()) != angles.end()) continue;
+    const double rx = 0.5 + 3 * U(rng), ry = 0.5 + 3 * U(rng), cx = 10 * U(rng) - 5;
+    std::vector<vec2> loop;
+    for (double a : angles) loop.emplace_back(cx + rx * std::cos(a), ry * std::sin(a));
+    if (trial % 2 == 1) std::reverse(loop.begin(), loop.end());
+    double area = 0;
+    for (std::size_t i = 0; i < loop.size(); ++i) {
+      const vec2 &p = loop[i], &q = loop[(i + 1) % loop.size()];
+      area += 0.5 * (p.x * q.y - p.y * q.x);
+    }
+    const std::vector<std::vector<vec2>> loops = {loop};
+    const auto tris = triangulate_polygon(loops);
+    REQUIRE(tris.size() == loop.size() - 2);
+    CHECK(area2d(loops, tris) == Approx(std::fabs(area)).epsilon(1e-12));
+    for (const auto& t : tris) {
+      const vec2 &a = loop[t[0]], &b = loop[t[1]], &c = loop[t[2]];
+      const double d = 2 * (a.x * (b.y - c.y) + b.x * (c.y - a.y) + c.x * (a.y - b.y));
+      const vec2 centre((glm::dot(a, a) * (b.y - c.y) + glm::dot(b, b) * (c.y - a.y) + glm::dot(c, c) * (a.y - b.y)) / d,
+                        (glm::dot(a, a) * (c.x - b.x) + glm::dot(b, b) * (a.x - c.x) + glm::dot(c, c) * (b.x - a.x)) / d);
+      const double r = glm::length(a - centre);
+      for (std::size_t k = 0; k < loop.size(); ++k)
+        if (k != t[0] && k != t[1] && k != t[2]) CHECK(glm::length(loop[k] - centre) >= r * (1 - 1e-9));
+    }
+  }
+  // Not strictly convex (a corner on an edge, a reflex corner): the general
+  // path, same guarantees.
+  const std::vector<std::vector<vec2>> flat_corner = {{{0, 0}, {1, 0}, {2, 0}, {2, 2}, {0, 2}}};
+  CHECK(triangulate_polygon(flat_corner).size() == 3);
+  CHECK(area2d(flat_corner, triangulate_polygon(flat_corner)) == Approx(4.0));
+  CHECK_GEOM_ERROR((void)triangulate_polygon(std::vector<std::vector<vec2>>{{{0, 0}, {1, 0}, {1, 0}, {0, 1}}}),
+                   InvalidArgument, "vertices coincide");
 }
 
 TEST_CASE("triangulate_polygon: invalid input", "[mesh]") {
