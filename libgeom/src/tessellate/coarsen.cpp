@@ -128,6 +128,7 @@ Mesh coarsen_serial(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o,
   struct Fan {
     vec3 a, b;  // the new face's corners other than v1, in order
     double e2;  // its longest edge, squared
+    bool plain; // well shaped, and no corner on a feature line or fixed
   };
   std::vector<Fan> fans;
   std::vector<double> values;
@@ -152,11 +153,12 @@ Mesh coarsen_serial(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o,
     for (const auto f : m.vf_range(v0)) {
       vec3 q[3];
       int i0 = -1;
-      bool has_v1 = false;
+      bool has_v1 = false, smooth = kind[static_cast<std::size_t>(v1.idx())] == Smooth;
       int i = 0;
       for (const auto w : m.fv_range(f)) {
         if (w == v1) has_v1 = true;
         if (w == v0) i0 = i;
+        else smooth = smooth && kind[static_cast<std::size_t>(w.idx())] == Smooth;
         q[i] = P(m, w);
         ++i;
       }
@@ -170,7 +172,8 @@ Mesh coarsen_serial(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o,
       if (max_edge2 > 0.0 && e2 > max_edge2) return false;
       const auto& old = m.normal(f);
       if ((n.x * old[0] + n.y * old[1] + n.z * old[2]) < o.cos_normal * len) return false;  // turns too far
-      fans.push_back({q[(i0 + 1) % 3], q[(i0 + 2) % 3], e2});
+      // (Well shaped: the height over the longest edge at least 0.3 of it.)
+      fans.push_back({q[(i0 + 1) % 3], q[(i0 + 2) % 3], e2, smooth && len >= 0.3 * e2});
     }
     if (fans.empty()) return false;
     if (!m.is_collapse_ok(h)) return false;
@@ -201,6 +204,10 @@ Mesh coarsen_serial(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o,
     // often fail (the midpoints of the new edges, each once, and points just
     // inside each edge: an edge on a feature line has its midpoint on the
     // surface while the triangle next to it may leave it), then the rest.
+    // A well-shaped new triangle away from feature lines and fixed vertices
+    // (`plain`) needs neither the points just inside its edges nor those
+    // next to its corners: on a smooth piece of surface its distance is
+    // largest inside, where the centres of its corner sub-triangles are.
     const auto add_edge_samples = [&] {
       for (std::size_t i = 0; i < fans.size(); ++i) {
         const vec3 &a = fans[i].a, &b = fans[i].b;
@@ -209,6 +216,7 @@ Mesh coarsen_serial(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o,
         bool shared = false;
         for (std::size_t j = 0; j < fans.size() && !shared; ++j) shared = j != i && fans[j].a == b;
         if (!shared) samples.push_back(0.5 * (p1 + b));
+        if (fans[i].plain) continue;
         samples.push_back(0.45 * (p1 + a) + 0.1 * b);
         samples.push_back(0.45 * (a + b) + 0.1 * p1);
         samples.push_back(0.45 * (b + p1) + 0.1 * a);
@@ -223,9 +231,11 @@ Mesh coarsen_serial(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o,
         samples.push_back(0.5 * a + 0.25 * (p1 + b));
         samples.push_back(0.5 * b + 0.25 * (p1 + a));
         // Near each corner (a sliver's error can sit next to one corner).
-        samples.push_back(0.9 * p1 + 0.05 * (a + b));
-        samples.push_back(0.9 * a + 0.05 * (p1 + b));
-        samples.push_back(0.9 * b + 0.05 * (p1 + a));
+        if (!fan.plain) {
+          samples.push_back(0.9 * p1 + 0.05 * (a + b));
+          samples.push_back(0.9 * a + 0.05 * (p1 + b));
+          samples.push_back(0.9 * b + 0.05 * (p1 + a));
+        }
         // Large triangles: a barycentric grid of about two cells' spacing too.
         const int g = std::min(8, static_cast<int>(std::ceil(std::sqrt(fan.e2) / (2.0 * o.cell))));
         if (g > 2)
