@@ -4,6 +4,11 @@
 // is decided with exact predicates. CGAL 5.5's PMP only accepts a valid
 // polygon mesh, which a non-manifold or misoriented input (exactly what a
 // check must handle) is not, so the same method is applied to the soup here.
+// Before CGAL's exact tests, certified floating-point ones (Shewchuk's first
+// error bounds) settle most pairs: separation by a triangle's plane, and in
+// the projection along a triangle's dominant axis (one to one on its plane)
+// disjoint shadows, shadows meeting only at a shared vertex, or the far
+// corners of an edge-sharing pair on opposite sides of their edge.
 #include <algorithm>
 #include <cmath>
 #include <initializer_list>
@@ -44,11 +49,7 @@ int orient2d_sign(const vec3& a, const vec3& b, const vec3& c, int i, int j) {
 // picture is exact), e.g. two triangles of a box face: they meet only at v
 // when the other triangle's corners are strictly outside one edge line of a
 // triangle at v. True when that is certified; false: undecided.
-bool coplanar_apart_at_vertex(const vec3& v, const vec3& a1, const vec3& a2, const vec3& b1, const vec3& b2) {
-  int axis = -1;
-  for (int k = 0; k < 3 && axis < 0; ++k)
-    if (a1[k] == v[k] && a2[k] == v[k] && b1[k] == v[k] && b2[k] == v[k]) axis = k;
-  if (axis < 0) return false;
+bool apart_at_vertex_along(const vec3& v, const vec3& a1, const vec3& a2, const vec3& b1, const vec3& b2, int axis) {
   const int i = (axis + 1) % 3, j = (axis + 2) % 3;
   // Both corners of one triangle strictly on the far side of an edge line
   // (through v) of the other, from that triangle's third corner.
@@ -57,6 +58,22 @@ bool coplanar_apart_at_vertex(const vec3& v, const vec3& a1, const vec3& a2, con
     return side != 0 && orient2d_sign(v, e, p, i, j) == -side && orient2d_sign(v, e, q, i, j) == -side;
   };
   return outside(a1, a2, b1, b2) || outside(a2, a1, b1, b2) || outside(b1, b2, a1, a2) || outside(b2, b1, a1, a2);
+}
+
+bool coplanar_apart_at_vertex(const vec3& v, const vec3& a1, const vec3& a2, const vec3& b1, const vec3& b2) {
+  for (int k = 0; k < 3; ++k)
+    if (a1[k] == v[k] && a2[k] == v[k] && b1[k] == v[k] && b2[k] == v[k])
+      return apart_at_vertex_along(v, a1, a2, b1, b2, k);
+  return false;
+}
+
+// The axis along which triangle (a, b, c) projects largest (its normal's
+// largest component, in floating point): projecting along it maps the
+// triangle's plane one to one onto the other two axes' plane.
+int dominant_axis(const vec3& a, const vec3& b, const vec3& c) {
+  const vec3 n = glm::cross(b - a, c - a);
+  const double x = std::fabs(n.x), y = std::fabs(n.y), z = std::fabs(n.z);
+  return x >= y && x >= z ? 0 : y >= z ? 1 : 2;
 }
 
 // Sign of orient3d(a, b, c, d) = det[b - a, c - a, d - a] when floating
@@ -138,6 +155,8 @@ bool intersect(const Mesh& mesh, const std::vector<Point>& pts, index_t ta, inde
     const vec3* b[3] = {&X[B[0]], &X[B[1]], &X[B[2]]};
     if (const int axis = common_axis_plane({a[0], a[1], a[2], b[0], b[1], b[2]}); axis >= 0 && apart_in_plane(a, b, axis))
       return false;
+    // Disjoint shadows along any axis (certified): disjoint triangles.
+    if (apart_in_plane(a, b, dominant_axis(X[A[0]], X[A[1]], X[A[2]]))) return false;
     return CGAL::do_intersect(Triangle(P(A[0]), P(A[1]), P(A[2])), Triangle(P(B[0]), P(B[1]), P(B[2])));
   }
   if (shared >= 3) return true;  // the same triangle twice
@@ -158,6 +177,17 @@ bool intersect(const Mesh& mesh, const std::vector<Point>& pts, index_t ta, inde
                                  X[A[static_cast<std::size_t>((ia + 2) % 3)]], X[B[static_cast<std::size_t>((ib + 1) % 3)]],
                                  X[B[static_cast<std::size_t>((ib + 2) % 3)]]))
       return false;  // the exact predicates agree (certified signs); far cheaper on flat faces
+    {
+      // Shadows along A's dominant axis (one to one on A's plane) that meet
+      // only at the shared vertex: so do the triangles.
+      const vec3& v = X[A[static_cast<std::size_t>(ia)]];
+      const vec3 &a1 = X[A[static_cast<std::size_t>((ia + 1) % 3)]], &a2 = X[A[static_cast<std::size_t>((ia + 2) % 3)]];
+      const int axis = dominant_axis(v, a1, a2);
+      if (orient2d_sign(v, a1, a2, (axis + 1) % 3, (axis + 2) % 3) != 0 &&
+          apart_at_vertex_along(v, a1, a2, X[B[static_cast<std::size_t>((ib + 1) % 3)]],
+                                X[B[static_cast<std::size_t>((ib + 2) % 3)]], axis))
+        return false;
+    }
     const Segment oa(P(A[static_cast<std::size_t>((ia + 1) % 3)]), P(A[static_cast<std::size_t>((ia + 2) % 3)]));
     const Segment ob(P(B[static_cast<std::size_t>((ib + 1) % 3)]), P(B[static_cast<std::size_t>((ib + 2) % 3)]));
     return CGAL::do_intersect(oa, tB) || CGAL::do_intersect(ob, tA);
@@ -178,6 +208,14 @@ bool intersect(const Mesh& mesh, const std::vector<Point>& pts, index_t ta, inde
     const int i = (axis + 1) % 3, j = (axis + 2) % 3;
     const int sr = orient2d_sign(X[p], X[q], X[r], i, j), ss = orient2d_sign(X[p], X[q], X[s], i, j);
     if (sr != 0 && ss != 0) return sr == ss;
+  }
+  {
+    // r and s on opposite sides of p-q in a one-to-one shadow of A's plane
+    // (certified): not folded (coplanar, they would be so in the plane too).
+    const int axis = dominant_axis(X[p], X[q], X[r]);
+    const int i = (axis + 1) % 3, j = (axis + 2) % 3;
+    const int sr = orient2d_sign(X[p], X[q], X[r], i, j), ss = orient2d_sign(X[p], X[q], X[s], i, j);
+    if (sr != 0 && ss != 0 && sr != ss) return false;
   }
   if (!CGAL::coplanar(P(p), P(q), P(r), P(s))) return false;
   return CGAL::coplanar_orientation(P(p), P(q), P(r), P(s)) == CGAL::POSITIVE;
