@@ -241,15 +241,30 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
     brick_of[t] = (b[2] * nb[1] + b[1]) * nb[0] + b[0];
   });
   // The triangles of each brick, bricks in order, triangles in their order.
-  // The triangles come nearly in brick order (merged brick by brick): the
-  // distinct bricks from the runs, then each run's node by a search.
-  std::vector<std::int64_t> distinct;
-  for (std::size_t t = 0; t < nt; ++t)
-    if (t == 0 || brick_of[t] != brick_of[t - 1]) distinct.push_back(brick_of[t]);
+  // The triangles come nearly in brick order (merged brick by brick): runs of
+  // one brick, each run's node by a search, then every run copied into its
+  // node's list in parallel.
+  const std::vector<std::uint32_t> run_start =
+      parallel_filter(nt, [&](std::size_t t) { return t == 0 || brick_of[t] != brick_of[t - 1]; });
+  const std::size_t n_runs = run_start.size();
+  std::vector<std::int64_t> distinct(n_runs);
+  for (std::size_t r = 0; r < n_runs; ++r) distinct[r] = brick_of[run_start[r]];
   std::sort(distinct.begin(), distinct.end());
   distinct.erase(std::unique(distinct.begin(), distinct.end()), distinct.end());
   std::vector<Node> nodes(distinct.size());
-  for (std::size_t i = 0; i < distinct.size(); ++i) {
+  std::vector<std::uint32_t> run_node(n_runs);
+  std::vector<index_t> run_offset(n_runs);
+  tbb::parallel_for(std::size_t(0), n_runs, [&](std::size_t r) {
+    run_node[r] = static_cast<std::uint32_t>(
+        std::lower_bound(distinct.begin(), distinct.end(), brick_of[run_start[r]]) - distinct.begin());
+  });
+  std::vector<index_t> node_size(distinct.size(), 0);
+  for (std::size_t r = 0; r < n_runs; ++r) {
+    const std::size_t end = r + 1 < n_runs ? run_start[r + 1] : nt;
+    run_offset[r] = node_size[run_node[r]];
+    node_size[run_node[r]] += static_cast<index_t>(end - run_start[r]);
+  }
+  tbb::parallel_for(std::size_t(0), distinct.size(), [&](std::size_t i) {
     Node& n = nodes[i];
     n.brick = distinct[i];
     std::int64_t id = n.brick;
@@ -258,17 +273,19 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
     n.lo[1] = (id % nb[1]) * B;
     n.lo[2] = (id / nb[1]) * B;
     n.size = B;
-  }
+    n.tris.resize(node_size[i]);
+  });
   std::vector<std::uint32_t> node_of(nt);  // the current (unsplit) node of each triangle
   std::vector<index_t> local_index(nt);    // and its place in that node's list
-  for (std::size_t t = 0; t < nt; ++t) {
-    node_of[t] = t > 0 && brick_of[t] == brick_of[t - 1]
-                     ? node_of[t - 1]
-                     : static_cast<std::uint32_t>(std::lower_bound(distinct.begin(), distinct.end(), brick_of[t]) -
-                                                  distinct.begin());
-    local_index[t] = static_cast<index_t>(nodes[node_of[t]].tris.size());
-    nodes[node_of[t]].tris.push_back(static_cast<index_t>(t));
-  }
+  tbb::parallel_for(std::size_t(0), n_runs, [&](std::size_t r) {
+    const std::size_t end = r + 1 < n_runs ? run_start[r + 1] : nt;
+    auto& tris = nodes[run_node[r]].tris;
+    for (std::size_t t = run_start[r], q = run_offset[r]; t < end; ++t, ++q) {
+      node_of[t] = run_node[r];
+      local_index[t] = static_cast<index_t>(q);
+      tris[q] = static_cast<index_t>(t);
+    }
+  });
   progress.check();
 
   tbb::enumerable_thread_specific<Scratch> scratch;
