@@ -711,16 +711,24 @@ std::vector<std::array<index_t, 2>> feature_intersections(const Mesh& mesh,
   return out;
 }
 
+void compact_block(BlockMesh& m) {
+  m.keys.resize(m.verts.size());
+  for (std::size_t i = 0; i < m.verts.size(); ++i) m.keys[i] = m.verts[i].key;
+  release(m.verts);
+  release(m.loops);
+  release(m.loop_verts);
+  release(m.saved_centers);
+}
+
 Mesh merge_blocks(std::vector<BlockMesh>& blocks, bool normals,
                   std::vector<std::uint8_t>* feature_flags, std::vector<std::uint64_t>* keys) {
   Mesh mesh;
     std::vector<std::size_t> offset(blocks.size() + 1, 0);
-    for (std::size_t b = 0; b < blocks.size(); ++b) offset[b + 1] = offset[b] + blocks[b].verts.size();
+    for (std::size_t b = 0; b < blocks.size(); ++b) offset[b + 1] = offset[b] + blocks[b].num_vertices();
     const std::size_t nv = offset.back();
     std::vector<std::pair<std::uint64_t, std::uint64_t>> keyed(nv);
     tbb::parallel_for(std::size_t(0), blocks.size(), [&](std::size_t b) {
-      for (std::size_t i = 0; i < blocks[b].verts.size(); ++i)
-        keyed[offset[b] + i] = {blocks[b].verts[i].key, offset[b] + i};
+      for (std::size_t i = 0; i < blocks[b].num_vertices(); ++i) keyed[offset[b] + i] = {blocks[b].key(i), offset[b] + i};
     });
     tbb::parallel_sort(keyed.begin(), keyed.end());
     std::vector<std::uint32_t> remap(nv);
@@ -736,10 +744,10 @@ Mesh merge_blocks(std::vector<BlockMesh>& blocks, bool normals,
     }
     if (first.size() > 0xffffffffull)
       throw Error(ErrorCode::Unsupported, "tessellate: more than 2^32 vertices");
-    std::vector<std::size_t> block_of(nv);
+    std::vector<std::uint32_t> block_of(nv);
     for (std::size_t b = 0; b < blocks.size(); ++b)
       std::fill(block_of.begin() + static_cast<std::ptrdiff_t>(offset[b]),
-                block_of.begin() + static_cast<std::ptrdiff_t>(offset[b + 1]), b);
+                block_of.begin() + static_cast<std::ptrdiff_t>(offset[b + 1]), static_cast<std::uint32_t>(b));
     if (feature_flags) {  // room for the gap vertices (close_feature_gaps) without a reallocation
       const std::size_t room = first.size() + first.size() / 32 + 16;
       mesh.positions.reserve(room);

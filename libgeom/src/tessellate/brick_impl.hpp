@@ -81,6 +81,10 @@ struct BlockMesh {
   /// so that triangulate_block can run again with other options.
   std::size_t base_vertices = static_cast<std::size_t>(-1);
   std::vector<vec3> saved_centers;  // centre positions before feature placement
+  /// Per vertex, its key once `verts` has been released (compact_block).
+  std::vector<std::uint64_t> keys;
+  [[nodiscard]] std::size_t num_vertices() const { return verts.empty() ? keys.size() : verts.size(); }
+  [[nodiscard]] std::uint64_t key(std::size_t i) const { return verts.empty() ? keys[i] : verts[i].key; }
 };
 
 /// Sharp-feature placement (Kobbelt et al.'s extended marching cubes): a loop
@@ -108,6 +112,13 @@ inline std::uint64_t center_key(const std::array<std::int64_t, 3>& cell, unsigne
 /// vertex; c is then meaningless for gap vertices).
 /// The indices i in [0, n) with keep(i), in increasing order; the tests
 /// run in parallel (in chunks, concatenated in order).
+/// Empty `v` and give its memory back (`v = {}` assigns an empty list and
+/// keeps the capacity).
+template <class V>
+void release(V& v) {
+  V().swap(v);
+}
+
 template <class Keep>
 std::vector<std::uint32_t> parallel_filter(std::size_t n, const Keep& keep) {
   constexpr std::size_t kChunk = 16384;
@@ -157,6 +168,11 @@ void mesh_block(const Lattice& lat, const std::array<std::int64_t, 3>& base, int
 /// fans around centre vertices, and with `features` fans around feature
 /// points. `h` is the cell size.
 void triangulate_block(BlockMesh& m, const Lattice& lat, const FeatureOptions* features);
+
+/// Keep of a triangulated block only what merge_blocks reads (vertex keys,
+/// positions, normals, triangles): the crossings' records (80 bytes each)
+/// and the loops go. triangulate_block cannot run on it again.
+void compact_block(BlockMesh& m);
 
 /// Concatenate blocks into one mesh: vertices seen by several blocks (same
 /// edge key) are merged; vertex order is key order, so the result does not

@@ -88,6 +88,7 @@ Mesh marching_cubes(std::span<const double> values, int nx, int ny, int nz, cons
       bm.positions[i] = v.a + v.t * (v.b - v.a);
     }
     detail::triangulate_block(bm, lat, nullptr);
+    detail::compact_block(bm);
   });
   return detail::merge_blocks(blocks, false);
 }

@@ -554,9 +554,9 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
       nodes.push_back(std::move(kids[c]));
     }
     nodes[i].state = Node::Split;
-    nodes[i].tris = {};
-    nodes[i].out = {};
-    nodes[i].patches = {};
+    release(nodes[i].tris);
+    release(nodes[i].out);
+    release(nodes[i].patches);
   };
   // Analyze nodes [first, end); non-candidates above the smallest size are
   // split into their eight children (appended and analyzed in turn).

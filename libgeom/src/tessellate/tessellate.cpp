@@ -394,10 +394,7 @@ Mesh tessellate(const Solid& solid, const TessellateSettings& s, TessellateStats
             }
           }
           detail::triangulate_block(bm, lat, s.features ? &features : nullptr);
-          if (!s.features) {  // loops are kept only for feature re-runs
-            bm.loops = {};
-            bm.loop_verts = {};
-          }
+          if (!s.features) detail::compact_block(bm);  // crossings and loops are kept only for feature re-runs
         }
       });
       progress.update(static_cast<double>(end) / static_cast<double>(order.size()));
@@ -464,7 +461,7 @@ Mesh tessellate(const Solid& solid, const TessellateSettings& s, TessellateStats
       merge_rounds(check);
       st.feature_vertices = 0;
       for (auto f : flags) st.feature_vertices += f;
-      if (!s.normals) mesh.normals = {};  // the feature mode needed them
+      if (!s.normals) detail::release(mesh.normals);  // the feature mode needed them
     };
     feature_rounds(checked_rounds);
     // Clipped: some vertex lies on a plane of the bounds.
