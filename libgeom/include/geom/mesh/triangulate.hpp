@@ -21,7 +21,10 @@ namespace geom {
 /// coordinate is not finite, two vertices coincide, or loops (self-)intersect
 /// (for up to 4000 vertices the message names the loops and edges, found by
 /// an O(n²) exact test; beyond, the triangulation reports the crossing).
-/// Cost O(n log n) for n vertices.
+/// Cost O(n log n) for n vertices. One loop of at most 32 corners that is
+/// certified strictly convex gets its Delaunay triangulation directly (what
+/// the constrained triangulation gives, up to the choice among cocircular
+/// corners), without building one.
 [[nodiscard]] std::vector<Mesh::Triangle> triangulate_polygon(
     const std::vector<std::vector<vec2>>& loops);
 
