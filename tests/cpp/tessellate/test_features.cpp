@@ -177,6 +177,14 @@ TEST_CASE("features: smooth solids are unchanged", "[tessellate]") {
   const Mesh b = tessellate(sphere(1.0), s, &st);
   CHECK(st.feature_vertices == 0);
   CHECK(a.triangles == b.triangles);
+  // Without normals the feature mode (which needs them) hands back none and
+  // holds no memory for them.
+  s.normals = false;
+  const Mesh c = tessellate(sphere(1.0), s);
+  CHECK(c.triangles == a.triangles);
+  CHECK(c.normals.empty());
+  CHECK(c.normals.capacity() == 0);
+  s.normals = true;
   s.feature_angle = 0.0;
   CHECK_GEOM_ERROR(tessellate(sphere(1.0), s), InvalidArgument, "feature_angle");
 }
