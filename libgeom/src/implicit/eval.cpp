@@ -420,8 +420,7 @@ void run_dual_block(const TapeInstruction* code, std::size_t ncode, double* slot
         break;
       case TapeOp::Sin:
       case TapeOp::Cos: {
-        detail::trig_array<false>(a, t0, n);  // sin
-        detail::trig_array<true>(a, t1, n);   // cos
+        detail::sincos_array(a, t0, t1, n);
         const bool is_sin = ins.op == TapeOp::Sin;
         const double* v = is_sin ? t0 : t1;
 #pragma GCC ivdep

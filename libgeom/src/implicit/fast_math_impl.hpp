@@ -1,8 +1,7 @@
 #pragma once
-// Branch-free sin and cos over arrays, written so that GCC vectorizes the
-// loops (the block evaluator's hot path for trigonometric fields such as
-// the gyroid). Cody–Waite reduction by π/2 in three parts with fused
-// multiply-adds, then the classic minimax kernels on [−π/4, π/4] with the
+// Sin and cos over arrays (the block evaluator's hot path for trigonometric
+// fields such as the gyroid). Cody–Waite reduction by π/2 in three parts of
+// 33 bits (exact products), then the classic minimax kernels on [−π/4, π/4] with the
 // cancellation-free form of cos. Maximum error about 1 ulp for |x| < 2^20;
 // larger arguments are recomputed with std::sin/std::cos, so the result is
 // always within 2 ulps of the true value (checked in tests).
@@ -16,13 +15,17 @@ namespace geom::detail {
 
 inline constexpr double kFastTrigLimit = 1048576.0;  // 2^20
 
-// Shared reduction + kernels; `want_cos` selects the function.
-template <bool want_cos>
-inline void trig_array(const double* __restrict a, double* __restrict o, std::size_t n) {
+// Shared reduction + kernels: sin into `s` and/or cos into `c` (null: not
+// wanted; sin and cos of the same argument share the reduction).
+inline void sincos_array(const double* __restrict a, double* __restrict s, double* __restrict c, std::size_t n) {
   constexpr double two_over_pi = 0.63661977236758134308;
-  constexpr double p1 = 1.5707963267948966192;     // π/2 rounded
-  constexpr double p2 = 6.123233995736766036e-17;  // π/2 − p1 rounded
-  constexpr double p3 = -1.4973849048591698e-33;   // the next part
+  // π/2 in three parts of 33 significant bits (fdlibm's pio2_1, pio2_2,
+  // pio2_3): k · p1 and k · p2 are exact for |k| < 2^20, so no fused
+  // multiply-add is needed (the baseline x86-64 target has no FMA
+  // instruction: std::fma is a library call there, ~30 % of the time).
+  constexpr double p1 = 1.57079632673412561417e+00;
+  constexpr double p2 = 6.07710050630396597660e-11;
+  constexpr double p3 = 2.02226624871116645580e-21;
   constexpr double magic = 6755399441055744.0;     // 1.5 · 2^52: rounds to integer
   constexpr double s1 = -1.66666666666666324348e-01, s2 = 8.33333333332248946124e-03,
                    s3 = -1.98412698298579493134e-04, s4 = 2.75573137070700676789e-06,
@@ -36,10 +39,10 @@ inline void trig_array(const double* __restrict a, double* __restrict o, std::si
     large |= !(std::fabs(x) < kFastTrigLimit);
     const double km = x * two_over_pi + magic;
     const double k = km - magic;
-    const std::int64_t q = std::bit_cast<std::int64_t>(km) + (want_cos ? 1 : 0);
-    double r = std::fma(-k, p1, x);
-    r = std::fma(-k, p2, r);
-    r = std::fma(-k, p3, r);
+    const std::int64_t q = std::bit_cast<std::int64_t>(km);
+    double r = x - k * p1;  // exact (Sterbenz: |r| <= π/4 + small)
+    r = r - k * p2;
+    r = r - k * p3;
     const double z = r * r;
     const double ps = s2 + z * (s3 + z * (s4 + z * (s5 + z * s6)));
     const double sn = r + r * z * (s1 + z * ps);
@@ -48,13 +51,29 @@ inline void trig_array(const double* __restrict a, double* __restrict o, std::si
     const double w = 1.0 - hz;
     const double cs = w + (((1.0 - w) - hz) + z * pc);
     // Quadrant: sin(x) = (sin r, cos r, −sin r, −cos r)[q mod 4]; cos(x) = sin(x + π/2).
-    const double v = (q & 1) ? cs : sn;
-    o[i] = (q & 2) ? -v : v;
+    if (s) {
+      const double v = (q & 1) ? cs : sn;
+      s[i] = (q & 2) ? -v : v;
+    }
+    if (c) {
+      const std::int64_t qc = q + 1;
+      const double v = (qc & 1) ? cs : sn;
+      c[i] = (qc & 2) ? -v : v;
+    }
   }
   if (large) {
     for (std::size_t i = 0; i < n; ++i)
-      if (!(std::fabs(a[i]) < kFastTrigLimit)) o[i] = want_cos ? std::cos(a[i]) : std::sin(a[i]);
+      if (!(std::fabs(a[i]) < kFastTrigLimit)) {
+        if (s) s[i] = std::sin(a[i]);
+        if (c) c[i] = std::cos(a[i]);
+      }
   }
+}
+
+// One of them; `want_cos` selects the function.
+template <bool want_cos>
+inline void trig_array(const double* __restrict a, double* __restrict o, std::size_t n) {
+  sincos_array(a, want_cos ? nullptr : o, want_cos ? o : nullptr, n);
 }
 
 }  // namespace geom::detail
