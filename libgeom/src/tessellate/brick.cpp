@@ -468,14 +468,17 @@ bool extended_point(const BlockMesh& m, const LoopRecord& r, const Lattice& lat,
 
 void triangulate_block(BlockMesh& m, const Lattice& lat, const FeatureOptions* features) {
   if (m.base_vertices == static_cast<std::size_t>(-1)) {
-    m.base_vertices = m.verts.size();
+    m.keys.resize(m.verts.size());
+    for (std::size_t i = 0; i < m.verts.size(); ++i) m.keys[i] = m.verts[i].key;
+    release(m.verts);
+    m.base_vertices = m.keys.size();
     if (features) {  // centre vertices may be moved to feature points: remember them
       m.saved_centers.clear();
       for (const auto& r : m.loops)
         if (r.center != 0xffffffffu) m.saved_centers.push_back(m.positions[r.center]);
     }
   } else {  // again: drop the feature vertices and triangles of the last run
-    m.verts.resize(m.base_vertices);
+    m.keys.resize(m.base_vertices);
     m.positions.resize(m.base_vertices);
     if (!m.normals.empty()) m.normals.resize(m.base_vertices);
     m.tris.clear();
@@ -483,7 +486,7 @@ void triangulate_block(BlockMesh& m, const Lattice& lat, const FeatureOptions* f
     for (const auto& r : m.loops)
       if (r.center != 0xffffffffu) m.positions[r.center] = m.saved_centers[q++];
   }
-  m.feature.assign(m.verts.size(), 0);
+  m.feature.assign(m.keys.size(), 0);
   // Feature points: from each loop's own crossings, then (with the field) in
   // loops next to a sharp edge found in a face-adjacent cell of the block.
   const std::size_t nloops = m.loops.size();
@@ -527,13 +530,8 @@ void triangulate_block(BlockMesh& m, const Lattice& lat, const FeatureOptions* f
       std::uint32_t c = r.center;
       if (c == 0xffffffffu) {
         // A new vertex inside the cell; its key follows the centre scheme.
-        EdgeVertex cv;
-        cv.key = center_key(r.cell, r.index);
-        cv.a = cv.b = fp;
-        cv.va = cv.vb = 0.0;
-        cv.t = 0.0;
-        c = static_cast<std::uint32_t>(m.verts.size());
-        m.verts.push_back(cv);
+        c = static_cast<std::uint32_t>(m.keys.size());
+        m.keys.push_back(center_key(r.cell, r.index));
         m.positions.push_back(fp);
         vec3 n(0.0);
         for (int i = 0; i < len; ++i) n += m.normals[vid[i]];
@@ -712,9 +710,6 @@ std::vector<std::array<index_t, 2>> feature_intersections(const Mesh& mesh,
 }
 
 void compact_block(BlockMesh& m) {
-  m.keys.resize(m.verts.size());
-  for (std::size_t i = 0; i < m.verts.size(); ++i) m.keys[i] = m.verts[i].key;
-  release(m.verts);
   release(m.loops);
   release(m.loop_verts);
   release(m.saved_centers);
@@ -724,11 +719,11 @@ Mesh merge_blocks(std::vector<BlockMesh>& blocks, bool normals,
                   std::vector<std::uint8_t>* feature_flags, std::vector<std::uint64_t>* keys) {
   Mesh mesh;
     std::vector<std::size_t> offset(blocks.size() + 1, 0);
-    for (std::size_t b = 0; b < blocks.size(); ++b) offset[b + 1] = offset[b] + blocks[b].num_vertices();
+    for (std::size_t b = 0; b < blocks.size(); ++b) offset[b + 1] = offset[b] + blocks[b].keys.size();
     const std::size_t nv = offset.back();
     std::vector<std::pair<std::uint64_t, std::uint64_t>> keyed(nv);
     tbb::parallel_for(std::size_t(0), blocks.size(), [&](std::size_t b) {
-      for (std::size_t i = 0; i < blocks[b].num_vertices(); ++i) keyed[offset[b] + i] = {blocks[b].key(i), offset[b] + i};
+      for (std::size_t i = 0; i < blocks[b].keys.size(); ++i) keyed[offset[b] + i] = {blocks[b].keys[i], offset[b] + i};
     });
     tbb::parallel_sort(keyed.begin(), keyed.end());
     std::vector<std::uint32_t> remap(nv);

@@ -81,10 +81,9 @@ struct BlockMesh {
   /// so that triangulate_block can run again with other options.
   std::size_t base_vertices = static_cast<std::size_t>(-1);
   std::vector<vec3> saved_centers;  // centre positions before feature placement
-  /// Per vertex, its key once `verts` has been released (compact_block).
+  /// Per vertex, its key: filled from `verts` (which is then released) when
+  /// triangulate_block first runs; feature vertices are appended.
   std::vector<std::uint64_t> keys;
-  [[nodiscard]] std::size_t num_vertices() const { return verts.empty() ? keys.size() : verts.size(); }
-  [[nodiscard]] std::uint64_t key(std::size_t i) const { return verts.empty() ? keys[i] : verts[i].key; }
 };
 
 /// Sharp-feature placement (Kobbelt et al.'s extended marching cubes): a loop
@@ -166,12 +165,14 @@ void mesh_block(const Lattice& lat, const std::array<std::int64_t, 3>& base, int
 /// Triangulate the loops of a block (positions, and normals when `features`
 /// is given, must be final): fans from valid apexes, shorter quad diagonals,
 /// fans around centre vertices, and with `features` fans around feature
-/// points. `h` is the cell size.
+/// points. `h` is the cell size. The first run releases `verts` (after
+/// polishing only the keys are needed: `keys`).
 void triangulate_block(BlockMesh& m, const Lattice& lat, const FeatureOptions* features);
 
 /// Keep of a triangulated block only what merge_blocks reads (vertex keys,
-/// positions, normals, triangles): the crossings' records (80 bytes each)
-/// and the loops go. triangulate_block cannot run on it again.
+/// positions, normals, triangles): the loops go too (the crossings' records,
+/// 80 bytes each, went when it was triangulated). triangulate_block cannot
+/// run on it again.
 void compact_block(BlockMesh& m);
 
 /// Concatenate blocks into one mesh: vertices seen by several blocks (same
