@@ -19,13 +19,15 @@ inline constexpr double kFastTrigLimit = 1048576.0;  // 2^20
 // wanted; sin and cos of the same argument share the reduction).
 inline void sincos_array(const double* __restrict a, double* __restrict s, double* __restrict c, std::size_t n) {
   constexpr double two_over_pi = 0.63661977236758134308;
-  // π/2 in three parts of 33 significant bits (fdlibm's pio2_1, pio2_2,
-  // pio2_3): k · p1 and k · p2 are exact for |k| < 2^20, so no fused
+  // π/2 in three parts of at most 33 significant bits (fdlibm's pio2_1,
+  // pio2_2, pio2_3) and a fourth: k · p1, k · p2 and k · p3 are exact for
+  // |k| < 2^20, so no fused
   // multiply-add is needed (the baseline x86-64 target has no FMA
   // instruction: std::fma is a library call there, ~30 % of the time).
   constexpr double p1 = 1.57079632673412561417e+00;
   constexpr double p2 = 6.07710050630396597660e-11;
   constexpr double p3 = 2.02226624871116645580e-21;
+  constexpr double p4 = 8.47842766036889956997e-32;  // π/2 − (p1 + p2 + p3) (pio2_3t)
   constexpr double magic = 6755399441055744.0;     // 1.5 · 2^52: rounds to integer
   constexpr double s1 = -1.66666666666666324348e-01, s2 = 8.33333333332248946124e-03,
                    s3 = -1.98412698298579493134e-04, s4 = 2.75573137070700676789e-06,
@@ -42,7 +44,8 @@ inline void sincos_array(const double* __restrict a, double* __restrict s, doubl
     const std::int64_t q = std::bit_cast<std::int64_t>(km);
     double r = x - k * p1;  // exact (Sterbenz: |r| <= π/4 + small)
     r = r - k * p2;
-    r = r - k * p3;
+    r = r - k * p3;  // exact too near a zero (Sterbenz again)
+    r = r - k * p4;  // the remainder: sin and cos stay ~1 ulp near their zeros
     const double z = r * r;
     const double ps = s2 + z * (s3 + z * (s4 + z * (s5 + z * s6)));
     const double sn = r + r * z * (s1 + z * ps);

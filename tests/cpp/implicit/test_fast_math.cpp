@@ -41,6 +41,23 @@ TEST_CASE("PointEvaluator: sin and cos match libm to 2 ulps", "[implicit]") {
     REQUIRE(es <= 2.0);
     REQUIRE(ec <= 2.0);
   }
+  // Next to the zeros (doubles nearest k·π/2), relative to the tiny values
+  // themselves: the reduction must carry π/2 to well beyond double precision
+  // (a missing last part gave cos(321307.9594422229) 2.8e6 ulps off).
+  std::vector<double> zs;
+  for (double k : {1.0, 2.0, 3.0, 29.0, 1000.0, 204551.0, 204552.0, 667000.0})
+    zs.push_back(k * 1.5707963267948966);
+  zs.push_back(45.553093477052);
+  zs.push_back(321307.9594422229);
+  std::vector<double> zz(zs.size(), 0.0), zsin(zs.size()), zcos(zs.size());
+  s.eval(zs.data(), zz.data(), zz.data(), zsin.data(), zs.size());
+  c.eval(zs.data(), zz.data(), zz.data(), zcos.data(), zs.size());
+  for (std::size_t i = 0; i < zs.size(); ++i) {
+    INFO("x = " << zs[i] << " sin " << zsin[i] << " vs " << std::sin(zs[i]) << ", cos " << zcos[i] << " vs "
+                << std::cos(zs[i]));
+    CHECK(ulps(zsin[i], std::sin(zs[i])) <= 2.0);
+    CHECK(ulps(zcos[i], std::cos(zs[i])) <= 2.0);
+  }
   const double nan = std::numeric_limits<double>::quiet_NaN();
   CHECK(std::isnan(s.eval(vec3(nan, 0, 0))));
   CHECK(std::isnan(c.eval(vec3(std::numeric_limits<double>::infinity(), 0, 0))));
