@@ -41,6 +41,7 @@ using Box = CGAL::Box_intersection_d::Box_with_info_d<double, 3, std::size_t>;
 int orient2d_sign(const vec3& a, const vec3& b, const vec3& c, int i, int j) {
   const double l = (b[i] - a[i]) * (c[j] - a[j]), r = (b[j] - a[j]) * (c[i] - a[i]);
   const double det = l - r, bound = 3.3306690738754716e-16 * (std::fabs(l) + std::fabs(r));
+  if (!(bound > 1e-290)) return 0;  // tiny (or zero) products: the bound assumes no underflow
   return det > bound ? 1 : det < -bound ? -1 : 0;
 }
 
@@ -90,6 +91,7 @@ int orient3d_sign(const vec3& a, const vec3& b, const vec3& c, const vec3& d) {
                            (std::fabs(cdxady) + std::fabs(adxcdy)) * std::fabs(bdz) +
                            (std::fabs(adxbdy) + std::fabs(bdxady)) * std::fabs(cdz);
   const double bound = 7.771561172376103e-16 * permanent;
+  if (!(bound > 1e-290)) return 0;  // tiny (or zero) products: the bound assumes no underflow
   return det > bound ? 1 : -det > bound ? -1 : 0;
 }
 

@@ -116,6 +116,7 @@ void check_input(const std::vector<std::vector<vec2>>& loops) {
 int orient_sign(const vec2& a, const vec2& b, const vec2& c) {
   const double l = (b.x - a.x) * (c.y - a.y), r = (b.y - a.y) * (c.x - a.x);
   const double det = l - r, bound = 3.3306690738754716e-16 * (std::fabs(l) + std::fabs(r));
+  if (!(bound > 1e-290)) return 0;  // tiny (or zero) products: the bound assumes no underflow
   return det > bound ? 1 : det < -bound ? -1 : 0;
 }
 

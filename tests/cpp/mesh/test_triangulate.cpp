@@ -114,6 +114,11 @@ TEST_CASE("triangulate_polygon: convex loops get their Delaunay triangulation", 
         if (k != t[0] && k != t[1] && k != t[2]) CHECK(glm::length(loop[k] - centre) >= r * (1 - 1e-9));
     }
   }
+  // Coordinates so small that the orientation products underflow: not
+  // certified by the fast path, still triangulated (by the general one).
+  const std::vector<std::vector<vec2>> tiny = {{{0, 0}, {3e-160, 0}, {3e-160, 2e-160}, {1e-160, 3e-160}, {0, 2e-160}}};
+  const auto tt = triangulate_polygon(tiny);
+  CHECK(tt.size() == 3);
   // Not strictly convex (a corner on an edge, a reflex corner): the general
   // path, same guarantees.
   const std::vector<std::vector<vec2>> flat_corner = {{{0, 0}, {1, 0}, {2, 0}, {2, 2}, {0, 2}}};
