@@ -115,8 +115,9 @@ struct Worker {
   std::vector<std::uint32_t> active;
 };
 
-// Safeguarded secant (Illinois) on every crossing of a block at once: each
-// round evaluates all unconverged vertices in one batch.
+// Safeguarded secant (regula falsi with the Anderson–Björck modification)
+// on every crossing of a block at once: each round evaluates all
+// unconverged vertices in one batch.
 void polish(BlockMesh& m, PointEvaluator& ev, Worker& w) {
   const std::size_t n = m.verts.size();
   // Centre vertices: evaluate their segment's ends; without a sign change
@@ -166,15 +167,22 @@ void polish(BlockMesh& m, PointEvaluator& ev, Worker& w) {
       const double f = w.pv[q];
       if (f == 0.0 || std::isnan(f)) continue;  // exact root (or give up)
       // The lower end's sign is the reference: same sign → move lo.
+      // Anderson–Björck: when the same end moves twice in a row, the other
+      // end's value is scaled by 1 − f_new / f_old (0.5 if that is not
+      // positive; Illinois always takes 0.5), so the next step crosses.
+      const auto scale = [](double f_new, double f_old) {
+        const double g = 1.0 - f_new / f_old;
+        return g > 0.0 ? g : 0.5;
+      };
       if ((f < 0.0) == (m.verts[i].va < 0.0)) {
+        if (side[i] == -1) fhi[i] *= scale(f, flo[i]);
         lo[i] = v.t;
         flo[i] = f;
-        if (side[i] == -1) fhi[i] *= 0.5;  // Illinois: lo moved twice
         side[i] = -1;
       } else {
+        if (side[i] == 1) flo[i] *= scale(f, fhi[i]);
         hi[i] = v.t;
         fhi[i] = f;
-        if (side[i] == 1) flo[i] *= 0.5;
         side[i] = 1;
       }
       const double width = hi[i] - lo[i];
