@@ -106,11 +106,6 @@ struct FeatureOptions {
 /// Key of the vertex inside cell `cell` for its loop number `loop`.
 inline std::uint64_t center_key(const std::array<std::int64_t, 3>& cell, unsigned loop);
 
-/// A vertex's lattice edge, decoded from its key: the edge's lower corner and
-/// axis; axis kCenterAxis: a vertex inside a cell (centre, feature or gap
-/// vertex; c is then meaningless for gap vertices).
-/// The indices i in [0, n) with keep(i), in increasing order; the tests
-/// run in parallel (in chunks, concatenated in order).
 /// Empty `v` and give its memory back (`v = {}` assigns an empty list and
 /// keeps the capacity).
 template <class V>
@@ -118,6 +113,8 @@ void release(V& v) {
   V().swap(v);
 }
 
+/// The indices i in [0, n) with keep(i), in increasing order; the tests
+/// run in parallel (in chunks, concatenated in order).
 template <class Keep>
 std::vector<std::uint32_t> parallel_filter(std::size_t n, const Keep& keep) {
   constexpr std::size_t kChunk = 16384;
@@ -132,6 +129,9 @@ std::vector<std::uint32_t> parallel_filter(std::size_t n, const Keep& keep) {
   return out;
 }
 
+/// A vertex's lattice edge, decoded from its key: the edge's lower corner and
+/// axis; axis kCenterAxis: a vertex inside a cell (centre, feature or gap
+/// vertex; c is then meaningless for gap vertices).
 struct KeyEdge {  // 16 bytes: flatten keeps one per vertex
   std::int32_t c[3];
   unsigned axis;
