@@ -786,9 +786,10 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
         if (feature) {
           const vec3 blo = lat.origin + lat.h * vec3(double(n.lo[0] / B * B), double(n.lo[1] / B * B), double(n.lo[2] / B * B));
           const Box3 bb(blo, blo + lat.h * double(B));
-          for (const auto* set : {&s.probes, &s.samples})
-            for (const vec3& q : *set)
-              if (!bb.contains(q)) tape_id = -1;
+          const auto inside = [&](const std::vector<vec3>& pts) {
+            return std::all_of(pts.begin(), pts.end(), [&](const vec3& q) { return bb.contains(q); });
+          };
+          if (!inside(s.probes) || !inside(s.samples)) tape_id = -1;
         }
         if (const Tape* tape = tape_of(tape_id)) {
           if (!s.ge) s.ge = std::make_unique<GradientEvaluator>(*tape);
