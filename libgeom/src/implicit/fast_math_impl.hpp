@@ -1,8 +1,8 @@
 #pragma once
 // Sin and cos over arrays (the block evaluator's hot path for trigonometric
-// fields such as the gyroid). Cody–Waite reduction by π/2 in three parts of
-// 33 bits (exact products), then the classic minimax kernels on [−π/4, π/4] with the
-// cancellation-free form of cos. Maximum error about 1 ulp for |x| < 2^20;
+// fields such as the gyroid). Cody–Waite reduction by π/2 in four parts
+// (the first three of at most 33 bits: exact products), then the classic
+// minimax kernels on [−π/4, π/4] with the cancellation-free form of cos. Maximum error about 1 ulp for |x| < 2^20;
 // larger arguments are recomputed with std::sin/std::cos, so the result is
 // always within 2 ulps of the true value (checked in tests).
 
@@ -21,9 +21,8 @@ inline void sincos_array(const double* __restrict a, double* __restrict s, doubl
   constexpr double two_over_pi = 0.63661977236758134308;
   // π/2 in three parts of at most 33 significant bits (fdlibm's pio2_1,
   // pio2_2, pio2_3) and a fourth: k · p1, k · p2 and k · p3 are exact for
-  // |k| < 2^20, so no fused
-  // multiply-add is needed (the baseline x86-64 target has no FMA
-  // instruction: std::fma is a library call there, ~30 % of the time).
+  // |k| < 2^20, so no fused multiply-add is needed (the baseline x86-64
+  // target has no FMA instruction: std::fma is a library call there).
   constexpr double p1 = 1.57079632673412561417e+00;
   constexpr double p2 = 6.07710050630396597660e-11;
   constexpr double p3 = 2.02226624871116645580e-21;

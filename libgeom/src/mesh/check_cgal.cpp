@@ -24,6 +24,7 @@
 #include <CGAL/box_intersection_d.h>
 #include <CGAL/intersections.h>
 
+#include "orient_impl.hpp"
 #include "topology_impl.hpp"
 
 namespace geom::detail {
@@ -35,15 +36,6 @@ using Point = K::Point_3;
 using Segment = K::Segment_3;
 using Triangle = K::Triangle_3;
 using Box = CGAL::Box_intersection_d::Box_with_info_d<double, 3, std::size_t>;
-
-// Sign of the 2-D orientation of (a, b, c) in the plane of axes (i, j), or 0
-// when floating point cannot certify it (Shewchuk's first filter).
-int orient2d_sign(const vec3& a, const vec3& b, const vec3& c, int i, int j) {
-  const double l = (b[i] - a[i]) * (c[j] - a[j]), r = (b[j] - a[j]) * (c[i] - a[i]);
-  const double det = l - r, bound = 3.3306690738754716e-16 * (std::fabs(l) + std::fabs(r));
-  if (!(bound > 1e-290)) return 0;  // tiny (or zero) products: the bound assumes no underflow
-  return det > bound ? 1 : det < -bound ? -1 : 0;
-}
 
 // Triangles sharing exactly the vertex v whose other corners all lie in one
 // lattice-like plane (a coordinate equal in all five points, so the 2-D

@@ -14,6 +14,8 @@
 
 #include <geom/core/error.hpp>
 
+#include "orient_impl.hpp"
+
 namespace geom {
 
 namespace {
@@ -111,15 +113,6 @@ void check_input(const std::vector<std::vector<vec2>>& loops) {
     }
 }
 
-// Sign of the orientation of (a, b, c), or 0 when floating point cannot
-// certify it (Shewchuk's first error bound).
-int orient_sign(const vec2& a, const vec2& b, const vec2& c) {
-  const double l = (b.x - a.x) * (c.y - a.y), r = (b.y - a.y) * (c.x - a.x);
-  const double det = l - r, bound = 3.3306690738754716e-16 * (std::fabs(l) + std::fabs(r));
-  if (!(bound > 1e-290)) return 0;  // tiny (or zero) products: the bound assumes no underflow
-  return det > bound ? 1 : det < -bound ? -1 : 0;
-}
-
 // One small loop that is certified strictly convex (every corner strictly on
 // the same side of every edge line): its Delaunay triangulation directly,
 // which is what the constrained triangulation gives (up to the choice among
@@ -130,12 +123,12 @@ bool triangulate_convex(const std::vector<vec2>& L, std::vector<Mesh::Triangle>&
   if (n < 3 || n > kMaxConvex) return false;
   for (const vec2& p : L)
     if (!std::isfinite(p.x) || !std::isfinite(p.y)) return false;
-  const int side = orient_sign(L[0], L[1], L[2]);
+  const int side = detail::orient2d_sign(L[0], L[1], L[2]);
   if (side == 0) return false;
   for (std::size_t i = 0; i < n; ++i) {
     const vec2 &a = L[i], &b = L[(i + 1) % n];
     for (std::size_t k = 2; k < n; ++k)
-      if (orient_sign(a, b, L[(i + k) % n]) != side) return false;
+      if (detail::orient2d_sign(a, b, L[(i + k) % n]) != side) return false;
   }
   // Corner j of the counter-clockwise order.
   const auto at = [&](std::size_t j) { return side > 0 ? j : n - 1 - j; };
