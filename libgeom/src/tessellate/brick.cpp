@@ -20,10 +20,38 @@ namespace {
 // Corner offsets (i & 1, (i >> 1) & 1, (i >> 2) & 1).
 constexpr int kCornerOffset[8][3] = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {1, 1, 0},
                                      {0, 0, 1}, {1, 0, 1}, {0, 1, 1}, {1, 1, 1}};
+
+// Is the true field inside (< 0) at the saddle point of the bilinear
+// interpolant of face f of the cell with lowest corner `cell` (corner values
+// v)? The face is read in its own axes (the two lattice axes other than its
+// normal, ascending), so the cell on either side computes the same point.
+bool face_saddle_inside(const Lattice& lat, const std::array<std::int64_t, 3>& cell, int f,
+                        const double v[8], PointEvaluator& field) {
+  const int n = f / 2, side = f & 1;
+  const int u = n == 0 ? 1 : 0, w = n == 2 ? 1 : 2;
+  double fv[2][2];
+  for (int c = 0; c < 8; ++c)
+    if (kCornerOffset[c][n] == side) fv[kCornerOffset[c][u]][kCornerOffset[c][w]] = v[c];
+  // Alternating signs: |d| is the sum of the four magnitudes, so the saddle
+  // is strictly inside the face.
+  const double d = fv[0][0] - fv[1][0] - fv[0][1] + fv[1][1];
+  const double su = (fv[0][0] - fv[0][1]) / d, sw = (fv[0][0] - fv[1][0]) / d;
+  const auto at = [&](int axis, double s) {
+    const std::int64_t g = cell[static_cast<std::size_t>(axis)];
+    const double a = lat.coord(axis, g), b = lat.coord(axis, g + 1);
+    return a + std::clamp(s, 0.0, 1.0) * (b - a);
+  };
+  vec3 p;
+  p[n] = lat.coord(n, cell[static_cast<std::size_t>(n)] + side);
+  p[u] = at(u, su);
+  p[w] = at(w, sw);
+  return field.eval(p) < 0.0;
+}
 }  // namespace
 
 void mesh_block(const Lattice& lat, const std::array<std::int64_t, 3>& base, int cx, int cy,
-                int cz, const double* values, BlockScratch& scratch, BlockMesh& out) {
+                int cz, const double* values, BlockScratch& scratch, BlockMesh& out,
+                PointEvaluator* field) {
   const std::size_t ncorner = static_cast<std::size_t>(cx) * cy * cz;
   if (scratch.edge_vertex.size() < 3 * ncorner) scratch.edge_vertex.assign(3 * ncorner, -1);
   const auto corner_index = [&](int i, int j, int k) {
@@ -48,6 +76,11 @@ void mesh_block(const Lattice& lat, const std::array<std::int64_t, 3>& base, int
         if (amb) {
           for (int f = 0; f < 6; ++f) {
             if (!((amb >> f) & 1u)) continue;
+            if (field) {
+              if (face_saddle_inside(lat, {base[0] + i, base[1] + j, base[2] + k}, f, v, *field))
+                connected |= 1u << f;
+              continue;
+            }
             const auto& q = kFaceCorners[static_cast<std::size_t>(f)];
             const double fv[4] = {v[q[0]], v[q[1]], v[q[2]], v[q[3]]};
             if (inside_connected(fv)) connected |= 1u << f;

@@ -158,9 +158,14 @@ struct BlockScratch {
 };
 
 /// March the cells of a block of (cx × cy × cz) corners whose lowest corner is
-/// lattice corner `base`; `values` holds the corner values x fastest.
+/// lattice corner `base`; `values` holds the corner values x fastest. With
+/// `field`, a face with alternating corner signs is decided by the true field
+/// at the saddle point of the face's bilinear interpolant (a point computed
+/// from the face alone, so both cells of the face agree); without, by the
+/// bilinear interpolant itself (the asymptotic decider).
 void mesh_block(const Lattice& lat, const std::array<std::int64_t, 3>& base, int cx, int cy,
-                int cz, const double* values, BlockScratch& scratch, BlockMesh& out);
+                int cz, const double* values, BlockScratch& scratch, BlockMesh& out,
+                PointEvaluator* field = nullptr);
 
 /// Triangulate the loops of a block (positions, and normals when `features`
 /// is given, must be final): fans from valid apexes, shorter quad diagonals,

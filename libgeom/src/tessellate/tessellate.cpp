@@ -390,7 +390,7 @@ Mesh tessellate(const Solid& solid, const TessellateSettings& s, TessellateStats
           w.point->eval(w.xs.data(), w.ys.data(), w.zs.data(), w.values.data(), nc);
           corner_evals.fetch_add(nc, std::memory_order_relaxed);
           BlockMesh& bm = blocks[li];
-          detail::mesh_block(lat, base, dims[0], dims[1], dims[2], w.values.data(), w.scratch, bm);
+          detail::mesh_block(lat, base, dims[0], dims[1], dims[2], w.values.data(), w.scratch, bm, w.point.get());
           if (s.polish) polish(bm, *w.point, w);
           finish_positions(bm);
           if (s.normals || s.features) {

@@ -173,6 +173,47 @@ TEST_CASE("tessellate: touching spheres and thin walls stay manifold", "[tessell
   CHECK_FALSE(w.has_degenerate);
 }
 
+TEST_CASE("tessellate: ambiguous faces follow the true field, not the bilinear guess",
+          "[tessellate]") {
+  // A bar of radius 0.15 cells along a face diagonal of the lattice, through
+  // lattice corners: those corners are inside, their face neighbours (0.71
+  // cells from the axis) outside. On each face the bar crosses, the bilinear
+  // interpolant separates the two inside corners (0.15^2 < 0.56^2); the true
+  // field at the face's saddle (its centre) is inside the bar. Marching
+  // cubes with the asymptotic decider gives one small closed piece per
+  // corner; deciding by the field gives one bar.
+  const double h = 0.1, r = 0.15 * h;
+  const Expr d = sqrt((x() - y()) * (x() - y()) * Expr(0.5) + z() * z()) - Expr(r);
+  const Solid bar(max(d, max(abs(x()), abs(y())) - Expr(0.5)));
+  TessellateSettings s;
+  s.cell = h;
+  s.bounds = Box3(vec3(-0.65, -0.65, -0.05), vec3(0.65, 0.65, 0.05));  // lattice origin -0.7, -0.1
+  TessellateStats st;
+  const Mesh m = tessellate(bar, s, &st);
+  const MeshReport rep = test::check_closed_outward(m, true);
+  INFO(rep.summary());
+  CHECK_FALSE(rep.self_intersecting);
+  CHECK(rep.components == 1);
+  CHECK(rep.genus == 0);
+  // The same lattice values with the bilinear decider (the dense path, which
+  // has no field to ask): one piece per inside corner on the diagonal.
+  PointEvaluator ev(compile(max(bar.field(), Expr(-1.0))));
+  const int n = st.nx + 1, nz = st.nz + 1;
+  const vec3 origin = st.bounds.min - vec3(0.5 * h);
+  std::vector<double> v(static_cast<std::size_t>(n) * n * nz);
+  int inside = 0;
+  for (int k = 0; k < nz; ++k)
+    for (int j = 0; j < n; ++j)
+      for (int i = 0; i < n; ++i) {
+        const double f = ev.eval(origin + h * vec3(i, j, k));
+        v[static_cast<std::size_t>((k * n + j) * n + i)] = f;
+        inside += f < 0.0 ? 1 : 0;
+      }
+  const MeshReport dense = check_mesh(marching_cubes(v, n, n, nz, vec3(h), origin, 0.0));
+  CHECK(inside >= 9);
+  CHECK(dense.components == static_cast<std::size_t>(inside));
+}
+
 TEST_CASE("tessellate: the dense path equals the octree path on the same lattice",
           "[tessellate]") {
   TessellateSettings s;
