@@ -40,6 +40,7 @@ struct MeshArgs {
   bool split = false;
   double max_error = 0.0;
   double max_cell = 0.0;
+  bool keep_fragments = false;
 };
 
 // Peak memory per output triangle of a run (tessellation, mesh buffers,
@@ -114,6 +115,7 @@ int run(const MeshArgs& a, const cli::Context& ctx) {
   options.feature_angle = a.feature_angle_deg * 3.141592653589793 / 180.0;
   options.max_error = a.max_error;
   options.max_cell = a.max_cell;
+  options.remove_fragments = !a.keep_fragments;
   options.cancel = interrupt.token();
 
   // Guard rail: refuse jobs whose estimated memory exceeds the machine's.
@@ -285,6 +287,9 @@ void register_mesh(CLI::App& app, cli::Context& ctx) {
       ->check(CLI::PositiveNumber);
   sub->add_option("--max-cell", args->max_cell, "With --max-error: the longest triangle edge allowed (scene units)")
       ->check(CLI::PositiveNumber);
+  sub->add_flag("--keep-fragments", args->keep_fragments,
+                "Keep the small pieces into which marching cubes cuts parts of a solid thinner than a cell "
+                "(by default they are removed when the solid joins them to another piece)");
   sub->add_flag("--split", args->split, "One file per object (OUT-<object>.<ext>) even when the format has parts");
   sub->add_option("--threads", args->threads, "Worker threads (0 = all cores)")
       ->capture_default_str()

@@ -49,7 +49,7 @@ py::dict settings_dict(const SceneMeshSettings& s) {
 }
 
 Mesh mesh_one(const SceneObject& o, double cell, int resolution, const py::object& bounds, int threads,
-              bool features, double feature_angle, double max_error, double max_cell) {
+              bool features, double feature_angle, double max_error, double max_cell, bool remove_fragments) {
   SceneMeshOptions mo;
   mo.cell = cell;
   mo.resolution = resolution;
@@ -59,6 +59,7 @@ Mesh mesh_one(const SceneObject& o, double cell, int resolution, const py::objec
   mo.feature_angle = feature_angle;
   mo.max_error = max_error;
   mo.max_cell = max_cell;
+  mo.remove_fragments = remove_fragments;
   py::gil_scoped_release release;
   return mesh_object(o, mo);
 }
@@ -78,9 +79,9 @@ void bind_scene(py::module_& m) {
       .def_readonly("location", &SceneObject::location, "Where the object is defined (file:line:column: pointer).")
       .def("mesh", &mesh_one, py::arg("cell") = 0.0, py::arg("resolution") = 0, py::arg("bounds") = py::none(),
            py::arg("threads") = 0, py::arg("features") = false, py::arg("feature_angle") = 0.5235987755982988,
-           py::arg("max_error") = 0.0, py::arg("max_cell") = 0.0,
-           "Mesh this object; cell / resolution / bounds override its settings; features, max_error and "
-           "max_cell as for libgeom.mesh (solids). Releases the GIL.")
+           py::arg("max_error") = 0.0, py::arg("max_cell") = 0.0, py::arg("remove_fragments") = true,
+           "Mesh this object; cell / resolution / bounds override its settings; features, max_error, "
+           "max_cell and remove_fragments as for libgeom.mesh (solids). Releases the GIL.")
       .def("__repr__", [](const SceneObject& o) {
         return "SceneObject(name='" + o.name + "', kind='" + std::string(to_string(o.kind)) + "')";
       });
@@ -118,18 +119,21 @@ void bind_scene(py::module_& m) {
            py::arg("bounds") = py::none(), "A new scene with one more solid object.")
       .def("mesh",
            [](const Scene& s, const py::object& name, double cell, int resolution, const py::object& bounds,
-              int threads, bool features, double feature_angle, double max_error, double max_cell) {
+              int threads, bool features, double feature_angle, double max_error, double max_cell,
+              bool remove_fragments) {
              if (name.is_none() && s.objects().size() != 1)
                throw py::value_error("Scene.mesh: the scene has " + std::to_string(s.objects().size()) +
                                      " objects; name one (object=...)");
              const SceneObject& o = name.is_none() ? s.objects().front() : s.object(name.cast<std::string>());
-             return mesh_one(o, cell, resolution, bounds, threads, features, feature_angle, max_error, max_cell);
+             return mesh_one(o, cell, resolution, bounds, threads, features, feature_angle, max_error, max_cell,
+                             remove_fragments);
            },
            py::arg("object") = py::none(), py::arg("cell") = 0.0, py::arg("resolution") = 0,
            py::arg("bounds") = py::none(), py::arg("threads") = 0, py::arg("features") = false,
            py::arg("feature_angle") = 0.5235987755982988, py::arg("max_error") = 0.0, py::arg("max_cell") = 0.0,
-           "Mesh one object (the only one when object is None); features, max_error and max_cell as for "
-           "libgeom.mesh (solids). Releases the GIL.")
+           py::arg("remove_fragments") = true,
+           "Mesh one object (the only one when object is None); features, max_error, max_cell and "
+           "remove_fragments as for libgeom.mesh (solids). Releases the GIL.")
       .def("__len__", [](const Scene& s) { return s.objects().size(); })
       .def("__repr__", [](const Scene& s) {
         std::string names;

@@ -42,6 +42,7 @@ py::dict stats_dict(const TessellateStats& s) {
   d["feature_vertices"] = s.feature_vertices;
   d["feature_gap_vertices"] = s.feature_gap_vertices;
   d["feature_rounds"] = s.feature_rounds;
+  d["fragments_removed"] = s.fragments_removed;
   d["time_bounds"] = s.time_bounds;
   d["time_octree"] = s.time_octree;
   d["time_cells"] = s.time_cells;
@@ -65,7 +66,8 @@ void bind_tessellate(py::module_& m) {
       "mesh",
       [](const Solid& solid, py::object cell, py::object resolution, py::object bounds,
          py::object threads, py::object progress, bool polish, bool normals, bool features,
-         double feature_angle, double max_error, py::object min_cell, double max_cell, bool return_stats) {
+         double feature_angle, double max_error, py::object min_cell, double max_cell, bool remove_fragments,
+         bool return_stats) {
         TessellateSettings s;
         if (!cell.is_none() && !min_cell.is_none())
           throw py::value_error("mesh: give cell or min_cell (the same setting: the finest cell), not both");
@@ -80,6 +82,7 @@ void bind_tessellate(py::module_& m) {
         s.feature_angle = feature_angle;
         s.max_error = max_error;
         s.max_cell = max_cell;
+        s.remove_fragments = remove_fragments;
         if (!progress.is_none()) {
           if (!PyCallable_Check(progress.ptr()))
             throw py::type_error("progress: expected a callable(phase, fraction) or None");
@@ -125,7 +128,7 @@ void bind_tessellate(py::module_& m) {
       py::arg("threads") = py::none(), py::arg("progress") = py::none(),
       py::arg("polish") = true, py::arg("normals") = true, py::arg("features") = false,
       py::arg("feature_angle") = 0.5235987755982988, py::arg("max_error") = 0.0, py::arg("min_cell") = py::none(),
-      py::arg("max_cell") = 0.0,
+      py::arg("max_cell") = 0.0, py::arg("remove_fragments") = true,
       py::arg("return_stats") = false,
       R"doc(Mesh a solid: a closed, oriented, 2-manifold triangle Mesh.
 
@@ -142,6 +145,9 @@ triangle within max_error of the true surface, sharp edges and corners kept,
 still closed and manifold (cell is then the finest size); min_cell: another
 name for cell (the finest size), not with cell; max_cell: longest edge allowed
 by the coarsening (0: unlimited);
+remove_fragments: drop the small pieces into which marching cubes cuts a part
+thinner than a cell when the true field joins them to another piece (within a
+cell, sampled at 1/8 cell), so each body is one component (default True);
 return_stats: return (mesh, stats dict). Releases the GIL.)doc");
 
   m.def(

@@ -211,6 +211,20 @@ def test_mesh_formats_bounds_decimate_check(tmp_path):
     assert dec["volume"] == pytest.approx(full["volume"], rel=1e-2)
 
 
+def test_mesh_fragments_of_thin_parts(tmp_path):
+    # The gyroid sheet clipped by a ball has slivers thinner than a cell where
+    # the ball grazes the sheet: one body by default, its pieces with
+    # --keep-fragments.
+    scene = scene_with(tmp_path, '{"intersection": [{"gyroid": {"period": 2, "thickness": 0.3}}, '
+                                 '{"sphere": {"radius": 3}}]}')
+    one = json.loads(geom("mesh", scene, "-o", tmp_path / "g.stl", "--resolution", 64, "--json").stdout)
+    pieces = json.loads(geom("mesh", scene, "-o", tmp_path / "p.stl", "--resolution", 64, "--json",
+                             "--keep-fragments").stdout)
+    assert one["objects"][0]["components"] == 1
+    assert pieces["objects"][0]["components"] > 1
+    assert pieces["objects"][0]["closed"] and pieces["objects"][0]["manifold"]
+
+
 def test_mesh_preview_png(tmp_path):
     scene = write(tmp_path / "part.json", BRACKET)
     r = geom("mesh", scene, "-o", tmp_path / "p.stl", "--resolution", 30, "--preview", tmp_path / "p.png")

@@ -84,10 +84,16 @@ def test_part_quality_bar(res):
 
 @pytest.mark.parametrize("res", [64, 128])
 def test_gyroid_and_spheres(res):
-    g = lg.mesh(gyroid_ball(), resolution=res)
+    g, st = lg.mesh(gyroid_ball(), resolution=res, return_stats=True)
     rg = g.check()
-    assert rg.closed and rg.edge_manifold and rg.vertex_manifold and rg.outward
+    assert rg.is_valid_solid, rg
     assert not rg.has_degenerate
+    # One body: the pieces of the slivers where the sphere grazes the sheet
+    # are removed (without that, many small components).
+    assert rg.components == 1
+    assert st["fragments_removed"] > 0
+    pieces = lg.mesh(gyroid_ball(), resolution=res, remove_fragments=False)
+    assert pieces.check().components == 1 + st["fragments_removed"]
     independent_check(g)
     s = lg.mesh(spheres50(), resolution=res)
     rs = s.check()

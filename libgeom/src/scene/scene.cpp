@@ -269,6 +269,7 @@ Mesh mesh_object(const SceneObject& object, const SceneMeshOptions& options, Sce
       ts.feature_angle = options.feature_angle;
       ts.max_error = options.max_error;
       ts.max_cell = options.max_cell;
+      ts.remove_fragments = options.remove_fragments;
       ts.progress = options.progress;
       ts.cancel = options.cancel;
       TessellateStats tstats;

@@ -161,6 +161,32 @@ void mesh_block(const Lattice& lat, const std::array<std::int64_t, 3>& base, int
       }
   for (std::uint32_t s : scratch.touched) scratch.edge_vertex[s] = -1;
   scratch.touched.clear();
+  // Components of the block: the vertices of a loop (and its centre) are
+  // joined by its triangles, whatever the triangulation.
+  auto& parent = scratch.parent;
+  parent.resize(out.verts.size());
+  for (std::size_t v = 0; v < parent.size(); ++v) parent[v] = static_cast<std::uint32_t>(v);
+  const auto find = [&parent](std::uint32_t x) {
+    while (parent[x] != x) x = parent[x] = parent[parent[x]];
+    return x;
+  };
+  const auto unite = [&](std::uint32_t a, std::uint32_t b) {
+    a = find(a);
+    b = find(b);
+    if (a != b) parent[std::max(a, b)] = std::min(a, b);
+  };
+  for (const LoopRecord& r : out.loops) {
+    const std::uint32_t* ids = out.loop_verts.data() + r.first;
+    for (int m = 1; m < r.length; ++m) unite(ids[0], ids[m]);
+    if (r.center != 0xffffffffu) unite(ids[0], r.center);
+  }
+  out.comp.resize(out.verts.size());
+  std::uint32_t labels = 0;
+  for (std::size_t v = 0; v < parent.size(); ++v) {
+    const std::uint32_t root = find(static_cast<std::uint32_t>(v));
+    out.comp[v] = root == v ? static_cast<std::uint16_t>(labels++) : out.comp[root];
+  }
+  out.num_comps = labels;
 }
 
 namespace {
@@ -512,6 +538,7 @@ void triangulate_block(BlockMesh& m, const Lattice& lat, const FeatureOptions* f
     }
   } else {  // again: drop the feature vertices and triangles of the last run
     m.keys.resize(m.base_vertices);
+    m.comp.resize(m.base_vertices);
     m.positions.resize(m.base_vertices);
     if (!m.normals.empty()) m.normals.resize(m.base_vertices);
     m.tris.clear();
@@ -565,6 +592,7 @@ void triangulate_block(BlockMesh& m, const Lattice& lat, const FeatureOptions* f
         // A new vertex inside the cell; its key follows the centre scheme.
         c = static_cast<std::uint32_t>(m.keys.size());
         m.keys.push_back(center_key(r.cell, r.index));
+        m.comp.push_back(m.comp[vid[0]]);
         m.positions.push_back(fp);
         vec3 n(0.0);
         for (int i = 0; i < len; ++i) n += m.normals[vid[i]];
@@ -749,7 +777,8 @@ void compact_block(BlockMesh& m) {
 }
 
 Mesh merge_blocks(std::vector<BlockMesh>& blocks, bool normals,
-                  std::vector<std::uint8_t>* feature_flags, std::vector<std::uint64_t>* keys) {
+                  std::vector<std::uint8_t>* feature_flags, std::vector<std::uint64_t>* keys,
+                  std::vector<std::uint32_t>* comps) {
   Mesh mesh;
     std::vector<std::size_t> offset(blocks.size() + 1, 0);
     for (std::size_t b = 0; b < blocks.size(); ++b) offset[b + 1] = offset[b] + blocks[b].keys.size();
@@ -761,21 +790,50 @@ Mesh merge_blocks(std::vector<BlockMesh>& blocks, bool normals,
     tbb::parallel_sort(keyed.begin(), keyed.end());
     std::vector<std::uint32_t> remap(nv);
     if (keys) keys->clear();
+    std::vector<std::uint32_t> block_of(nv);
+    for (std::size_t b = 0; b < blocks.size(); ++b)
+      std::fill(block_of.begin() + static_cast<std::ptrdiff_t>(offset[b]),
+                block_of.begin() + static_cast<std::ptrdiff_t>(offset[b + 1]), static_cast<std::uint32_t>(b));
+    // Components: the blocks' own, joined where blocks share a vertex.
+    std::vector<std::uint32_t> node_of, parent;  // per sequence number: (block, component) node
+    if (comps) {
+      std::vector<std::uint32_t> node_offset(blocks.size() + 1, 0);
+      for (std::size_t b = 0; b < blocks.size(); ++b) node_offset[b + 1] = node_offset[b] + blocks[b].num_comps;
+      parent.resize(node_offset.back());
+      for (std::size_t c = 0; c < parent.size(); ++c) parent[c] = static_cast<std::uint32_t>(c);
+      node_of.resize(nv);
+      tbb::parallel_for(std::size_t(0), blocks.size(), [&](std::size_t b) {
+        for (std::size_t i = 0; i < blocks[b].keys.size(); ++i) node_of[offset[b] + i] = node_offset[b] + blocks[b].comp[i];
+      });
+    }
+    const auto find = [&parent](std::uint32_t x) {
+      while (parent[x] != x) x = parent[x] = parent[parent[x]];
+      return x;
+    };
     std::vector<std::uint64_t> first;  // sequence number of each unique vertex
     first.reserve(nv / 2 + 1);
     for (std::size_t i = 0; i < nv; ++i) {
       if (i == 0 || keyed[i].first != keyed[i - 1].first) {
         first.push_back(keyed[i].second);
         if (keys) keys->push_back(keyed[i].first);
+      } else if (comps) {
+        const std::uint32_t a = find(node_of[keyed[i - 1].second]), b = find(node_of[keyed[i].second]);
+        if (a != b) parent[std::max(a, b)] = std::min(a, b);
       }
       remap[keyed[i].second] = static_cast<std::uint32_t>(first.size() - 1);
     }
     if (first.size() > 0xffffffffull)
       throw Error(ErrorCode::Unsupported, "tessellate: more than 2^32 vertices");
-    std::vector<std::uint32_t> block_of(nv);
-    for (std::size_t b = 0; b < blocks.size(); ++b)
-      std::fill(block_of.begin() + static_cast<std::ptrdiff_t>(offset[b]),
-                block_of.begin() + static_cast<std::ptrdiff_t>(offset[b + 1]), static_cast<std::uint32_t>(b));
+    if (comps) {
+      // Numbered in the order of their root nodes (block order, then the
+      // block's own order: independent of the threads).
+      for (std::size_t c = 0; c < parent.size(); ++c) parent[c] = parent[parent[c]];  // roots (parents precede)
+      std::vector<std::uint32_t> label(parent.size(), 0);
+      std::uint32_t next = 0;
+      for (std::size_t c = 0; c < parent.size(); ++c) label[c] = parent[c] == c ? next++ : label[parent[c]];
+      comps->resize(first.size());
+      tbb::parallel_for(std::size_t(0), first.size(), [&](std::size_t u) { (*comps)[u] = label[node_of[first[u]]]; });
+    }
     if (feature_flags) {  // room for the gap vertices (close_feature_gaps) without a reallocation
       const std::size_t room = first.size() + first.size() / 32 + 16;
       mesh.positions.reserve(room);

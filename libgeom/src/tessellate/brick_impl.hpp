@@ -84,6 +84,9 @@ struct BlockMesh {
   /// Per vertex, its key: filled from `verts` (which is then released) when
   /// triangulate_block first runs; feature vertices are appended.
   std::vector<std::uint64_t> keys;
+  /// Per vertex, its connected component within the block (0..num_comps-1).
+  std::vector<std::uint16_t> comp;
+  std::uint32_t num_comps = 0;
 };
 
 /// Sharp-feature placement (Kobbelt et al.'s extended marching cubes): a loop
@@ -155,6 +158,7 @@ void flip_feature_edges(Mesh& mesh, const std::vector<std::uint8_t>& feature);
 struct BlockScratch {
   std::vector<std::int32_t> edge_vertex;
   std::vector<std::uint32_t> touched;
+  std::vector<std::uint32_t> parent;  // the block's union-find
 };
 
 /// March the cells of a block of (cx × cy × cz) corners whose lowest corner is
@@ -183,10 +187,12 @@ void compact_block(BlockMesh& m);
 /// Concatenate blocks into one mesh: vertices seen by several blocks (same
 /// edge key) are merged; vertex order is key order, so the result does not
 /// depend on how the blocks were scheduled. Uses positions/normals of blocks;
-/// `feature_flags`, when given, receives BlockMesh::feature per mesh vertex.
+/// `feature_flags`, when given, receives BlockMesh::feature per mesh vertex;
+/// `comps` the connected component of each vertex (numbered in vertex order).
 Mesh merge_blocks(std::vector<BlockMesh>& blocks, bool normals,
                   std::vector<std::uint8_t>* feature_flags = nullptr,
-                  std::vector<std::uint64_t>* keys = nullptr);
+                  std::vector<std::uint64_t>* keys = nullptr,
+                  std::vector<std::uint32_t>* comps = nullptr);
 
 /// A gradient evaluator of this thread bound to `tape` (rebound when the
 /// tape changes): for the few field evaluations of feature refinement.
@@ -208,6 +214,18 @@ bool project_to_surface(GradientEvaluator& ge, vec3& x, double h, int fixed_axis
 /// Keys in f.disabled (sorted) are skipped. Returns the vertices added.
 std::size_t close_feature_gaps(Mesh& mesh, std::vector<std::uint8_t>& flags, std::vector<std::uint64_t>& keys,
                                const Lattice& lat, const FeatureOptions& f);
+
+/// Remove the pieces of a body that marching cubes cut apart where the body
+/// is thinner than a cell (a sliver sampled at isolated lattice corners):
+/// components spanning at most a few cells whose inside corners the true
+/// field joins (sampled at 1/8 of a cell, within a cell of them) to another
+/// component's are one body with it, and only the largest component of a
+/// body is kept. Vertex keys (`keys`, one per vertex) locate the lattice;
+/// `comps` (from merge_blocks; vertices added after it, gap vertices, take
+/// their triangles' component) gives the components. Positions, normals,
+/// `flags` and `keys` are compacted. Returns the number of components removed.
+std::size_t remove_fragments(Mesh& mesh, std::vector<std::uint64_t>& keys, std::vector<std::uint32_t> comps,
+                             std::vector<std::uint8_t>* flags, const Lattice& lat, const Tape& tape);
 
 /// Key of the gap vertex on the mesh edge between the vertices keyed a and b
 /// (a hash; it decodes as a vertex inside a cell).

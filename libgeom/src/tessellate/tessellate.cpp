@@ -224,6 +224,7 @@ std::string TessellateStats::summary() const {
                 mean_leaf_tape_length, time_total, time_bounds, time_octree, time_cells, time_merge,
                 clipped ? ", clipped by the bounds" : "");
   std::string out = buf;
+  if (fragments_removed > 0) out += "; " + std::to_string(fragments_removed) + " fragments of thin parts removed";
   if (triangles_before_coarsening > 0) {
     std::snprintf(buf, sizeof buf, "; coarsened %zu triangles (%zu flat nodes re-triangulated, %zu collapses) in %.3f s",
                   triangles_before_coarsening, flat_nodes, collapses, time_coarsen);
@@ -419,6 +420,7 @@ Mesh tessellate(const Solid& solid, const TessellateSettings& s, TessellateStats
     const auto t_merge = Clock::now();
     std::vector<std::uint8_t> flags;
     std::vector<std::uint64_t> keys, disabled;
+    std::vector<std::uint32_t> comps;  // per vertex of the merged mesh (remove_fragments)
     // The feature rounds; without `check` only the first (no intersection
     // test): with max_error the coarse result is checked anyway, and the
     // checked rounds run only if that check has to fall back to this mesh.
@@ -431,7 +433,8 @@ Mesh tessellate(const Solid& solid, const TessellateSettings& s, TessellateStats
           });
         }
         mesh = detail::merge_blocks(blocks, s.normals || s.features, s.features ? &flags : nullptr,
-                                    s.features || s.max_error > 0.0 ? &keys : nullptr);
+                                    s.features || s.max_error > 0.0 || s.remove_fragments ? &keys : nullptr,
+                                    s.remove_fragments ? &comps : nullptr);
         if (!s.features) break;
         detail::flip_feature_edges(mesh, flags);
         st.feature_gap_vertices = detail::close_feature_gaps(mesh, flags, keys, lat, features);
@@ -447,7 +450,7 @@ Mesh tessellate(const Solid& solid, const TessellateSettings& s, TessellateStats
           if (!pairs.empty()) {
             tbb::parallel_for(std::size_t(0), blocks.size(),
                               [&](std::size_t b) { detail::triangulate_block(blocks[b], lat, nullptr); });
-            mesh = detail::merge_blocks(blocks, true, &flags, &keys);
+            mesh = detail::merge_blocks(blocks, true, &flags, &keys, s.remove_fragments ? &comps : nullptr);
             st.feature_gap_vertices = 0;
           }
           st.feature_rounds = round + 1;
@@ -467,6 +470,12 @@ Mesh tessellate(const Solid& solid, const TessellateSettings& s, TessellateStats
     const bool checked_rounds = !s.features || !(s.max_error > 0.0);
     const auto feature_rounds = [&](bool check) {
       merge_rounds(check);
+      if (s.remove_fragments) {
+        st.fragments_removed =
+            detail::remove_fragments(mesh, keys, std::move(comps), s.features ? &flags : nullptr, lat, tape);
+        comps = {};
+        if (!s.features && !(s.max_error > 0.0)) detail::release(keys);
+      }
       st.feature_vertices = 0;
       for (auto f : flags) st.feature_vertices += f;
       if (!s.normals) detail::release(mesh.normals);  // the feature mode needed them

@@ -325,3 +325,102 @@ TEST_CASE("tessellate: a hollow ball has an inward cavity and passes the check",
   CHECK_FALSE(f.outward);
   CHECK(f.inward_components.size() >= 1);  // the outer shell at least
 }
+
+namespace {
+
+// A bar of radius 0.15 cells along the lattice's body diagonal from the
+// origin (a lattice corner) to distance `length`: its lattice corners are
+// inside, and no two of them share a cell face or edge, so marching cubes
+// gives one small closed piece per corner.
+Solid diagonal_bar(double h, double length) {
+  const Expr t = (x() + y() + z()) * Expr(1.0 / std::sqrt(3.0));
+  const Expr d2 = x() * x() + y() * y() + z() * z() - t * t;
+  const Expr side = sqrt(max(d2, Expr(0.0))) - Expr(0.15 * h);
+  return Solid(max(side, max(-t, t - Expr(length))));
+}
+
+}  // namespace
+
+TEST_CASE("tessellate: pieces of a part thinner than a cell are removed, real small bodies kept",
+          "[tessellate]") {
+  const double h = 0.1;
+  TessellateSettings s;
+  s.cell = h;
+  // Lattice origin -0.6 (half a cell below the bounds): corner (6, 6, 6) is
+  // the origin, corners (6 + i, 6 + i, 6 + i) lie on the bar's axis.
+  s.bounds = Box3(vec3(-0.55), vec3(0.85));
+  const Solid bar = diagonal_bar(h, 1.1);
+  const Solid ball = sphere(0.25);
+  const Solid part = ball | bar;
+  TessellateStats st;
+  s.remove_fragments = false;
+  const MeshReport pieces = check_mesh(tessellate(part, s, &st));
+  INFO(pieces.summary());
+  CHECK(pieces.is_valid_solid());
+  CHECK(st.fragments_removed == 0);
+  // Corners at distances 0.35 .. 1.04 along the axis, outside the ball: 5.
+  CHECK(pieces.components == 6);
+  s.remove_fragments = true;
+  const Mesh m = tessellate(part, s, &st);
+  const MeshReport one = check_mesh(m);
+  INFO(one.summary());
+  CHECK(one.is_valid_solid());
+  CHECK(one.components == 1);
+  CHECK(st.fragments_removed == 5);
+  CHECK(one.volume == Approx(pieces.volume).epsilon(0.01));  // the pieces are tiny
+  CHECK(st.summary().find("5 fragments") != std::string::npos);
+  // The bar alone (corners 1..4 on the axis inside; corner 0 is on its end
+  // plane, f = 0, outside): one body, its largest piece (the first of
+  // equals) kept.
+  const MeshReport alone = check_mesh(tessellate(diagonal_bar(h, 0.75), s, &st));
+  CHECK(alone.components == 1);
+  CHECK(st.fragments_removed == 3);
+
+  // Small bodies that are not joined stay: balls of 0.7 cells, 2.5 cells
+  // apart (closer than a cell to nothing), and a small cavity in a large ball.
+  Solid balls = sphere(0.07, vec3(0.0));
+  for (int i = 1; i < 4; ++i) balls = balls | sphere(0.07, vec3(0.25 * i, 0.0, 0.0));
+  const MeshReport kept = check_mesh(tessellate(balls, s, &st));
+  INFO(kept.summary());
+  CHECK(kept.components == 4);
+  CHECK(st.fragments_removed == 0);
+  TessellateSettings c;
+  c.cell = h;
+  const MeshReport cavity = check_mesh(tessellate(sphere(0.5) - sphere(0.12), c, &st));
+  CHECK(cavity.is_valid_solid());
+  CHECK(cavity.components == 2);
+  CHECK(st.fragments_removed == 0);
+}
+
+TEST_CASE("tessellate: the gyroid sample is one body at every resolution tested", "[tessellate]") {
+  // Where the sphere cuts the gyroid sheet at a grazing angle the solid has
+  // slivers thinner than a cell; their pieces are removed.
+  const Solid g = gyroid(2.0, 0.3) & sphere(3.0);
+  for (int res : {48, 96}) {
+    TessellateSettings s;
+    s.resolution = res;
+    s.threads = 1;
+    TessellateStats st;
+    const Mesh a = tessellate(g, s, &st);
+    const MeshReport r = test::check_closed_outward(a, true);
+    INFO(res << ": " << r.summary());
+    CHECK_FALSE(r.self_intersecting);
+    CHECK_FALSE(r.has_degenerate);
+    CHECK(r.components == 1);
+    CHECK(st.fragments_removed > 0);
+    s.threads = 2;
+    const Mesh b = tessellate(g, s);
+    CHECK(a.positions == b.positions);
+    CHECK(a.triangles == b.triangles);
+  }
+  // In the feature mode too (the pieces' loops get feature points).
+  TessellateSettings f;
+  f.resolution = 48;
+  f.features = true;
+  TessellateStats st;
+  const MeshReport r = test::check_closed_outward(tessellate(g, f, &st), true);
+  INFO(r.summary());
+  CHECK_FALSE(r.self_intersecting);
+  CHECK(r.components == 1);
+  CHECK(st.fragments_removed > 0);
+}

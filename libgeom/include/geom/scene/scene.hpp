@@ -83,6 +83,7 @@ struct SceneMeshOptions {
   double feature_angle = 0.5235987755982988;  ///< radians
   double max_error = 0.0;  ///< > 0: adaptive resolution of solids (TessellateSettings::max_error)
   double max_cell = 0.0;   ///< with max_error: longest edge (TessellateSettings::max_cell)
+  bool remove_fragments = true;  ///< TessellateSettings::remove_fragments
   ProgressFn progress;
   CancelToken cancel;
 };

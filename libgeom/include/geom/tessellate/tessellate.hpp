@@ -59,6 +59,14 @@ struct TessellateSettings {
   /// With max_error: no triangle edge longer than this (0: unlimited); the
   /// largest cell size of the adaptive mesh (max_cell).
   double max_cell = 0.0;
+  /// Remove the pieces into which marching cubes cuts a part of the solid
+  /// thinner than a cell (a sliver that only isolated lattice corners fall
+  /// into): a component spanning at most four cells that the true field
+  /// joins, sampled at 1/8 of a cell within a cell of it, to another
+  /// component is dropped, so that each body is one component (the largest
+  /// piece; the sliver is then absent, as thin walls are). False keeps every
+  /// piece.
+  bool remove_fragments = true;
   /// Refuse lattices with more cells than this (a guard against typos; the
   /// work grows with the surface, but the index space must fit).
   std::uint64_t max_cells = std::uint64_t(1) << 42;
@@ -82,6 +90,7 @@ struct TessellateStats {
   std::size_t feature_vertices = 0; ///< vertices placed on sharp features
   std::size_t feature_gap_vertices = 0;  ///< of those: where a sharp edge crosses a cell face (closing a gap in the chain)
   int feature_rounds = 0;           ///< feature passes (a pass re-triangulates loops that intersected)
+  std::size_t fragments_removed = 0;  ///< components removed as pieces of a body thinner than a cell (remove_fragments)
   std::size_t triangles_before_coarsening = 0;  ///< with max_error: the fine mesh's triangles
   std::size_t flat_nodes = 0;       ///< with max_error: bricks (or octants of them) re-triangulated from their boundary
   std::size_t planar_regions = 0;   ///< with max_error: regions in one plane re-triangulated whole (after the flat nodes)

@@ -1,0 +1,368 @@
+// Pieces of one body that marching cubes cut apart (see remove_fragments in
+// brick_impl.hpp).
+#include <algorithm>
+#include <array>
+#include <cstdint>
+#include <numeric>
+#include <optional>
+#include <vector>
+
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
+
+#include <geom/implicit/tape.hpp>
+
+#include "brick_impl.hpp"
+
+namespace geom::detail {
+
+namespace {
+
+constexpr int kSub = 8;         // fine samples per cell
+constexpr int kMaxExtent = 4;   // candidates span at most this many cells per axis
+constexpr std::int32_t kNone = -1;
+
+struct UnionFind {
+  std::vector<std::uint32_t> parent;
+  explicit UnionFind(std::size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0u); }
+  std::uint32_t find(std::uint32_t x) {
+    while (parent[x] != x) x = parent[x] = parent[parent[x]];
+    return x;
+  }
+  void unite(std::uint32_t a, std::uint32_t b) {
+    a = find(a);
+    b = find(b);
+    if (a == b) return;
+    if (a < b) parent[b] = a;
+    else parent[a] = b;
+  }
+};
+
+struct Component {
+  std::size_t size = 0;  // its vertices (the size that picks the piece kept)
+  std::array<std::int64_t, 3> lo{INT64_MAX, INT64_MAX, INT64_MAX}, hi{INT64_MIN, INT64_MIN, INT64_MIN};
+};
+
+// Per-thread evaluators of the fine windows.
+struct WindowEval {
+  std::optional<IntervalEvaluator> interval;
+  std::optional<PointEvaluator> point;
+  std::vector<double> xs, ys, zs, f, buffer;
+  std::vector<std::uint8_t> mark;
+};
+
+}  // namespace
+
+std::size_t remove_fragments(Mesh& mesh, std::vector<std::uint64_t>& keys, std::vector<std::uint32_t> comp_ids,
+                             std::vector<std::uint8_t>* flags, const Lattice& lat, const Tape& tape) {
+  const std::size_t nv = mesh.positions.size();
+  auto& T = mesh.triangles;
+  if (T.empty() || keys.size() != nv || comp_ids.size() > nv) return 0;
+  // 1. Components; vertices after those of merge_blocks (gap vertices, on
+  // edges of its triangles) take a neighbour's.
+  if (comp_ids.size() < nv) {
+    const std::size_t known = comp_ids.size();
+    comp_ids.resize(nv, 0xffffffffu);
+    for (bool changed = true; changed;) {
+      changed = false;
+      for (const auto& t : T)
+        for (int k = 0; k < 3; ++k)
+          if (t[k] >= known && comp_ids[t[k]] == 0xffffffffu)
+            for (int o = 1; o < 3; ++o)
+              if (comp_ids[t[(k + o) % 3]] != 0xffffffffu) {
+                comp_ids[t[k]] = comp_ids[t[(k + o) % 3]];
+                changed = true;
+                break;
+              }
+    }
+  }
+  std::uint32_t nc32 = 0;
+  for (std::uint32_t c : comp_ids) nc32 = std::max(nc32, c + 1);
+  const std::size_t nc = nc32;
+  if (nc < 2) return 0;
+  const auto comp_of = [&comp_ids](std::size_t v) { return static_cast<std::int32_t>(comp_ids[v]); };
+  // Per component: vertices; lattice boxes only where the count allows a
+  // small component (a box of kMaxExtent cells has fewer lattice edges, and
+  // at most four vertices inside each cell).
+  std::vector<std::size_t> count(nc, 0);
+  for (std::uint32_t c : comp_ids) ++count[c];
+  constexpr std::size_t kMaxVertices =
+      3 * (kMaxExtent + 1) * (kMaxExtent + 1) * kMaxExtent + 4 * kMaxExtent * kMaxExtent * kMaxExtent;
+  std::vector<Component> comps(nc);
+  for (std::size_t c = 0; c < nc; ++c) comps[c].size = count[c];  // vertices: the size that decides
+  for (std::uint32_t v : parallel_filter(nv, [&](std::size_t v) { return count[comp_ids[v]] <= kMaxVertices; })) {
+    Component& c = comps[comp_ids[v]];
+    const KeyEdge e = decode_key(keys[v]);
+    if (e.axis >= 3) continue;  // centre, feature or gap vertex: inside a cell the edges bound
+    for (std::size_t k = 0; k < 3; ++k) {
+      c.lo[k] = std::min<std::int64_t>(c.lo[k], e.c[k]);
+      c.hi[k] = std::max<std::int64_t>(c.hi[k], e.c[k] + (e.axis == k ? 1 : 0));
+    }
+  }
+  // 2. Candidates: small.
+  std::vector<std::uint32_t> cand;
+  for (std::size_t c = 0; c < nc; ++c) {
+    const Component& k = comps[c];
+    if (k.lo[0] > k.hi[0]) continue;
+    bool small = true;
+    for (std::size_t a = 0; a < 3; ++a) small = small && k.hi[a] - k.lo[a] <= kMaxExtent;
+    if (small) cand.push_back(static_cast<std::uint32_t>(c));
+  }
+  if (cand.empty()) return 0;
+  std::vector<std::int32_t> cand_index(nc, kNone);
+  for (std::size_t i = 0; i < cand.size(); ++i) cand_index[cand[i]] = static_cast<std::int32_t>(i);
+  std::vector<std::vector<std::uint32_t>> cand_verts(cand.size());
+  for (std::uint32_t v : parallel_filter(nv, [&](std::size_t v) { return cand_index[comp_ids[v]] != kNone; }))
+    cand_verts[static_cast<std::size_t>(cand_index[comp_ids[v]])].push_back(v);
+  // Vertex on a lattice edge, by binary search of the keys: merge_blocks
+  // lists them in key order (gap vertices, appended later, are not on
+  // lattice edges).
+  const auto sorted_end = std::is_sorted_until(keys.begin(), keys.end());
+  const auto vertex_on = [&](std::int64_t i, std::int64_t j, std::int64_t k, unsigned axis) -> std::int32_t {
+    if (i < 0 || j < 0 || k < 0) return kNone;
+    const std::uint64_t key = edge_key(static_cast<std::uint64_t>(i), static_cast<std::uint64_t>(j),
+                                       static_cast<std::uint64_t>(k), axis);
+    const auto it = std::lower_bound(keys.begin(), sorted_end, key);
+    return it != sorted_end && *it == key ? static_cast<std::int32_t>(it - keys.begin()) : kNone;
+  };
+
+  // 3. Per candidate, components the true solid joins it to: the small ones
+  // met before the first large one, and that one.
+  std::vector<std::vector<std::int32_t>> joined(cand.size());
+  tbb::enumerable_thread_specific<WindowEval> evals;
+  tbb::parallel_for(std::size_t(0), cand.size(), [&](std::size_t ci) {
+    WindowEval& w = evals.local();
+    const Component& C = comps[cand[ci]];
+    // Window: the candidate's lattice box and one cell around it, sampled
+    // kSub times per cell, evaluated lazily (the floods below visit thin
+    // regions: a small part of the window).
+    std::array<std::int64_t, 3> lo{}, n{};
+    for (std::size_t a = 0; a < 3; ++a) {
+      lo[a] = C.lo[a] - 1;
+      n[a] = (C.hi[a] + 1 - lo[a]) * kSub + 1;
+    }
+    const std::size_t total = static_cast<std::size_t>(n[0] * n[1] * n[2]);
+    const std::int64_t unit[3] = {1, n[0], n[0] * n[1]};
+    const auto coord = [&](int a, std::int64_t fine) {
+      const std::int64_t cell = lo[static_cast<std::size_t>(a)] + fine / kSub;
+      const std::int64_t r = fine % kSub;
+      const double c0 = lat.coord(a, cell);
+      return r == 0 ? c0 : c0 + (static_cast<double>(r) / kSub) * lat.h[a];
+    };
+    const auto split = [&](std::size_t fi, std::int64_t at[3]) {
+      const auto f = static_cast<std::int64_t>(fi);
+      at[0] = f % n[0];
+      at[1] = (f / n[0]) % n[1];
+      at[2] = f / (n[0] * n[1]);
+    };
+    if (!w.interval) w.interval.emplace(tape);
+    else w.interval->set_tape(tape);
+    (void)w.interval->eval(Box3(vec3(coord(0, 0), coord(1, 0), coord(2, 0)),
+                                vec3(coord(0, n[0] - 1), coord(1, n[1] - 1), coord(2, n[2] - 1))));
+    Tape sub = w.interval->simplify();
+    if (!w.point) w.point.emplace(std::move(sub));
+    else w.point->set_tape(std::move(sub));
+    w.f.resize(total);
+    w.mark.assign(total, 0);  // bit 0: evaluated, bit 1: queued, bit 2: own lattice point, bit 3: flooded
+    // Evaluate the listed samples not yet evaluated, in one batch.
+    const auto evaluate = [&](std::vector<std::uint32_t>& idx) {
+      w.xs.clear();
+      w.ys.clear();
+      w.zs.clear();
+      std::size_t m = 0;
+      for (std::uint32_t fi : idx) {
+        if (w.mark[fi] & 1u) continue;
+        w.mark[fi] |= 1u;
+        idx[m++] = fi;
+        std::int64_t at[3];
+        split(fi, at);
+        w.xs.push_back(coord(0, at[0]));
+        w.ys.push_back(coord(1, at[1]));
+        w.zs.push_back(coord(2, at[2]));
+      }
+      idx.resize(m);
+      std::vector<double>& out = w.buffer;
+      out.resize(m);
+      if (m > 0) w.point->eval(w.xs.data(), w.ys.data(), w.zs.data(), out.data(), m);
+      for (std::size_t q = 0; q < m; ++q) w.f[idx[q]] = out[q];
+    };
+    const auto fine_of = [&](const std::array<std::int64_t, 3>& g, std::size_t& out) {
+      std::int64_t f[3];
+      for (std::size_t a = 0; a < 3; ++a) {
+        f[a] = (g[a] - lo[a]) * kSub;
+        if (f[a] < 0 || f[a] >= n[a]) return false;
+      }
+      out = static_cast<std::size_t>(f[0] * unit[0] + f[1] * unit[1] + f[2] * unit[2]);
+      return true;
+    };
+    // Flood in waves (each wave's new samples evaluated in one batch) from
+    // `front`, moving `stride` samples at a time through samples < 0 not yet
+    // marked with `bit`. visit(fi) is called on each newly reached sample and
+    // returns false to stop; false too when a sample on the window's edge
+    // would be left behind and `edge_stops`.
+    std::vector<std::uint32_t> front, next, need;
+    const auto flood = [&](std::int64_t stride, std::uint8_t bit, bool edge_stops, auto&& visit) {
+      while (!front.empty()) {
+        need.clear();
+        for (int pass = 0; pass < 2; ++pass) {
+          next.clear();
+          for (std::uint32_t fi : front) {
+            std::int64_t at[3];
+            split(fi, at);
+            for (int a = 0; a < 3; ++a)
+              for (int sgn = -1; sgn <= 1; sgn += 2) {
+                const std::int64_t to = at[a] + sgn * stride;
+                if (to < 0 || to >= n[static_cast<std::size_t>(a)]) {
+                  if (edge_stops) return false;
+                  continue;
+                }
+                const auto nf = static_cast<std::uint32_t>(static_cast<std::int64_t>(fi) + sgn * stride * unit[a]);
+                if (pass == 0) {
+                  if (!(w.mark[nf] & 1u) && !(w.mark[nf] & 2u)) {
+                    w.mark[nf] |= 2u;
+                    need.push_back(nf);
+                  }
+                } else if ((w.mark[nf] & bit) == 0 && w.f[nf] < 0.0) {
+                  w.mark[nf] |= bit;
+                  next.push_back(nf);
+                  if (!visit(nf)) return false;
+                }
+              }
+          }
+          if (pass == 0) {
+            evaluate(need);
+            for (std::uint32_t fi : need) w.mark[fi] &= static_cast<std::uint8_t>(~2u);
+          }
+        }
+        front.swap(next);
+      }
+      return true;
+    };
+    // The candidate's own inside lattice points: the inside ends of its
+    // vertices' edges and (through edges without a crossing) the inside
+    // lattice points they reach; leaving the window means the candidate is
+    // not a small body (a cavity in a large one, say).
+    need.clear();
+    for (std::uint32_t v : cand_verts[ci]) {
+      const KeyEdge e = decode_key(keys[v]);
+      for (int end = 0; end < 2; ++end) {
+        std::array<std::int64_t, 3> g{e.c[0], e.c[1], e.c[2]};
+        g[e.axis] += end;
+        std::size_t fi;
+        if (!fine_of(g, fi)) return;
+        need.push_back(static_cast<std::uint32_t>(fi));
+      }
+    }
+    std::vector<std::uint32_t> seeds = need;
+    evaluate(need);
+    front.clear();
+    for (std::uint32_t fi : seeds)
+      if (w.f[fi] < 0.0 && !(w.mark[fi] & 4u)) {
+        w.mark[fi] |= 4u;
+        front.push_back(fi);
+      }
+    std::vector<std::uint32_t> own = front;
+    if (!flood(kSub, 4u, true, [&](std::uint32_t fi) {
+          own.push_back(fi);
+          return true;
+        }))
+      return;
+    // The fine flood from the own points through samples inside; the first
+    // lattice point it reaches that is not the candidate's own belongs to
+    // another body: its owner is the component of a vertex on one of its
+    // edges, or (a point with no crossing around it) of one that the inside
+    // lattice points from it reach.
+    for (std::uint32_t fi : own) w.mark[fi] |= 8u;
+    front = own;
+    const auto owner_at = [&](std::uint32_t start) {
+      std::vector<std::uint32_t> todo{start}, seen{start};
+      while (!todo.empty()) {
+        const std::uint32_t fi = todo.back();
+        todo.pop_back();
+        std::int64_t at[3];
+        split(fi, at);
+        const std::int64_t g[3] = {lo[0] + at[0] / kSub, lo[1] + at[1] / kSub, lo[2] + at[2] / kSub};
+        for (unsigned a = 0; a < 3; ++a) {
+          std::int32_t v = vertex_on(g[0], g[1], g[2], a);
+          if (v == kNone) v = vertex_on(g[0] - (a == 0), g[1] - (a == 1), g[2] - (a == 2), a);
+          if (v != kNone) return comp_of(static_cast<std::size_t>(v));
+        }
+        std::vector<std::uint32_t> nb;
+        for (int a = 0; a < 3; ++a)
+          for (int sgn = -1; sgn <= 1; sgn += 2) {
+            const std::int64_t to = at[a] + sgn * kSub;
+            if (to < 0 || to >= n[static_cast<std::size_t>(a)]) continue;
+            const auto nf = static_cast<std::uint32_t>(static_cast<std::int64_t>(fi) + sgn * kSub * unit[a]);
+            if (std::find(seen.begin(), seen.end(), nf) == seen.end()) nb.push_back(nf);
+          }
+        evaluate(nb);  // (already evaluated ones are dropped from nb)
+        for (int a = 0; a < 3; ++a)
+          for (int sgn = -1; sgn <= 1; sgn += 2) {
+            const std::int64_t to = at[a] + sgn * kSub;
+            if (to < 0 || to >= n[static_cast<std::size_t>(a)]) continue;
+            const auto nf = static_cast<std::uint32_t>(static_cast<std::int64_t>(fi) + sgn * kSub * unit[a]);
+            if (w.f[nf] < 0.0 && std::find(seen.begin(), seen.end(), nf) == seen.end()) {
+              seen.push_back(nf);
+              todo.push_back(nf);
+            }
+          }
+      }
+      return kNone;
+    };
+    flood(1, 8u, false, [&](std::uint32_t fi) {
+      std::int64_t at[3];
+      split(fi, at);
+      if (at[0] % kSub != 0 || at[1] % kSub != 0 || at[2] % kSub != 0 || (w.mark[fi] & 4u)) return true;
+      const std::int32_t o = owner_at(fi);
+      if (o == kNone || o == static_cast<std::int32_t>(cand[ci])) return true;
+      joined[ci].push_back(o);
+      return cand_index[static_cast<std::size_t>(o)] != kNone;  // a large owner settles it
+    });
+    std::sort(joined[ci].begin(), joined[ci].end());
+    joined[ci].erase(std::unique(joined[ci].begin(), joined[ci].end()), joined[ci].end());
+  });
+
+  // 4. Bodies: components joined by the solid; each keeps its largest
+  // component (most vertices, then the first), and drops the candidates.
+  UnionFind bodies(nc);
+  for (std::size_t ci = 0; ci < cand.size(); ++ci)
+    for (std::int32_t o : joined[ci]) bodies.unite(cand[ci], static_cast<std::uint32_t>(o));
+  std::vector<std::uint32_t> keep_of(nc, UINT32_MAX);
+  for (std::uint32_t c = 0; c < nc; ++c) {
+    const std::uint32_t b = bodies.find(c);
+    if (keep_of[b] == UINT32_MAX || comps[c].size > comps[keep_of[b]].size) keep_of[b] = c;
+  }
+  std::vector<char> drop(nc, 0);
+  std::size_t dropped = 0;
+  for (std::uint32_t c : cand)
+    if (keep_of[bodies.find(c)] != c) {
+      drop[c] = 1;
+      ++dropped;
+    }
+  if (dropped == 0) return 0;
+  // 5. Compact.
+  std::vector<std::uint32_t> remap(nv, UINT32_MAX);
+  std::size_t out = 0;
+  for (std::size_t v = 0; v < nv; ++v) {
+    if (drop[comp_ids[v]]) continue;
+    remap[v] = static_cast<std::uint32_t>(out);
+    mesh.positions[out] = mesh.positions[v];
+    if (mesh.normals.size() == nv) mesh.normals[out] = mesh.normals[v];
+    if (flags && flags->size() == nv) (*flags)[out] = (*flags)[v];
+    keys[out] = keys[v];
+    ++out;
+  }
+  mesh.positions.resize(out);
+  if (mesh.normals.size() == nv) mesh.normals.resize(out);
+  if (flags && flags->size() == nv) flags->resize(out);
+  keys.resize(out);
+  std::size_t t_out = 0;
+  for (const auto& t : T) {
+    if (drop[comp_ids[t[0]]]) continue;
+    T[t_out++] = {remap[t[0]], remap[t[1]], remap[t[2]]};
+  }
+  T.resize(t_out);
+  return dropped;
+}
+
+}  // namespace geom::detail
