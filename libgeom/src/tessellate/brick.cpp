@@ -778,8 +778,14 @@ void compact_block(BlockMesh& m) {
 
 Mesh merge_blocks(std::vector<BlockMesh>& blocks, bool normals,
                   std::vector<std::uint8_t>* feature_flags, std::vector<std::uint64_t>* keys,
-                  std::vector<std::uint32_t>* comps) {
+                  std::vector<std::uint32_t>* comps, const ComponentFilter* filter) {
   Mesh mesh;
+  std::vector<std::uint64_t> own_keys;
+  std::vector<std::uint32_t> own_comps;
+  if (filter && *filter) {
+    if (!keys) keys = &own_keys;
+    if (!comps) comps = &own_comps;
+  }
     std::vector<std::size_t> offset(blocks.size() + 1, 0);
     for (std::size_t b = 0; b < blocks.size(); ++b) offset[b + 1] = offset[b] + blocks[b].keys.size();
     const std::size_t nv = offset.back();
@@ -824,6 +830,7 @@ Mesh merge_blocks(std::vector<BlockMesh>& blocks, bool normals,
     }
     if (first.size() > 0xffffffffull)
       throw Error(ErrorCode::Unsupported, "tessellate: more than 2^32 vertices");
+    std::size_t num_comps = 0;
     if (comps) {
       // Numbered in the order of their root nodes (block order, then the
       // block's own order: independent of the threads).
@@ -831,8 +838,28 @@ Mesh merge_blocks(std::vector<BlockMesh>& blocks, bool normals,
       std::vector<std::uint32_t> label(parent.size(), 0);
       std::uint32_t next = 0;
       for (std::size_t c = 0; c < parent.size(); ++c) label[c] = parent[c] == c ? next++ : label[parent[c]];
+      num_comps = next;
       comps->resize(first.size());
       tbb::parallel_for(std::size_t(0), first.size(), [&](std::size_t u) { (*comps)[u] = label[node_of[first[u]]]; });
+    }
+    // Components left out: their vertices go (the rest shift down), their
+    // triangles too (a triangle's vertices are in one component).
+    std::vector<char> drop;
+    if (filter && *filter) drop = (*filter)(*keys, *comps, num_comps);
+    const bool dropping = std::find(drop.begin(), drop.end(), 1) != drop.end();
+    if (dropping) {
+      const std::vector<std::uint32_t> kept = parallel_filter(first.size(), [&](std::size_t u) { return !drop[(*comps)[u]]; });
+      std::vector<std::uint32_t> new_index(first.size(), 0xffffffffu);
+      tbb::parallel_for(std::size_t(0), kept.size(), [&](std::size_t q) { new_index[kept[q]] = static_cast<std::uint32_t>(q); });
+      tbb::parallel_for(std::size_t(0), nv, [&](std::size_t seq) { remap[seq] = new_index[remap[seq]]; });
+      const auto squeeze = [&](auto& v) {
+        std::remove_reference_t<decltype(v)> out(kept.size());
+        tbb::parallel_for(std::size_t(0), kept.size(), [&](std::size_t q) { out[q] = v[kept[q]]; });
+        v.swap(out);
+      };
+      squeeze(first);
+      if (keys != &own_keys) squeeze(*keys);
+      if (comps != &own_comps) squeeze(*comps);
     }
     if (feature_flags) {  // room for the gap vertices (close_feature_gaps) without a reallocation
       const std::size_t room = first.size() + first.size() / 32 + 16;
@@ -859,14 +886,23 @@ Mesh merge_blocks(std::vector<BlockMesh>& blocks, bool normals,
       }
     }
     std::vector<std::size_t> toff(blocks.size() + 1, 0);
-    for (std::size_t b = 0; b < blocks.size(); ++b) toff[b + 1] = toff[b] + blocks[b].tris.size();
+    std::vector<std::size_t> count(blocks.size());
+    tbb::parallel_for(std::size_t(0), blocks.size(), [&](std::size_t b) {
+      count[b] = blocks[b].tris.size();
+      if (dropping)
+        count[b] = static_cast<std::size_t>(std::count_if(blocks[b].tris.begin(), blocks[b].tris.end(), [&](const auto& tri) {
+          return remap[offset[b] + tri[0]] != 0xffffffffu;
+        }));
+    });
+    for (std::size_t b = 0; b < blocks.size(); ++b) toff[b + 1] = toff[b] + count[b];
     if (feature_flags) mesh.triangles.reserve(toff.back() + toff.back() / 32 + 16);
     mesh.triangles.resize(toff.back());
     tbb::parallel_for(std::size_t(0), blocks.size(), [&](std::size_t b) {
-      for (std::size_t t = 0; t < blocks[b].tris.size(); ++t) {
-        const auto& tri = blocks[b].tris[t];
-        mesh.triangles[toff[b] + t] = {remap[offset[b] + tri[0]], remap[offset[b] + tri[1]],
-                                       remap[offset[b] + tri[2]]};
+      std::size_t out = toff[b];
+      for (const auto& tri : blocks[b].tris) {
+        const std::uint32_t a = remap[offset[b] + tri[0]];
+        if (a == 0xffffffffu) continue;
+        mesh.triangles[out++] = {a, remap[offset[b] + tri[1]], remap[offset[b] + tri[2]]};
       }
     });
   return mesh;

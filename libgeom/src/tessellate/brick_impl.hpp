@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 #include <tbb/parallel_for.h>
@@ -188,11 +189,16 @@ void compact_block(BlockMesh& m);
 /// edge key) are merged; vertex order is key order, so the result does not
 /// depend on how the blocks were scheduled. Uses positions/normals of blocks;
 /// `feature_flags`, when given, receives BlockMesh::feature per mesh vertex;
-/// `comps` the connected component of each vertex (numbered in vertex order).
+/// `comps` the connected component of each vertex (numbered by their
+/// blocks' order). `filter`, when given, is shown the vertices' keys and
+/// components (and their number) and returns a flag per component (or
+/// nothing): 1 leaves it out.
+using ComponentFilter = std::function<std::vector<char>(
+    const std::vector<std::uint64_t>& keys, const std::vector<std::uint32_t>& comps, std::size_t num_comps)>;
 Mesh merge_blocks(std::vector<BlockMesh>& blocks, bool normals,
                   std::vector<std::uint8_t>* feature_flags = nullptr,
                   std::vector<std::uint64_t>* keys = nullptr,
-                  std::vector<std::uint32_t>* comps = nullptr);
+                  std::vector<std::uint32_t>* comps = nullptr, const ComponentFilter* filter = nullptr);
 
 /// A gradient evaluator of this thread bound to `tape` (rebound when the
 /// tape changes): for the few field evaluations of feature refinement.
@@ -220,12 +226,12 @@ std::size_t close_feature_gaps(Mesh& mesh, std::vector<std::uint8_t>& flags, std
 /// components spanning at most a few cells whose inside corners the true
 /// field joins (sampled at 1/8 of a cell, within a cell of them) to another
 /// component's are one body with it, and only the largest component of a
-/// body is kept. Vertex keys (`keys`, one per vertex) locate the lattice;
-/// `comps` (from merge_blocks; vertices added after it, gap vertices, take
-/// their triangles' component) gives the components. Positions, normals,
-/// `flags` and `keys` are compacted. Returns the number of components removed.
-std::size_t remove_fragments(Mesh& mesh, std::vector<std::uint64_t>& keys, std::vector<std::uint32_t> comps,
-                             std::vector<std::uint8_t>* flags, const Lattice& lat, const Tape& tape);
+/// body is kept. A ComponentFilter for merge_blocks: from the merged
+/// vertices' keys (sorted) and components, a flag per component to remove;
+/// `removed` receives their number.
+std::vector<char> fragment_components(const std::vector<std::uint64_t>& keys, const std::vector<std::uint32_t>& comps,
+                                      std::size_t num_comps, const Lattice& lat, const Tape& tape,
+                                      std::size_t* removed);
 
 /// Key of the gap vertex on the mesh edge between the vertices keyed a and b
 /// (a hash; it decodes as a vertex inside a cell).

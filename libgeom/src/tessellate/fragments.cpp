@@ -7,6 +7,8 @@
 #include <optional>
 #include <vector>
 
+#include <tbb/blocked_range.h>
+#include <tbb/combinable.h>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
@@ -19,6 +21,7 @@ namespace geom::detail {
 namespace {
 
 constexpr int kSub = 8;         // fine samples per cell
+constexpr int kMaxSub = 16;     // and again at up to this many where they join nothing
 constexpr int kMaxExtent = 4;   // candidates span at most this many cells per axis
 constexpr std::int32_t kNone = -1;
 
@@ -53,39 +56,27 @@ struct WindowEval {
 
 }  // namespace
 
-std::size_t remove_fragments(Mesh& mesh, std::vector<std::uint64_t>& keys, std::vector<std::uint32_t> comp_ids,
-                             std::vector<std::uint8_t>* flags, const Lattice& lat, const Tape& tape) {
-  const std::size_t nv = mesh.positions.size();
-  auto& T = mesh.triangles;
-  if (T.empty() || keys.size() != nv || comp_ids.size() > nv) return 0;
-  // 1. Components; vertices after those of merge_blocks (gap vertices, on
-  // edges of its triangles) take a neighbour's.
-  if (comp_ids.size() < nv) {
-    const std::size_t known = comp_ids.size();
-    comp_ids.resize(nv, 0xffffffffu);
-    for (bool changed = true; changed;) {
-      changed = false;
-      for (const auto& t : T)
-        for (int k = 0; k < 3; ++k)
-          if (t[k] >= known && comp_ids[t[k]] == 0xffffffffu)
-            for (int o = 1; o < 3; ++o)
-              if (comp_ids[t[(k + o) % 3]] != 0xffffffffu) {
-                comp_ids[t[k]] = comp_ids[t[(k + o) % 3]];
-                changed = true;
-                break;
-              }
-    }
-  }
-  std::uint32_t nc32 = 0;
-  for (std::uint32_t c : comp_ids) nc32 = std::max(nc32, c + 1);
-  const std::size_t nc = nc32;
-  if (nc < 2) return 0;
+std::vector<char> fragment_components(const std::vector<std::uint64_t>& keys, const std::vector<std::uint32_t>& comp_ids,
+                                      std::size_t nc, const Lattice& lat, const Tape& tape, std::size_t* removed) {
+  if (removed) *removed = 0;
+  const std::size_t nv = keys.size();
+  if (comp_ids.size() != nv || nc < 2) return {};
   const auto comp_of = [&comp_ids](std::size_t v) { return static_cast<std::int32_t>(comp_ids[v]); };
   // Per component: vertices; lattice boxes only where the count allows a
   // small component (a box of kMaxExtent cells has fewer lattice edges, and
   // at most four vertices inside each cell).
   std::vector<std::size_t> count(nc, 0);
-  for (std::uint32_t c : comp_ids) ++count[c];
+  {
+    // Per thread, then summed (components are few).
+    tbb::combinable<std::vector<std::size_t>> part([nc] { return std::vector<std::size_t>(nc, 0); });
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, nv, 65536), [&](const auto& r) {
+      auto& c = part.local();
+      for (std::size_t v = r.begin(); v < r.end(); ++v) ++c[comp_ids[v]];
+    });
+    part.combine_each([&](const std::vector<std::size_t>& c) {
+      for (std::size_t k = 0; k < nc; ++k) count[k] += c[k];
+    });
+  }
   constexpr std::size_t kMaxVertices =
       3 * (kMaxExtent + 1) * (kMaxExtent + 1) * kMaxExtent + 4 * kMaxExtent * kMaxExtent * kMaxExtent;
   std::vector<Component> comps(nc);
@@ -108,16 +99,15 @@ std::size_t remove_fragments(Mesh& mesh, std::vector<std::uint64_t>& keys, std::
     for (std::size_t a = 0; a < 3; ++a) small = small && k.hi[a] - k.lo[a] <= kMaxExtent;
     if (small) cand.push_back(static_cast<std::uint32_t>(c));
   }
-  if (cand.empty()) return 0;
+  if (cand.empty()) return {};
   std::vector<std::int32_t> cand_index(nc, kNone);
   for (std::size_t i = 0; i < cand.size(); ++i) cand_index[cand[i]] = static_cast<std::int32_t>(i);
   std::vector<std::vector<std::uint32_t>> cand_verts(cand.size());
   for (std::uint32_t v : parallel_filter(nv, [&](std::size_t v) { return cand_index[comp_ids[v]] != kNone; }))
     cand_verts[static_cast<std::size_t>(cand_index[comp_ids[v]])].push_back(v);
-  // Vertex on a lattice edge, by binary search of the keys: merge_blocks
-  // lists them in key order (gap vertices, appended later, are not on
-  // lattice edges).
-  const auto sorted_end = std::is_sorted_until(keys.begin(), keys.end());
+  // Vertex on a lattice edge, by binary search of the keys (merge_blocks
+  // lists the vertices in key order).
+  const auto sorted_end = keys.end();
   const auto vertex_on = [&](std::int64_t i, std::int64_t j, std::int64_t k, unsigned axis) -> std::int32_t {
     if (i < 0 || j < 0 || k < 0) return kNone;
     const std::uint64_t key = edge_key(static_cast<std::uint64_t>(i), static_cast<std::uint64_t>(j),
@@ -130,24 +120,26 @@ std::size_t remove_fragments(Mesh& mesh, std::vector<std::uint64_t>& keys, std::
   // met before the first large one, and that one.
   std::vector<std::vector<std::int32_t>> joined(cand.size());
   tbb::enumerable_thread_specific<WindowEval> evals;
-  tbb::parallel_for(std::size_t(0), cand.size(), [&](std::size_t ci) {
+  // Returns false when the candidate's own inside corners leave the window
+  // (it is no small body).
+  const auto probe = [&](std::size_t ci, const int sub) {
     WindowEval& w = evals.local();
     const Component& C = comps[cand[ci]];
     // Window: the candidate's lattice box and one cell around it, sampled
-    // kSub times per cell, evaluated lazily (the floods below visit thin
+    // `sub` times per cell, evaluated lazily (the floods below visit thin
     // regions: a small part of the window).
     std::array<std::int64_t, 3> lo{}, n{};
     for (std::size_t a = 0; a < 3; ++a) {
       lo[a] = C.lo[a] - 1;
-      n[a] = (C.hi[a] + 1 - lo[a]) * kSub + 1;
+      n[a] = (C.hi[a] + 1 - lo[a]) * sub + 1;
     }
     const std::size_t total = static_cast<std::size_t>(n[0] * n[1] * n[2]);
     const std::int64_t unit[3] = {1, n[0], n[0] * n[1]};
     const auto coord = [&](int a, std::int64_t fine) {
-      const std::int64_t cell = lo[static_cast<std::size_t>(a)] + fine / kSub;
-      const std::int64_t r = fine % kSub;
+      const std::int64_t cell = lo[static_cast<std::size_t>(a)] + fine / sub;
+      const std::int64_t r = fine % sub;
       const double c0 = lat.coord(a, cell);
-      return r == 0 ? c0 : c0 + (static_cast<double>(r) / kSub) * lat.h[a];
+      return r == 0 ? c0 : c0 + (static_cast<double>(r) / sub) * lat.h[a];
     };
     const auto split = [&](std::size_t fi, std::int64_t at[3]) {
       const auto f = static_cast<std::int64_t>(fi);
@@ -159,9 +151,9 @@ std::size_t remove_fragments(Mesh& mesh, std::vector<std::uint64_t>& keys, std::
     else w.interval->set_tape(tape);
     (void)w.interval->eval(Box3(vec3(coord(0, 0), coord(1, 0), coord(2, 0)),
                                 vec3(coord(0, n[0] - 1), coord(1, n[1] - 1), coord(2, n[2] - 1))));
-    Tape sub = w.interval->simplify();
-    if (!w.point) w.point.emplace(std::move(sub));
-    else w.point->set_tape(std::move(sub));
+    Tape window_tape = w.interval->simplify();
+    if (!w.point) w.point.emplace(std::move(window_tape));
+    else w.point->set_tape(std::move(window_tape));
     w.f.resize(total);
     w.mark.assign(total, 0);  // bit 0: evaluated, bit 1: queued, bit 2: own lattice point, bit 3: flooded
     // Evaluate the listed samples not yet evaluated, in one batch.
@@ -189,7 +181,7 @@ std::size_t remove_fragments(Mesh& mesh, std::vector<std::uint64_t>& keys, std::
     const auto fine_of = [&](const std::array<std::int64_t, 3>& g, std::size_t& out) {
       std::int64_t f[3];
       for (std::size_t a = 0; a < 3; ++a) {
-        f[a] = (g[a] - lo[a]) * kSub;
+        f[a] = (g[a] - lo[a]) * sub;
         if (f[a] < 0 || f[a] >= n[a]) return false;
       }
       out = static_cast<std::size_t>(f[0] * unit[0] + f[1] * unit[1] + f[2] * unit[2]);
@@ -249,7 +241,7 @@ std::size_t remove_fragments(Mesh& mesh, std::vector<std::uint64_t>& keys, std::
         std::array<std::int64_t, 3> g{e.c[0], e.c[1], e.c[2]};
         g[e.axis] += end;
         std::size_t fi;
-        if (!fine_of(g, fi)) return;
+        if (!fine_of(g, fi)) return false;
         need.push_back(static_cast<std::uint32_t>(fi));
       }
     }
@@ -262,11 +254,11 @@ std::size_t remove_fragments(Mesh& mesh, std::vector<std::uint64_t>& keys, std::
         front.push_back(fi);
       }
     std::vector<std::uint32_t> own = front;
-    if (!flood(kSub, 4u, true, [&](std::uint32_t fi) {
+    if (!flood(sub, 4u, true, [&](std::uint32_t fi) {
           own.push_back(fi);
           return true;
         }))
-      return;
+      return false;
     // The fine flood from the own points through samples inside; the first
     // lattice point it reaches that is not the candidate's own belongs to
     // another body: its owner is the component of a vertex on one of its
@@ -281,7 +273,7 @@ std::size_t remove_fragments(Mesh& mesh, std::vector<std::uint64_t>& keys, std::
         todo.pop_back();
         std::int64_t at[3];
         split(fi, at);
-        const std::int64_t g[3] = {lo[0] + at[0] / kSub, lo[1] + at[1] / kSub, lo[2] + at[2] / kSub};
+        const std::int64_t g[3] = {lo[0] + at[0] / sub, lo[1] + at[1] / sub, lo[2] + at[2] / sub};
         for (unsigned a = 0; a < 3; ++a) {
           std::int32_t v = vertex_on(g[0], g[1], g[2], a);
           if (v == kNone) v = vertex_on(g[0] - (a == 0), g[1] - (a == 1), g[2] - (a == 2), a);
@@ -290,17 +282,17 @@ std::size_t remove_fragments(Mesh& mesh, std::vector<std::uint64_t>& keys, std::
         std::vector<std::uint32_t> nb;
         for (int a = 0; a < 3; ++a)
           for (int sgn = -1; sgn <= 1; sgn += 2) {
-            const std::int64_t to = at[a] + sgn * kSub;
+            const std::int64_t to = at[a] + sgn * sub;
             if (to < 0 || to >= n[static_cast<std::size_t>(a)]) continue;
-            const auto nf = static_cast<std::uint32_t>(static_cast<std::int64_t>(fi) + sgn * kSub * unit[a]);
+            const auto nf = static_cast<std::uint32_t>(static_cast<std::int64_t>(fi) + sgn * sub * unit[a]);
             if (std::find(seen.begin(), seen.end(), nf) == seen.end()) nb.push_back(nf);
           }
         evaluate(nb);  // (already evaluated ones are dropped from nb)
         for (int a = 0; a < 3; ++a)
           for (int sgn = -1; sgn <= 1; sgn += 2) {
-            const std::int64_t to = at[a] + sgn * kSub;
+            const std::int64_t to = at[a] + sgn * sub;
             if (to < 0 || to >= n[static_cast<std::size_t>(a)]) continue;
-            const auto nf = static_cast<std::uint32_t>(static_cast<std::int64_t>(fi) + sgn * kSub * unit[a]);
+            const auto nf = static_cast<std::uint32_t>(static_cast<std::int64_t>(fi) + sgn * sub * unit[a]);
             if (w.f[nf] < 0.0 && std::find(seen.begin(), seen.end(), nf) == seen.end()) {
               seen.push_back(nf);
               todo.push_back(nf);
@@ -312,7 +304,7 @@ std::size_t remove_fragments(Mesh& mesh, std::vector<std::uint64_t>& keys, std::
     flood(1, 8u, false, [&](std::uint32_t fi) {
       std::int64_t at[3];
       split(fi, at);
-      if (at[0] % kSub != 0 || at[1] % kSub != 0 || at[2] % kSub != 0 || (w.mark[fi] & 4u)) return true;
+      if (at[0] % sub != 0 || at[1] % sub != 0 || at[2] % sub != 0 || (w.mark[fi] & 4u)) return true;
       const std::int32_t o = owner_at(fi);
       if (o == kNone || o == static_cast<std::int32_t>(cand[ci])) return true;
       joined[ci].push_back(o);
@@ -320,6 +312,12 @@ std::size_t remove_fragments(Mesh& mesh, std::vector<std::uint64_t>& keys, std::
     });
     std::sort(joined[ci].begin(), joined[ci].end());
     joined[ci].erase(std::unique(joined[ci].begin(), joined[ci].end()), joined[ci].end());
+      return true;
+  };
+  tbb::parallel_for(std::size_t(0), cand.size(), [&](std::size_t ci) {
+    // Finer samples only for candidates the first ones did not join.
+    for (int sub = kSub; sub <= kMaxSub && joined[ci].empty(); sub *= 2)
+      if (!probe(ci, sub)) break;
   });
 
   // 4. Bodies: components joined by the solid; each keeps its largest
@@ -339,30 +337,8 @@ std::size_t remove_fragments(Mesh& mesh, std::vector<std::uint64_t>& keys, std::
       drop[c] = 1;
       ++dropped;
     }
-  if (dropped == 0) return 0;
-  // 5. Compact.
-  std::vector<std::uint32_t> remap(nv, UINT32_MAX);
-  std::size_t out = 0;
-  for (std::size_t v = 0; v < nv; ++v) {
-    if (drop[comp_ids[v]]) continue;
-    remap[v] = static_cast<std::uint32_t>(out);
-    mesh.positions[out] = mesh.positions[v];
-    if (mesh.normals.size() == nv) mesh.normals[out] = mesh.normals[v];
-    if (flags && flags->size() == nv) (*flags)[out] = (*flags)[v];
-    keys[out] = keys[v];
-    ++out;
-  }
-  mesh.positions.resize(out);
-  if (mesh.normals.size() == nv) mesh.normals.resize(out);
-  if (flags && flags->size() == nv) flags->resize(out);
-  keys.resize(out);
-  std::size_t t_out = 0;
-  for (const auto& t : T) {
-    if (drop[comp_ids[t[0]]]) continue;
-    T[t_out++] = {remap[t[0]], remap[t[1]], remap[t[2]]};
-  }
-  T.resize(t_out);
-  return dropped;
+  if (removed) *removed = dropped;
+  return drop;
 }
 
 }  // namespace geom::detail

@@ -420,7 +420,11 @@ Mesh tessellate(const Solid& solid, const TessellateSettings& s, TessellateStats
     const auto t_merge = Clock::now();
     std::vector<std::uint8_t> flags;
     std::vector<std::uint64_t> keys, disabled;
-    std::vector<std::uint32_t> comps;  // per vertex of the merged mesh (remove_fragments)
+    // Pieces of parts thinner than a cell, left out of the merged mesh.
+    const detail::ComponentFilter fragments = [&](const std::vector<std::uint64_t>& k,
+                                                  const std::vector<std::uint32_t>& c, std::size_t n) {
+      return detail::fragment_components(k, c, n, lat, tape, &st.fragments_removed);
+    };
     // The feature rounds; without `check` only the first (no intersection
     // test): with max_error the coarse result is checked anyway, and the
     // checked rounds run only if that check has to fall back to this mesh.
@@ -433,8 +437,8 @@ Mesh tessellate(const Solid& solid, const TessellateSettings& s, TessellateStats
           });
         }
         mesh = detail::merge_blocks(blocks, s.normals || s.features, s.features ? &flags : nullptr,
-                                    s.features || s.max_error > 0.0 || s.remove_fragments ? &keys : nullptr,
-                                    s.remove_fragments ? &comps : nullptr);
+                                    s.features || s.max_error > 0.0 ? &keys : nullptr, nullptr,
+                                    s.remove_fragments ? &fragments : nullptr);
         if (!s.features) break;
         detail::flip_feature_edges(mesh, flags);
         st.feature_gap_vertices = detail::close_feature_gaps(mesh, flags, keys, lat, features);
@@ -450,7 +454,7 @@ Mesh tessellate(const Solid& solid, const TessellateSettings& s, TessellateStats
           if (!pairs.empty()) {
             tbb::parallel_for(std::size_t(0), blocks.size(),
                               [&](std::size_t b) { detail::triangulate_block(blocks[b], lat, nullptr); });
-            mesh = detail::merge_blocks(blocks, true, &flags, &keys, s.remove_fragments ? &comps : nullptr);
+            mesh = detail::merge_blocks(blocks, true, &flags, &keys, nullptr, s.remove_fragments ? &fragments : nullptr);
             st.feature_gap_vertices = 0;
           }
           st.feature_rounds = round + 1;
@@ -470,12 +474,6 @@ Mesh tessellate(const Solid& solid, const TessellateSettings& s, TessellateStats
     const bool checked_rounds = !s.features || !(s.max_error > 0.0);
     const auto feature_rounds = [&](bool check) {
       merge_rounds(check);
-      if (s.remove_fragments) {
-        st.fragments_removed =
-            detail::remove_fragments(mesh, keys, std::move(comps), s.features ? &flags : nullptr, lat, tape);
-        comps = {};
-        if (!s.features && !(s.max_error > 0.0)) detail::release(keys);
-      }
       st.feature_vertices = 0;
       for (auto f : flags) st.feature_vertices += f;
       if (!s.normals) detail::release(mesh.normals);  // the feature mode needed them

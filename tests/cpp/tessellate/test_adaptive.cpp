@@ -188,7 +188,8 @@ TEST_CASE("adaptive: random CSG trees stay closed, manifold and free of self-int
     t = t.rotate(vec3(c(g), c(g), c(g) + 1.0), a(g));
     INFO("tree " << i);
     TessellateStats st;
-    const Mesh m = tessellate(t, settings(0.05, Box3(vec3(-1.6), vec3(1.6)), i % 2 == 0, 0.01), &st);
+    TessellateSettings ts = settings(0.05, Box3(vec3(-1.6), vec3(1.6)), i % 2 == 0, 0.01);
+    const Mesh m = tessellate(t, ts, &st);
     if (m.triangles.empty()) continue;
     require_valid(m);
     ++meshed;
@@ -197,6 +198,14 @@ TEST_CASE("adaptive: random CSG trees stay closed, manifold and free of self-int
     // the coarse result's check has to fall back to it, the checked feature
     // rounds run and the coarsening is redone (feature_rounds > 0).
     rechecked += st.feature_rounds > 0 ? 1 : 0;
+    if (st.fragments_removed > 0) {
+      // Again with the pieces of thin parts kept (they make that path more
+      // likely: one of these trees takes it only with them).
+      ts.remove_fragments = false;
+      const Mesh k = tessellate(t, ts, &st);
+      require_valid(k);
+      rechecked += st.feature_rounds > 0 ? 1 : 0;
+    }
   }
   CHECK(meshed >= 120);
   CHECK(rechecked >= 1);  // that path is taken by some of these trees
