@@ -237,6 +237,7 @@ std::vector<char> fragment_components(const std::vector<std::uint64_t>& keys, co
     need.clear();
     for (std::uint32_t v : cand_verts[ci]) {
       const KeyEdge e = decode_key(keys[v]);
+      if (e.axis >= 3) continue;  // inside a cell: its loop's crossings are listed too
       for (int end = 0; end < 2; ++end) {
         std::array<std::int64_t, 3> g{e.c[0], e.c[1], e.c[2]};
         g[e.axis] += end;

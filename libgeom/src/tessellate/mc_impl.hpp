@@ -9,9 +9,10 @@
 //
 // The table is derived, not typed in: on each face the crossing points are
 // joined into oriented segments (the negative region on a fixed side); a face
-// with four crossings (alternating signs) is resolved by the asymptotic
-// decider of its bilinear interpolant, which both cells sharing the face
-// compute from the same four values, so neighbours always agree. Segments
+// with four crossings (alternating signs) is resolved by a decision made for
+// the face alone (the true field at its bilinear saddle point, or without a
+// field the asymptotic decider of its bilinear interpolant), so both cells
+// sharing the face always agree. Segments
 // chain into closed loops on the cell boundary: every crossing is on exactly
 // two faces of the cell, so each loop vertex has one incoming and one
 // outgoing segment. Loops are oriented so that the right-hand rule gives

@@ -108,8 +108,8 @@ struct TessellateStats {
 /// The lattice covers the bounds with half a cell to spare on every side;
 /// octree nodes of 8×8×8-cell bricks whose interval excludes zero are dropped,
 /// the rest pass a tape simplified on their box to their children, and leaf
-/// bricks run marching cubes (asymptotic decider on ambiguous faces; see
-/// docs/tessellation.md). Values exactly 0 count as outside; a vertex is
+/// bricks run marching cubes (an ambiguous face decided by the true field at
+/// its bilinear saddle point; see docs/tessellation.md). Values exactly 0 count as outside; a vertex is
 /// never placed closer than 2⁻³² cells to a lattice corner, so grid points on
 /// the surface cause no degenerate triangles. Vertices are keyed by their
 /// lattice edge, so the mesh is indexed without welding and is closed,
