@@ -113,7 +113,8 @@ def python_table():
                             3 if n <= 256 else 1)
             rep = m.check()
             row = {"model": name, "n": n, "libgeom_1t": t1, "libgeom_2t": t2,
-                   "triangles": m.num_faces, "closed": rep.closed, "degenerate": rep.has_degenerate}
+                   "triangles": m.num_faces, "closed": rep.closed, "degenerate": rep.has_degenerate,
+                   "components": rep.components}
             if skimage is not None or mcubes is not None:
                 def field():
                     x, y, z = grid(half, n)
@@ -123,6 +124,7 @@ def python_table():
                     ts, (v, f, *_) = time_it(lambda: skimage.measure.marching_cubes(vol, 0.0))
                     row["skimage"] = tf + ts
                     row["skimage_tris"] = len(f)
+                    row["skimage_components"] = components(len(v), f)
                 if mcubes is not None:
                     tm, _ = time_it(lambda: mcubes.marching_cubes(vol, 0.0))
                     row["pymcubes"] = tf + tm
@@ -130,6 +132,21 @@ def python_table():
             rows.append(row)
             print(json.dumps(row), flush=True)
     return rows
+
+
+def components(nv, faces):
+    """Connected components of a triangle mesh (vertices joined by its faces)."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    f = np.asarray(faces)
+    rows = np.concatenate([f[:, 0], f[:, 1]])
+    cols = np.concatenate([f[:, 1], f[:, 2]])
+    graph = coo_matrix((np.ones(len(rows), dtype=np.int8), (rows, cols)), shape=(nv, nv))
+    used = np.zeros(nv, bool)
+    used[f.ravel()] = True
+    count, labels = connected_components(graph, directed=False)
+    return len(np.unique(labels[used]))
 
 
 def cpp_table():
@@ -155,13 +172,13 @@ def main():
     rows = python_table()
     print()
     print(f"{'model':10} {'n':>5} {'libgeom 1t':>11} {'2t':>8} {'skimage':>9} {'ratio':>6} "
-          f"{'PyMCubes':>9} {'ratio':>6} {'triangles':>10}")
+          f"{'PyMCubes':>9} {'ratio':>6} {'triangles':>10} {'components':>10} {'skimage':>8}")
     for r in rows:
         sk, pm = r.get("skimage"), r.get("pymcubes")
         print(f"{r['model']:10} {r['n']:5d} {r['libgeom_1t']:11.3f} {r['libgeom_2t']:8.3f} "
               f"{sk if sk else float('nan'):9.3f} {sk / r['libgeom_1t'] if sk else float('nan'):6.1f} "
               f"{pm if pm else float('nan'):9.3f} {pm / r['libgeom_1t'] if pm else float('nan'):6.1f} "
-              f"{r['triangles']:10d}")
+              f"{r['triangles']:10d} {r['components']:10d} {r.get('skimage_components', -1):8d}")
     print()
     print("== C++ driver, one process per run (seconds, peak RSS)")
     rows = cpp_table()
