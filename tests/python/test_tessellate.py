@@ -119,6 +119,21 @@ def test_gyroid_and_spheres(res):
         assert len(outer) == clusters == 7
 
 
+def test_gyroid_in_a_box_has_the_same_topology_at_every_resolution():
+    # The gyroid sheet cut by a box (the bounds): genus 200 and three
+    # components (the lattice body and two small pieces the box cuts off at
+    # two corners, real ones: kept) at 48, 64, 96, 128, 256 and 512 cells;
+    # at 40 the sheet (0.3 thick in field units) is too thin for the cell
+    # and breaks into holes. Tested at two resolutions.
+    for res in (48, 96):
+        m, st = lg.mesh(lg.gyroid(2.0, 0.3), bounds=([-3.05] * 3, [3.05] * 3), resolution=res,
+                        return_stats=True)
+        rep = m.check()
+        assert rep.is_valid_solid, rep
+        assert rep.components == 3 and rep.genus == 200
+        assert st["fragments_removed"] == 0
+
+
 def test_threads_give_identical_meshes():
     a = lg.mesh(part_b(), resolution=80, threads=1)
     b = lg.mesh(part_b(), resolution=80, threads=2)
