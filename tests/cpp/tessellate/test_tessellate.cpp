@@ -73,14 +73,15 @@ void check_on_surface(const Mesh& m, const Solid& s, double cell, double tol) {
 }  // namespace
 
 TEST_CASE("tessellate: sphere is closed, manifold, outward, on the surface", "[tessellate]") {
-  const int res = GENERATE(16, 64, 128);
+  const int res = GENERATE(16, 64, 128, 256);
   TessellateSettings s;
   s.resolution = res;
   TessellateStats st;
   const Solid ball = sphere(1.0);
   const Mesh m = tessellate(ball, s, &st);
   INFO(st.summary());
-  check_solid_mesh(m, 4.0 / 3.0 * kPi, res >= 128 ? 0.005 : 0.05, 1, 0, res <= 64);
+  // The issue's bar: volume within 0.5 % at 128 cells, 0.1 % at 256.
+  check_solid_mesh(m, 4.0 / 3.0 * kPi, res >= 256 ? 0.001 : res >= 128 ? 0.005 : 0.05, 1, 0, res <= 64);
   check_on_surface(m, ball, st.cell, 1e-9);
   REQUIRE(m.normals.size() == m.positions.size());
   for (std::size_t i = 0; i < m.positions.size(); i += 17)
@@ -89,7 +90,7 @@ TEST_CASE("tessellate: sphere is closed, manifold, outward, on the surface", "[t
 }
 
 TEST_CASE("tessellate: the CSG part (b) meets the quality bar", "[tessellate]") {
-  const int res = GENERATE(64, 128);
+  const int res = GENERATE(64, 128, 256);
   TessellateSettings s;
   s.resolution = res;
   TessellateStats st;
@@ -99,7 +100,7 @@ TEST_CASE("tessellate: the CSG part (b) meets the quality bar", "[tessellate]") 
   // Box minus ball is the frame of the cube's 12 edges (genus 5: the face
   // holes of radius √0.69 do not reach the edges); the cylinder passes
   // through the top and bottom holes without touching it: 2 components.
-  check_solid_mesh(m, part_b_volume(), res >= 128 ? 0.005 : 0.02, 2, 5, res == 64);
+  check_solid_mesh(m, part_b_volume(), res >= 256 ? 0.001 : res >= 128 ? 0.005 : 0.02, 2, 5, res == 64);
   check_on_surface(m, part, st.cell, 1e-9);
   CHECK(st.nodes_culled > 0);
   CHECK(st.mean_leaf_tape_length < st.tape_length);
