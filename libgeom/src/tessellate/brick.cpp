@@ -33,13 +33,16 @@ bool face_saddle_inside(const Lattice& lat, const std::array<std::int64_t, 3>& c
   for (int c = 0; c < 8; ++c)
     if (kCornerOffset[c][n] == side) fv[kCornerOffset[c][u]][kCornerOffset[c][w]] = v[c];
   // Alternating signs: |d| is the sum of the four magnitudes, so the saddle
-  // is strictly inside the face.
+  // is inside the face (strictly, up to rounding).
   const double d = fv[0][0] - fv[1][0] - fv[0][1] + fv[1][1];
   const double su = (fv[0][0] - fv[0][1]) / d, sw = (fv[0][0] - fv[1][0]) / d;
   const auto at = [&](int axis, double s) {
+    // From the nearer end, so that the point stays on the face (in both
+    // bricks' closed boxes) when s rounds to 0 or 1.
     const std::int64_t g = cell[static_cast<std::size_t>(axis)];
     const double a = lat.coord(axis, g), b = lat.coord(axis, g + 1);
-    return a + std::clamp(s, 0.0, 1.0) * (b - a);
+    s = std::clamp(s, 0.0, 1.0);
+    return s <= 0.5 ? a + s * (b - a) : b - (1.0 - s) * (b - a);
   };
   vec3 p;
   p[n] = lat.coord(n, cell[static_cast<std::size_t>(n)] + side);

@@ -192,7 +192,7 @@ void compact_block(BlockMesh& m);
 /// `comps` the connected component of each vertex (numbered by their
 /// blocks' order). `filter`, when given, is shown the vertices' keys and
 /// components (and their number) and returns a flag per component (or
-/// nothing): 1 leaves it out.
+/// nothing): 1 leaves it out (`comps` then keeps the others' numbers).
 using ComponentFilter = std::function<std::vector<char>(
     const std::vector<std::uint64_t>& keys, const std::vector<std::uint32_t>& comps, std::size_t num_comps)>;
 Mesh merge_blocks(std::vector<BlockMesh>& blocks, bool normals,
@@ -221,14 +221,18 @@ bool project_to_surface(GradientEvaluator& ge, vec3& x, double h, int fixed_axis
 std::size_t close_feature_gaps(Mesh& mesh, std::vector<std::uint8_t>& flags, std::vector<std::uint64_t>& keys,
                                const Lattice& lat, const FeatureOptions& f);
 
-/// Remove the pieces of a body that marching cubes cut apart where the body
-/// is thinner than a cell (a sliver sampled at isolated lattice corners):
-/// components spanning at most a few cells whose inside corners the true
-/// field joins (sampled at 1/8 of a cell, within a cell of them) to another
-/// component's are one body with it, and only the largest component of a
-/// body is kept. A ComponentFilter for merge_blocks: from the merged
-/// vertices' keys (sorted) and components, a flag per component to remove;
-/// `removed` receives their number.
+/// The pieces of a body that marching cubes cut apart where the body is
+/// thinner than a cell (a sliver sampled at isolated lattice corners).
+/// Components spanning at most four cells are tested in a window one cell
+/// larger: their inside lattice corners, and the other components bounding
+/// the same region (a cavity of a small hollow body), then a flood through
+/// the true field sampled at 1/8 of a cell (1/16 where that joins nothing)
+/// to the inside corners of other regions. Regions the field joins are one
+/// body: a body with a region not seen whole in a window (a large one) loses
+/// its small regions, a body of small regions keeps its largest. A
+/// ComponentFilter for merge_blocks: from the merged vertices' keys (sorted)
+/// and components, a flag per component to remove; `removed` receives their
+/// number.
 std::vector<char> fragment_components(const std::vector<std::uint64_t>& keys, const std::vector<std::uint32_t>& comps,
                                       std::size_t num_comps, const Lattice& lat, const Tape& tape,
                                       std::size_t* removed);

@@ -2,13 +2,14 @@
 // brick_impl.hpp).
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <cstdint>
+#include <memory>
 #include <numeric>
 #include <optional>
 #include <vector>
 
 #include <tbb/blocked_range.h>
-#include <tbb/combinable.h>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
@@ -67,15 +68,12 @@ std::vector<char> fragment_components(const std::vector<std::uint64_t>& keys, co
   // at most four vertices inside each cell).
   std::vector<std::size_t> count(nc, 0);
   {
-    // Per thread, then summed (components are few).
-    tbb::combinable<std::vector<std::size_t>> part([nc] { return std::vector<std::size_t>(nc, 0); });
+    std::unique_ptr<std::atomic<std::uint32_t>[]> n(new std::atomic<std::uint32_t>[nc]);
+    for (std::size_t c = 0; c < nc; ++c) n[c].store(0, std::memory_order_relaxed);
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, nv, 65536), [&](const auto& r) {
-      auto& c = part.local();
-      for (std::size_t v = r.begin(); v < r.end(); ++v) ++c[comp_ids[v]];
+      for (std::size_t v = r.begin(); v < r.end(); ++v) n[comp_ids[v]].fetch_add(1, std::memory_order_relaxed);
     });
-    part.combine_each([&](const std::vector<std::size_t>& c) {
-      for (std::size_t k = 0; k < nc; ++k) count[k] += c[k];
-    });
+    for (std::size_t c = 0; c < nc; ++c) count[c] = n[c].load(std::memory_order_relaxed);
   }
   constexpr std::size_t kMaxVertices =
       3 * (kMaxExtent + 1) * (kMaxExtent + 1) * kMaxExtent + 4 * kMaxExtent * kMaxExtent * kMaxExtent;
@@ -116,9 +114,16 @@ std::vector<char> fragment_components(const std::vector<std::uint64_t>& keys, co
     return it != sorted_end && *it == key ? static_cast<std::int32_t>(it - keys.begin()) : kNone;
   };
 
-  // 3. Per candidate, components the true solid joins it to: the small ones
-  // met before the first large one, and that one.
-  std::vector<std::vector<std::int32_t>> joined(cand.size());
+  // 3. Per candidate: the other components bounding its inside region
+  // (`mates`: a hollow body's cavity, say), whether that region stays
+  // within the window (`bounded`), and the components of other regions the
+  // true solid joins it to (`joined`: the small ones met before the first
+  // large one, and that one).
+  struct Probe {
+    bool bounded = false;
+    std::vector<std::int32_t> mates, joined;
+  };
+  std::vector<Probe> result(cand.size());
   tbb::enumerable_thread_specific<WindowEval> evals;
   // Returns false when the candidate's own inside corners leave the window
   // (it is no small body).
@@ -255,11 +260,43 @@ std::vector<char> fragment_components(const std::vector<std::uint64_t>& keys, co
         front.push_back(fi);
       }
     std::vector<std::uint32_t> own = front;
-    if (!flood(sub, 4u, true, [&](std::uint32_t fi) {
-          own.push_back(fi);
-          return true;
-        }))
-      return false;
+    const bool bounded = flood(sub, 4u, true, [&](std::uint32_t fi) {
+      own.push_back(fi);
+      return true;
+    });
+    // Components with a crossing on an edge of an own lattice point bound
+    // the same region.
+    Probe& res = result[ci];
+    std::vector<std::int32_t>& mates = res.mates;
+    for (std::uint32_t fi : own) {
+      std::int64_t at[3];
+      split(fi, at);
+      const std::int64_t g[3] = {lo[0] + at[0] / sub, lo[1] + at[1] / sub, lo[2] + at[2] / sub};
+      for (unsigned a = 0; a < 3; ++a)
+        for (int back = 0; back < 2; ++back) {
+          const std::int32_t v = vertex_on(g[0] - (back && a == 0), g[1] - (back && a == 1), g[2] - (back && a == 2), a);
+          if (v == kNone) continue;
+          const std::int32_t o = comp_of(static_cast<std::size_t>(v));
+          if (o != static_cast<std::int32_t>(cand[ci])) mates.push_back(o);
+        }
+    }
+    std::sort(mates.begin(), mates.end());
+    mates.erase(std::unique(mates.begin(), mates.end()), mates.end());
+    res.bounded = bounded;
+    if (!bounded) return false;
+    // No other component in the window: nothing to join (and no flood
+    // through the inside of a small body alone).
+    bool other = false;
+    for (std::int64_t k = lo[2]; k <= C.hi[2] + 1 && !other; ++k)
+      for (std::int64_t j = lo[1]; j <= C.hi[1] + 1 && !other; ++j)
+        for (std::int64_t i = lo[0]; i <= C.hi[0] + 1 && !other; ++i)
+          for (unsigned a = 0; a < 3 && !other; ++a) {
+            const std::int32_t v = vertex_on(i, j, k, a);
+            if (v == kNone) continue;
+            const std::int32_t o = comp_of(static_cast<std::size_t>(v));
+            other = o != static_cast<std::int32_t>(cand[ci]) && !std::binary_search(mates.begin(), mates.end(), o);
+          }
+    if (!other) return false;
     // The fine flood from the own points through samples inside; the first
     // lattice point it reaches that is not the candidate's own belongs to
     // another body: its owner is the component of a vertex on one of its
@@ -307,37 +344,67 @@ std::vector<char> fragment_components(const std::vector<std::uint64_t>& keys, co
       split(fi, at);
       if (at[0] % sub != 0 || at[1] % sub != 0 || at[2] % sub != 0 || (w.mark[fi] & 4u)) return true;
       const std::int32_t o = owner_at(fi);
-      if (o == kNone || o == static_cast<std::int32_t>(cand[ci])) return true;
-      joined[ci].push_back(o);
+      if (o == kNone || o == static_cast<std::int32_t>(cand[ci]) ||
+          std::binary_search(mates.begin(), mates.end(), o))
+        return true;
+      res.joined.push_back(o);
       return cand_index[static_cast<std::size_t>(o)] != kNone;  // a large owner settles it
     });
-    std::sort(joined[ci].begin(), joined[ci].end());
-    joined[ci].erase(std::unique(joined[ci].begin(), joined[ci].end()), joined[ci].end());
-      return true;
+    std::sort(res.joined.begin(), res.joined.end());
+    res.joined.erase(std::unique(res.joined.begin(), res.joined.end()), res.joined.end());
+    return true;
   };
   tbb::parallel_for(std::size_t(0), cand.size(), [&](std::size_t ci) {
-    // Finer samples only for candidates the first ones did not join.
-    for (int sub = kSub; sub <= kMaxSub && joined[ci].empty(); sub *= 2)
+    // Finer samples only for candidates the first ones did not join (and
+    // with another component close by).
+    for (int sub = kSub; sub <= kMaxSub && result[ci].joined.empty(); sub *= 2) {
+      result[ci] = {};
       if (!probe(ci, sub)) break;
+    }
   });
 
-  // 4. Bodies: components joined by the solid; each keeps its largest
-  // component (most vertices, then the first), and drops the candidates.
+  // 4. Regions: components bounding one inside region. A region is
+  // bounded when one of its candidates saw all of it within its window and
+  // it has no large component. Bodies: regions the true solid joins. A body
+  // with an unbounded region loses its bounded ones; one of bounded regions
+  // only keeps its largest (most vertices, then the first).
+  UnionFind regions(nc);
+  for (std::size_t ci = 0; ci < cand.size(); ++ci)
+    for (std::int32_t o : result[ci].mates) regions.unite(cand[ci], static_cast<std::uint32_t>(o));
+  std::vector<char> bounded(nc, 0), large(nc, 0);
+  std::vector<std::size_t> region_size(nc, 0);
+  for (std::uint32_t c = 0; c < nc; ++c) {
+    const std::uint32_t r = regions.find(c);
+    region_size[r] += comps[c].size;
+    if (cand_index[c] == kNone) large[r] = 1;
+  }
+  for (std::size_t ci = 0; ci < cand.size(); ++ci)
+    if (result[ci].bounded) bounded[regions.find(cand[ci])] = 1;
+  for (std::uint32_t r = 0; r < nc; ++r) bounded[r] = bounded[r] && !large[r];
   UnionFind bodies(nc);
   for (std::size_t ci = 0; ci < cand.size(); ++ci)
-    for (std::int32_t o : joined[ci]) bodies.unite(cand[ci], static_cast<std::uint32_t>(o));
-  std::vector<std::uint32_t> keep_of(nc, UINT32_MAX);
+    for (std::int32_t o : result[ci].joined)
+      bodies.unite(regions.find(cand[ci]), regions.find(static_cast<std::uint32_t>(o)));
+  std::vector<char> open_body(nc, 0);
+  std::vector<std::uint32_t> keep_of(nc, UINT32_MAX);  // per body: its largest bounded region
   for (std::uint32_t c = 0; c < nc; ++c) {
+    if (regions.find(c) != c) continue;  // regions by their root
     const std::uint32_t b = bodies.find(c);
-    if (keep_of[b] == UINT32_MAX || comps[c].size > comps[keep_of[b]].size) keep_of[b] = c;
+    if (!bounded[c]) {
+      open_body[b] = 1;
+    } else if (keep_of[b] == UINT32_MAX || region_size[c] > region_size[keep_of[b]]) {
+      keep_of[b] = c;
+    }
   }
   std::vector<char> drop(nc, 0);
   std::size_t dropped = 0;
-  for (std::uint32_t c : cand)
-    if (keep_of[bodies.find(c)] != c) {
+  for (std::uint32_t c = 0; c < nc; ++c) {
+    const std::uint32_t r = regions.find(c), b = bodies.find(r);
+    if (bounded[r] && (open_body[b] || keep_of[b] != r)) {
       drop[c] = 1;
       ++dropped;
     }
+  }
   if (removed) *removed = dropped;
   return drop;
 }

@@ -377,6 +377,23 @@ TEST_CASE("tessellate: pieces of a part thinner than a cell are removed, real sm
   CHECK(alone.components == 1);
   CHECK(st.fragments_removed == 3);
 
+  // A cavity the bar crosses (its pieces inside the cavity are joined to the
+  // ball's solid, whose boundary there is the cavity's surface): the pieces
+  // go, the cavity stays (the cavity and the ball bound one region).
+  TessellateSettings cs = s;
+  cs.bounds = Box3(vec3(-0.55), vec3(0.95));
+  const Solid hollow = (sphere(0.45) - sphere(0.13, vec3(0.1))) | diagonal_bar(h, 1.1);
+  cs.remove_fragments = false;
+  const MeshReport all = check_mesh(tessellate(hollow, cs, &st));
+  CHECK(all.components == 7);
+  cs.remove_fragments = true;
+  const MeshReport cav = check_mesh(tessellate(hollow, cs, &st));
+  INFO(cav.summary());
+  CHECK(cav.is_valid_solid());
+  CHECK(cav.components == 2);  // the ball and its cavity
+  CHECK(st.fragments_removed == 5);
+  CHECK(cav.volume == Approx(all.volume).epsilon(1e-3));
+
   // Small bodies that are not joined stay: balls of 0.7 cells, 2.5 cells
   // apart (closer than a cell to nothing), and a small cavity in a large ball.
   Solid balls = sphere(0.07, vec3(0.0));

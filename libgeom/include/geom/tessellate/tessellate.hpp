@@ -61,11 +61,12 @@ struct TessellateSettings {
   double max_cell = 0.0;
   /// Remove the pieces into which marching cubes cuts a part of the solid
   /// thinner than a cell (a sliver that only isolated lattice corners fall
-  /// into): a component spanning at most four cells that the true field
-  /// joins, sampled at 1/8 of a cell within a cell of it, to another
-  /// component is dropped, so that each body is one component (the largest
-  /// piece; the sliver is then absent, as thin walls are). False keeps every
-  /// piece.
+  /// into): components spanning at most four cells that the true field joins
+  /// (sampled at 1/8 of a cell, then 1/16, within a cell of them) to another
+  /// component are one body with it; a body keeps its large components and
+  /// cavities, or if all of it is small its largest piece, so each body is
+  /// one component (the sliver is then absent, as thin walls are). Bodies
+  /// closer than the sampling count as one. False keeps every piece.
   bool remove_fragments = true;
   /// Refuse lattices with more cells than this (a guard against typos; the
   /// work grows with the surface, but the index space must fit).
