@@ -225,14 +225,15 @@ std::size_t close_feature_gaps(Mesh& mesh, std::vector<std::uint8_t>& flags, std
 /// thinner than a cell (a sliver sampled at isolated lattice corners).
 /// Components spanning at most four cells are tested in a window one cell
 /// larger: their inside lattice corners, and the other components bounding
-/// the same region (a cavity of a small hollow body), then a flood through
-/// the true field sampled at 1/8 of a cell (1/16 where that joins nothing)
-/// to the inside corners of other regions. Regions the field joins are one
-/// body: a body with a region not seen whole in a window (a large one) loses
-/// its small regions, a body of small regions keeps its largest. A
-/// ComponentFilter for merge_blocks: from the merged vertices' keys (sorted)
-/// and components, a flag per component to remove; `removed` receives their
-/// number.
+/// the same region (a cavity of a small hollow body); a region leaving the
+/// window or two cells thick is large. With another region's surface within
+/// about a cell, a flood through the true field sampled at 1/8 of a cell
+/// (1/16 for shallow slivers where that joins nothing) to the inside
+/// corners of other regions. Regions the field joins are one body: a body
+/// with a large region loses its small regions, a body of small regions
+/// keeps its largest. A ComponentFilter for merge_blocks: from the merged
+/// vertices' keys (sorted) and components, a flag per component to remove;
+/// `removed` receives their number.
 std::vector<char> fragment_components(const std::vector<std::uint64_t>& keys, const std::vector<std::uint32_t>& comps,
                                       std::size_t num_comps, const Lattice& lat, const Tape& tape,
                                       std::size_t* removed);

@@ -52,7 +52,7 @@ struct WindowEval {
   std::optional<IntervalEvaluator> interval;
   std::optional<PointEvaluator> point;
   std::vector<double> xs, ys, zs, f, buffer;
-  std::vector<std::uint8_t> mark;
+  std::vector<std::uint8_t> mark, near;
 };
 
 }  // namespace
@@ -121,6 +121,7 @@ std::vector<char> fragment_components(const std::vector<std::uint64_t>& keys, co
   // large one, and that one).
   struct Probe {
     bool bounded = false;
+    bool shallow = false;  // all its crossings within a quarter cell of its corners
     std::vector<std::int32_t> mates, joined;
   };
   std::vector<Probe> result(cand.size());
@@ -282,10 +283,61 @@ std::vector<char> fragment_components(const std::vector<std::uint64_t>& keys, co
     }
     std::sort(mates.begin(), mates.end());
     mates.erase(std::unique(mates.begin(), mates.end()), mates.end());
-    res.bounded = bounded;
-    if (!bounded) return false;
+    // A body with an inside corner whose six neighbours are inside too is
+    // about two cells thick there: not a piece of a thin part. It counts as
+    // large (its region is never removed; pieces joined to it are).
+    // Shallow: every crossing within a quarter cell of its inside corner
+    // (by linear interpolation), a sliver that 1/8-cell samples may miss
+    // (only those get the finer retry).
+    bool thin = bounded;
+    res.shallow = true;
+    for (std::size_t q = 0; q < own.size() && thin; ++q) {
+      std::int64_t at[3];
+      split(own[q], at);
+      int inside = 0;
+      const double fp = w.f[own[q]];
+      for (int a = 0; a < 3; ++a)
+        for (int sgn = -1; sgn <= 1; sgn += 2) {
+          const std::int64_t to = at[a] + sgn * sub;
+          if (to < 0 || to >= n[static_cast<std::size_t>(a)]) continue;
+          const auto nf = static_cast<std::size_t>(static_cast<std::int64_t>(own[q]) + sgn * sub * unit[a]);
+          if (!(w.mark[nf] & 1u)) continue;
+          if (w.f[nf] < 0.0) ++inside;
+          else if (!(fp / (fp - w.f[nf]) < 0.25)) res.shallow = false;
+        }
+      thin = inside < 6;
+    }
+    res.bounded = thin;
+    if (!thin) return false;
     // No other component in the window: nothing to join (and no flood
     // through the inside of a small body alone).
+    // Another region close by: a component (not a mate) with a crossing in a
+    // cell next to one of the candidate's own (surfaces within about a
+    // cell). Otherwise nothing is joined, and no flood runs.
+    const std::int64_t cells[3] = {C.hi[0] + 2 - lo[0], C.hi[1] + 2 - lo[1], C.hi[2] + 2 - lo[2]};
+    std::vector<std::uint8_t>& near = w.near;
+    near.assign(static_cast<std::size_t>(cells[0] * cells[1] * cells[2]), 0);
+    // Calls fn(cell index) for the cells of the window around lattice edge
+    // (i, j, k, a), grown by `grow` cells.
+    const auto around_edge = [&](std::int64_t i, std::int64_t j, std::int64_t k, unsigned a, int grow, auto&& fn) {
+      const unsigned b = (a + 1) % 3, c = (a + 2) % 3;
+      for (int da = -grow; da <= grow; ++da)
+        for (int db = -1 - grow; db <= grow; ++db)
+          for (int dc = -1 - grow; dc <= grow; ++dc) {
+            std::int64_t g[3] = {i, j, k};
+            g[a] += da;
+            g[b] += db;
+            g[c] += dc;
+            bool in = true;
+            for (int x = 0; x < 3; ++x)
+              in = in && g[x] >= lo[static_cast<std::size_t>(x)] && g[x] - lo[static_cast<std::size_t>(x)] < cells[x];
+            if (in) fn(static_cast<std::size_t>(((g[2] - lo[2]) * cells[1] + (g[1] - lo[1])) * cells[0] + (g[0] - lo[0])));
+          }
+    };
+    for (std::uint32_t v : cand_verts[ci]) {
+      const KeyEdge e = decode_key(keys[v]);
+      if (e.axis < 3) around_edge(e.c[0], e.c[1], e.c[2], e.axis, 1, [&](std::size_t q) { near[q] = 1; });
+    }
     bool other = false;
     for (std::int64_t k = lo[2]; k <= C.hi[2] + 1 && !other; ++k)
       for (std::int64_t j = lo[1]; j <= C.hi[1] + 1 && !other; ++j)
@@ -294,7 +346,8 @@ std::vector<char> fragment_components(const std::vector<std::uint64_t>& keys, co
             const std::int32_t v = vertex_on(i, j, k, a);
             if (v == kNone) continue;
             const std::int32_t o = comp_of(static_cast<std::size_t>(v));
-            other = o != static_cast<std::int32_t>(cand[ci]) && !std::binary_search(mates.begin(), mates.end(), o);
+            if (o == static_cast<std::int32_t>(cand[ci]) || std::binary_search(mates.begin(), mates.end(), o)) continue;
+            around_edge(i, j, k, a, 0, [&](std::size_t q) { other = other || near[q] != 0; });
           }
     if (!other) return false;
     // The fine flood from the own points through samples inside; the first
@@ -355,11 +408,10 @@ std::vector<char> fragment_components(const std::vector<std::uint64_t>& keys, co
     return true;
   };
   tbb::parallel_for(std::size_t(0), cand.size(), [&](std::size_t ci) {
-    // Finer samples only for candidates the first ones did not join (and
-    // with another component close by).
-    for (int sub = kSub; sub <= kMaxSub && result[ci].joined.empty(); sub *= 2) {
+    // Finer samples only for shallow candidates the first ones did not join.
+    for (int sub = kSub; sub <= kMaxSub; sub *= 2) {
       result[ci] = {};
-      if (!probe(ci, sub)) break;
+      if (!probe(ci, sub) || !result[ci].joined.empty() || !result[ci].shallow) break;
     }
   });
 

@@ -402,6 +402,11 @@ TEST_CASE("tessellate: pieces of a part thinner than a cell are removed, real sm
   INFO(kept.summary());
   CHECK(kept.components == 4);
   CHECK(st.fragments_removed == 0);
+  // A small ball two cells thick (its centre corner's six neighbours are
+  // inside) a cell from a large one is never taken for a piece.
+  const MeshReport fat = check_mesh(tessellate(sphere(0.45) | sphere(0.15, vec3(0.7, 0.0, 0.0)), s, &st));
+  CHECK(fat.components == 2);
+  CHECK(st.fragments_removed == 0);
   TessellateSettings c;
   c.cell = h;
   const MeshReport cavity = check_mesh(tessellate(sphere(0.5) - sphere(0.12), c, &st));
