@@ -185,6 +185,8 @@ void mesh_block(const Lattice& lat, const std::array<std::int64_t, 3>& base, int
   }
   out.comp.resize(out.verts.size());
   std::uint32_t labels = 0;
+  // At most four loops per cell: 16-bit labels hold blocks of up to 16384 cells.
+  LIBGEOM_ASSERT(out.loops.size() <= 65536, "marching cubes: too many loops in a block for 16-bit components");
   for (std::size_t v = 0; v < parent.size(); ++v) {
     const std::uint32_t root = find(static_cast<std::uint32_t>(v));
     out.comp[v] = root == v ? static_cast<std::uint16_t>(labels++) : out.comp[root];
