@@ -116,10 +116,15 @@ inline VertexTriangles build_vertex_triangles(const Mesh& mesh) {
   return vt;
 }
 
-/// Union-find with path halving.
+/// Union-find with path halving; a root is the smallest index of its set
+/// (parent[x] <= x always).
 struct UnionFind {
   std::vector<index_t> parent;
-  explicit UnionFind(std::size_t n) : parent(n) {
+  UnionFind() = default;
+  explicit UnionFind(std::size_t n) { reset(n); }
+  /// n singletons (the storage is kept for reuse).
+  void reset(std::size_t n) {
+    parent.resize(n);
     std::iota(parent.begin(), parent.end(), index_t{0});
   }
   index_t find(index_t x) noexcept {

@@ -166,29 +166,19 @@ void mesh_block(const Lattice& lat, const std::array<std::int64_t, 3>& base, int
   scratch.touched.clear();
   // Components of the block: the vertices of a loop (and its centre) are
   // joined by its triangles, whatever the triangulation.
-  auto& parent = scratch.parent;
-  parent.resize(out.verts.size());
-  for (std::size_t v = 0; v < parent.size(); ++v) parent[v] = static_cast<std::uint32_t>(v);
-  const auto find = [&parent](std::uint32_t x) {
-    while (parent[x] != x) x = parent[x] = parent[parent[x]];
-    return x;
-  };
-  const auto unite = [&](std::uint32_t a, std::uint32_t b) {
-    a = find(a);
-    b = find(b);
-    if (a != b) parent[std::max(a, b)] = std::min(a, b);
-  };
+  UnionFind& uf = scratch.components;
+  uf.reset(out.verts.size());
   for (const LoopRecord& r : out.loops) {
     const std::uint32_t* ids = out.loop_verts.data() + r.first;
-    for (int m = 1; m < r.length; ++m) unite(ids[0], ids[m]);
-    if (r.center != 0xffffffffu) unite(ids[0], r.center);
+    for (int m = 1; m < r.length; ++m) uf.unite(ids[0], ids[m]);
+    if (r.center != 0xffffffffu) uf.unite(ids[0], r.center);
   }
   out.comp.resize(out.verts.size());
   std::uint32_t labels = 0;
   // At most four loops per cell: 16-bit labels hold blocks of up to 16384 cells.
   LIBGEOM_ASSERT(out.loops.size() <= 65536, "marching cubes: too many loops in a block for 16-bit components");
-  for (std::size_t v = 0; v < parent.size(); ++v) {
-    const std::uint32_t root = find(static_cast<std::uint32_t>(v));
+  for (std::size_t v = 0; v < out.verts.size(); ++v) {
+    const std::uint32_t root = uf.find(static_cast<std::uint32_t>(v));
     out.comp[v] = root == v ? static_cast<std::uint16_t>(labels++) : out.comp[root];
   }
   out.num_comps = labels;
@@ -806,21 +796,17 @@ Mesh merge_blocks(std::vector<BlockMesh>& blocks, bool normals,
       std::fill(block_of.begin() + static_cast<std::ptrdiff_t>(offset[b]),
                 block_of.begin() + static_cast<std::ptrdiff_t>(offset[b + 1]), static_cast<std::uint32_t>(b));
     // Components: the blocks' own, joined where blocks share a vertex.
-    std::vector<std::uint32_t> node_of, parent;  // per sequence number: (block, component) node
+    std::vector<std::uint32_t> node_of;  // per sequence number: (block, component) node
+    UnionFind nodes;
     if (comps) {
       std::vector<std::uint32_t> node_offset(blocks.size() + 1, 0);
       for (std::size_t b = 0; b < blocks.size(); ++b) node_offset[b + 1] = node_offset[b] + blocks[b].num_comps;
-      parent.resize(node_offset.back());
-      for (std::size_t c = 0; c < parent.size(); ++c) parent[c] = static_cast<std::uint32_t>(c);
+      nodes.reset(node_offset.back());
       node_of.resize(nv);
       tbb::parallel_for(std::size_t(0), blocks.size(), [&](std::size_t b) {
         for (std::size_t i = 0; i < blocks[b].keys.size(); ++i) node_of[offset[b] + i] = node_offset[b] + blocks[b].comp[i];
       });
     }
-    const auto find = [&parent](std::uint32_t x) {
-      while (parent[x] != x) x = parent[x] = parent[parent[x]];
-      return x;
-    };
     std::vector<std::uint64_t> first;  // sequence number of each unique vertex
     first.reserve(nv / 2 + 1);
     for (std::size_t i = 0; i < nv; ++i) {
@@ -828,8 +814,7 @@ Mesh merge_blocks(std::vector<BlockMesh>& blocks, bool normals,
         first.push_back(keyed[i].second);
         if (keys) keys->push_back(keyed[i].first);
       } else if (comps) {
-        const std::uint32_t a = find(node_of[keyed[i - 1].second]), b = find(node_of[keyed[i].second]);
-        if (a != b) parent[std::max(a, b)] = std::min(a, b);
+        nodes.unite(node_of[keyed[i - 1].second], node_of[keyed[i].second]);
       }
       remap[keyed[i].second] = static_cast<std::uint32_t>(first.size() - 1);
     }
@@ -839,6 +824,7 @@ Mesh merge_blocks(std::vector<BlockMesh>& blocks, bool normals,
     if (comps) {
       // Numbered in the order of their root nodes (block order, then the
       // block's own order: independent of the threads).
+      auto& parent = nodes.parent;
       for (std::size_t c = 0; c < parent.size(); ++c) parent[c] = parent[parent[c]];  // roots (parents precede)
       std::vector<std::uint32_t> label(parent.size(), 0);
       std::uint32_t next = 0;

@@ -14,6 +14,7 @@
 #include <geom/core/types.hpp>
 #include <geom/mesh/mesh.hpp>
 
+#include "../mesh/topology_impl.hpp"
 #include "mc_impl.hpp"
 
 namespace geom::detail {
@@ -159,7 +160,7 @@ void flip_feature_edges(Mesh& mesh, const std::vector<std::uint8_t>& feature);
 struct BlockScratch {
   std::vector<std::int32_t> edge_vertex;
   std::vector<std::uint32_t> touched;
-  std::vector<std::uint32_t> parent;  // the block's union-find
+  UnionFind components;  // the block's vertices
 };
 
 /// March the cells of a block of (cx × cy × cz) corners whose lowest corner is

@@ -5,7 +5,6 @@
 #include <atomic>
 #include <cstdint>
 #include <memory>
-#include <numeric>
 #include <optional>
 #include <vector>
 
@@ -25,22 +24,6 @@ constexpr int kSub = 8;         // fine samples per cell
 constexpr int kMaxSub = 16;     // and again at up to this many where they join nothing
 constexpr int kMaxExtent = 4;   // candidates span at most this many cells per axis
 constexpr std::int32_t kNone = -1;
-
-struct UnionFind {
-  std::vector<std::uint32_t> parent;
-  explicit UnionFind(std::size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0u); }
-  std::uint32_t find(std::uint32_t x) {
-    while (parent[x] != x) x = parent[x] = parent[parent[x]];
-    return x;
-  }
-  void unite(std::uint32_t a, std::uint32_t b) {
-    a = find(a);
-    b = find(b);
-    if (a == b) return;
-    if (a < b) parent[b] = a;
-    else parent[a] = b;
-  }
-};
 
 struct Component {
   std::size_t size = 0;  // its vertices (the size that picks the piece kept)
@@ -62,7 +45,6 @@ std::vector<char> fragment_components(const std::vector<std::uint64_t>& keys, co
   if (removed) *removed = 0;
   const std::size_t nv = keys.size();
   if (comp_ids.size() != nv || nc < 2) return {};
-  const auto comp_of = [&comp_ids](std::size_t v) { return static_cast<std::int32_t>(comp_ids[v]); };
   // Per component: vertices; lattice boxes only where the count allows a
   // small component (a box of kMaxExtent cells has fewer lattice edges, and
   // at most four vertices inside each cell).
@@ -112,6 +94,15 @@ std::vector<char> fragment_components(const std::vector<std::uint64_t>& keys, co
                                        static_cast<std::uint64_t>(k), axis);
     const auto it = std::lower_bound(keys.begin(), sorted_end, key);
     return it != sorted_end && *it == key ? static_cast<std::int32_t>(it - keys.begin()) : kNone;
+  };
+  // fn(component) for each crossing on the six lattice edges at corner g;
+  // stops when fn returns false.
+  const auto crossings_at = [&](const std::int64_t g[3], auto&& fn) {
+    for (unsigned a = 0; a < 3; ++a)
+      for (int back = 0; back < 2; ++back) {
+        const std::int32_t v = vertex_on(g[0] - (back && a == 0), g[1] - (back && a == 1), g[2] - (back && a == 2), a);
+        if (v != kNone && !fn(static_cast<std::int32_t>(comp_ids[static_cast<std::size_t>(v)]))) return;
+      }
   };
 
   // 3. Per candidate: the other components bounding its inside region
@@ -273,13 +264,10 @@ std::vector<char> fragment_components(const std::vector<std::uint64_t>& keys, co
       std::int64_t at[3];
       split(fi, at);
       const std::int64_t g[3] = {lo[0] + at[0] / sub, lo[1] + at[1] / sub, lo[2] + at[2] / sub};
-      for (unsigned a = 0; a < 3; ++a)
-        for (int back = 0; back < 2; ++back) {
-          const std::int32_t v = vertex_on(g[0] - (back && a == 0), g[1] - (back && a == 1), g[2] - (back && a == 2), a);
-          if (v == kNone) continue;
-          const std::int32_t o = comp_of(static_cast<std::size_t>(v));
-          if (o != static_cast<std::int32_t>(cand[ci])) mates.push_back(o);
-        }
+      crossings_at(g, [&](std::int32_t o) {
+        if (o != static_cast<std::int32_t>(cand[ci])) mates.push_back(o);
+        return true;
+      });
     }
     std::sort(mates.begin(), mates.end());
     mates.erase(std::unique(mates.begin(), mates.end()), mates.end());
@@ -345,7 +333,7 @@ std::vector<char> fragment_components(const std::vector<std::uint64_t>& keys, co
           for (unsigned a = 0; a < 3 && !other; ++a) {
             const std::int32_t v = vertex_on(i, j, k, a);
             if (v == kNone) continue;
-            const std::int32_t o = comp_of(static_cast<std::size_t>(v));
+            const auto o = static_cast<std::int32_t>(comp_ids[static_cast<std::size_t>(v)]);
             if (o == static_cast<std::int32_t>(cand[ci]) || std::binary_search(mates.begin(), mates.end(), o)) continue;
             around_edge(i, j, k, a, 0, [&](std::size_t q) { other = other || near[q] != 0; });
           }
@@ -365,11 +353,12 @@ std::vector<char> fragment_components(const std::vector<std::uint64_t>& keys, co
         std::int64_t at[3];
         split(fi, at);
         const std::int64_t g[3] = {lo[0] + at[0] / sub, lo[1] + at[1] / sub, lo[2] + at[2] / sub};
-        for (unsigned a = 0; a < 3; ++a) {
-          std::int32_t v = vertex_on(g[0], g[1], g[2], a);
-          if (v == kNone) v = vertex_on(g[0] - (a == 0), g[1] - (a == 1), g[2] - (a == 2), a);
-          if (v != kNone) return comp_of(static_cast<std::size_t>(v));
-        }
+        std::int32_t owner = kNone;
+        crossings_at(g, [&](std::int32_t o) {
+          owner = o;
+          return false;
+        });
+        if (owner != kNone) return owner;
         std::vector<std::uint32_t> nb;
         for (int a = 0; a < 3; ++a)
           for (int sgn = -1; sgn <= 1; sgn += 2) {
