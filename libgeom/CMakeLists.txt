@@ -46,6 +46,7 @@ endif()
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND "tessellate" IN_LIST LIBGEOM_MODULES)
   set_source_files_properties(
     ${CMAKE_CURRENT_SOURCE_DIR}/src/tessellate/flatten.cpp
+    ${CMAKE_CURRENT_SOURCE_DIR}/src/tessellate/planar.cpp
     ${CMAKE_CURRENT_SOURCE_DIR}/src/tessellate/coarsen.cpp
     ${CMAKE_CURRENT_SOURCE_DIR}/src/tessellate/gaps.cpp
     PROPERTIES COMPILE_OPTIONS "-O3;-fno-math-errno;-fno-rounding-math")

@@ -36,6 +36,7 @@ py::dict stats_dict(const TessellateStats& s) {
   d["bricks"] = s.bricks;
   d["corner_evaluations"] = s.corner_evaluations;
   d["surface_cells"] = s.surface_cells;
+  d["planar_bricks"] = s.planar_bricks;
   d["tape_length"] = s.tape_length;
   d["mean_leaf_tape_length"] = s.mean_leaf_tape_length;
   d["clipped"] = s.clipped;

@@ -89,6 +89,10 @@ struct BlockMesh {
   /// Per vertex, its connected component within the block (0..num_comps-1).
   std::vector<std::uint16_t> comp;
   std::uint32_t num_comps = 0;
+  /// Reduced by reduce_planar_block: triangulate_block must not run again;
+  /// `fine_triangles` is the number it had before.
+  bool planar = false;
+  std::size_t fine_triangles = 0;
 };
 
 /// Sharp-feature placement (Kobbelt et al.'s extended marching cubes): a loop
@@ -179,6 +183,21 @@ void mesh_block(const Lattice& lat, const std::array<std::int64_t, 3>& base, int
 /// points. `h` is the cell size. The first run releases `verts` (after
 /// polishing only the keys are needed: `keys`).
 void triangulate_block(BlockMesh& m, const Lattice& lat, const FeatureOptions* features);
+
+/// Adaptive mode, before triangulation: true when the block has no centre
+/// vertex and all its crossings lie within `tol` of one plane.
+bool planar_candidate(const BlockMesh& m, double tol);
+
+/// Adaptive mode, on a block triangulated plainly (no features) whose
+/// corners are lo..hi (lattice corner indices): if its triangles are one
+/// disc in one plane (unit normals within 1e-12 of their mean) bounded by
+/// one loop on the block's faces, they are replaced by ears cut at the
+/// loop's corners (no new vertex, none on the faces dropped), the vertices
+/// inside go, and the block is marked `planar` (normals cleared: the caller
+/// sets them). No new edge is longer than `max_edge` (> 0). False (block
+/// unchanged) otherwise. See planar.cpp.
+bool reduce_planar_block(BlockMesh& m, const std::array<std::int64_t, 3>& lo, const std::array<std::int64_t, 3>& hi,
+                         double max_edge);
 
 /// Keep of a triangulated block only what merge_blocks reads (vertex keys,
 /// positions, normals, triangles): the loops go too (the crossings' records,

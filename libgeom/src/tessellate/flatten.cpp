@@ -168,6 +168,9 @@ struct Node {
   std::vector<Patch> patches;
   std::vector<index_t> verts;  // every vertex of its triangles
   std::vector<index_t> kept;   // the loop's kept vertices when last triangulated
+  // Dropped loop vertices near this node's new triangles (`covered`), and
+  // those that are not, which another node using them must cover (`pending`).
+  std::vector<index_t> covered, pending;
   std::vector<Mesh::Triangle> out;
 };
 
@@ -600,7 +603,7 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
   // Rounds: triangulate each flat node's loop of kept vertices and test it;
   // a node that fails is split (or stays fine), which keeps more vertices of
   // its neighbours, until nothing changes.
-  std::vector<char> kept(nv, 0);
+  std::vector<char> kept(nv, 0), cover(nv, 0);
   const double limit = 0.9 * o.max_error;
   const double cell = lat.h[0];
   const double max_edge2 = o.max_edge > 0.0 ? o.max_edge * o.max_edge : 0.0;
@@ -746,6 +749,8 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
         const auto fail = [&] {
           failed[ni] = 1;
           n.out.clear();
+          n.covered.clear();
+          n.pending.clear();
         };
         Scratch& s = scratch.local();
         s.probes.clear();
@@ -763,7 +768,23 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
         }
         // Surface -> mesh: the dropped fine vertices lie on the surface; each
         // must be within the limit of some new triangle (the one that was
-        // last found first: neighbouring vertices share it).
+        // last found first: neighbouring vertices share it). In a feature
+        // node, a dropped loop vertex is shared with the node across its
+        // run, which replaces the run by the same chord, and where the run
+        // bends round the end of a sharp chain (a box edge leaving the node)
+        // the surface there is under that node's triangles instead: it is
+        // left pending, to be covered by a node that uses it. (Smooth nodes
+        // keep the strict test: their runs bend with the surface, and a
+        // vertex off the chord there is off both nodes' triangles.)
+        if (s.stamp.size() != nv) s.stamp.assign(nv, 0);
+        const std::uint32_t on_loop = ++s.mark;
+        if (!feature) {
+          for (index_t v : n.loop) s.stamp[v] = on_loop;
+        } else {
+          for (const auto& P : n.patches)
+            for (index_t v : P.loop) s.stamp[v] = on_loop;
+        }
+        std::vector<index_t> covered, pending;
         std::size_t hit = 0;
         for (index_t v : n.verts) {
           if (kept[v]) continue;
@@ -777,7 +798,13 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
               hit = t;
             }
           }
-          if (!near) return fail();
+          if (near) {
+            if (s.stamp[v] == on_loop) covered.push_back(v);
+          } else if (feature && s.stamp[v] == on_loop) {
+            pending.push_back(v);
+          } else {
+            return fail();
+          }
         }
         // Mesh -> surface: the field at points of the new triangles, with
         // the brick's tape when they are all in the brick (a feature node's
@@ -804,7 +831,32 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
         }
         n.out = std::move(tris);
         n.kept = std::move(all);
+        n.covered = std::move(covered);
+        n.pending = std::move(pending);
       });
+      // Pending vertices: a node passes when every one of its pending
+      // vertices is covered by some passing node (this round's or an
+      // unchanged one); nodes that do not are failed until that holds for
+      // all that are left (the coverage is geometric, so the dropped
+      // vertices are then within the limit of the final mesh).
+      for (bool changed = true; changed;) {
+        changed = false;
+        for (const Node& n : nodes)
+          if (n.state == Node::Flat)
+            for (index_t v : n.covered) cover[v] = 1;
+        for (std::size_t ni = 0; ni < nodes.size(); ++ni) {
+          Node& n = nodes[ni];
+          if (n.state != Node::Flat || failed[ni] || n.pending.empty()) continue;
+          if (std::all_of(n.pending.begin(), n.pending.end(), [&](index_t v) { return cover[v] != 0; })) continue;
+          failed[ni] = 1;
+          n.out.clear();
+          n.covered.clear();
+          changed = true;
+        }
+        for (const Node& n : nodes)
+          if (n.state == Node::Flat)
+            for (index_t v : n.covered) cover[v] = 0;
+      }
       const std::size_t before = nodes.size();
       std::size_t n_failed = 0;
       for (std::size_t i = 0; i < before; ++i) {

@@ -196,6 +196,16 @@ void polish(BlockMesh& m, PointEvaluator& ev, Worker& w) {
   }
 }
 
+// Unit gradients at a block's vertices (zero where the gradient vanishes).
+void set_normals(BlockMesh& m, GradientEvaluator& ge) {
+  m.normals.resize(m.positions.size());
+  ge.eval(m.positions, {}, m.normals);
+  for (auto& nrm : m.normals) {
+    const double len = glm::length(nrm);
+    nrm = len > 0.0 ? nrm / len : vec3(0.0);
+  }
+}
+
 void finish_positions(BlockMesh& m) {
   m.positions.resize(m.verts.size());
   for (std::size_t i = 0; i < m.verts.size(); ++i) {
@@ -352,7 +362,10 @@ Mesh tessellate(const Solid& solid, const TessellateSettings& s, TessellateStats
     const auto t_cells = Clock::now();
     std::vector<BlockMesh> blocks(order.size());
     tbb::enumerable_thread_specific<Worker> workers;
-    std::atomic<std::size_t> corner_evals{0};
+    std::atomic<std::size_t> corner_evals{0}, planar_bricks{0};
+    // Planarity tolerance of the adaptive mode's planar bricks (0: off): far
+    // below the cell and the error bound.
+    const double planar_tol = s.max_error > 0.0 ? std::min(1e-9 * h, 0.1 * s.max_error) : 0.0;
     const std::size_t chunk = std::max<std::size_t>(64, order.size() / 50 + 1);
     for (std::size_t begin = 0; begin < order.size(); begin += chunk) {
       const std::size_t end = std::min(order.size(), begin + chunk);
@@ -394,13 +407,23 @@ Mesh tessellate(const Solid& solid, const TessellateSettings& s, TessellateStats
           detail::mesh_block(lat, base, dims[0], dims[1], dims[2], w.values.data(), w.scratch, bm, w.point.get());
           if (s.polish) polish(bm, *w.point, w);
           finish_positions(bm);
-          if (s.normals || s.features) {
-            bm.normals.resize(bm.positions.size());
-            w.gradient->eval(bm.positions, {}, bm.normals);
-            for (auto& nrm : bm.normals) {
-              const double len = glm::length(nrm);
-              nrm = len > 0.0 ? nrm / len : vec3(0.0);
+          // Adaptive mode: a brick whose surface is a plane keeps only the
+          // polygon's vertices on its faces (see planar.cpp).
+          if (planar_tol > 0.0 && detail::planar_candidate(bm, planar_tol)) {
+            detail::triangulate_block(bm, lat, nullptr);
+            std::array<std::int64_t, 3> hi{};
+            for (int k = 0; k < 3; ++k)
+              hi[static_cast<std::size_t>(k)] = base[static_cast<std::size_t>(k)] + dims[k] - 1;
+            if (detail::reduce_planar_block(bm, base, hi, s.max_cell)) {
+              if (s.normals || s.features) set_normals(bm, *w.gradient);
+              planar_bricks.fetch_add(1, std::memory_order_relaxed);
+              continue;
             }
+            // Not one flat disc after all: the normal path (the plain
+            // triangulation is redone, with features if asked for).
+          }
+          if (s.normals || s.features) {
+            set_normals(bm, *w.gradient);
           }
           detail::triangulate_block(bm, lat, s.features ? &features : nullptr);
           if (!s.features) detail::compact_block(bm);  // crossings and loops are kept only for feature re-runs
@@ -410,6 +433,7 @@ Mesh tessellate(const Solid& solid, const TessellateSettings& s, TessellateStats
     }
     progress.check();
     st.corner_evaluations = corner_evals;
+    st.planar_bricks = planar_bricks;
     for (const auto& b : blocks) st.surface_cells += b.surface_cells;
     st.time_cells = seconds_since(t_cells);
 
@@ -433,7 +457,7 @@ Mesh tessellate(const Solid& solid, const TessellateSettings& s, TessellateStats
         if (round > 0) {
           features.disabled = &disabled;
           tbb::parallel_for(std::size_t(0), blocks.size(), [&](std::size_t b) {
-            detail::triangulate_block(blocks[b], lat, &features);
+            if (!blocks[b].planar) detail::triangulate_block(blocks[b], lat, &features);
           });
         }
         mesh = detail::merge_blocks(blocks, s.normals || s.features, s.features ? &flags : nullptr,
@@ -453,7 +477,9 @@ Mesh tessellate(const Solid& solid, const TessellateSettings& s, TessellateStats
           // marching cubes, which never self-intersects, without features.
           if (!pairs.empty()) {
             tbb::parallel_for(std::size_t(0), blocks.size(),
-                              [&](std::size_t b) { detail::triangulate_block(blocks[b], lat, nullptr); });
+                              [&](std::size_t b) {
+                                if (!blocks[b].planar) detail::triangulate_block(blocks[b], lat, nullptr);
+                              });
             mesh = detail::merge_blocks(blocks, true, &flags, &keys, nullptr, s.remove_fragments ? &fragments : nullptr);
             st.feature_gap_vertices = 0;
           }
@@ -496,7 +522,14 @@ Mesh tessellate(const Solid& solid, const TessellateSettings& s, TessellateStats
       co.cos_feature = std::cos(s.feature_angle);
       co.cell = h;
       detail::CoarsenStats cs;
-      st.triangles_before_coarsening = mesh.triangles.size();
+      // (The fine mesh's count: planar bricks were reduced in step 2.)
+      const auto fine_count = [&] {
+        std::size_t n = mesh.triangles.size();
+        for (const auto& b : blocks)
+          if (b.planar) n += b.fine_triangles - b.tris.size();
+        return n;
+      };
+      st.triangles_before_coarsening = fine_count();
       // Flat bricks first (cheap, on whole bricks), then collapses on what
       // is left; the fine mesh is the fallback of the self-intersection check.
       detail::FlattenOptions fo;
@@ -531,7 +564,7 @@ Mesh tessellate(const Solid& solid, const TessellateSettings& s, TessellateStats
         // The fine mesh is the answer now: make sure of it (the feature
         // rounds with their intersection test), then coarsen that.
         feature_rounds(true);
-        st.triangles_before_coarsening = mesh.triangles.size();
+        st.triangles_before_coarsening = fine_count();
         flat = flatten();
         coarse = detail::coarsen_checked(flat, tape, co, h, progress, &cs, &mesh);
       }

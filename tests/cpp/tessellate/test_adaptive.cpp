@@ -77,10 +77,11 @@ TEST_CASE("adaptive: bricks along sharp edges are re-triangulated patch by patch
   // The bricks holding the box's edges and corners are cut along their sharp
   // chains into flat patches and re-triangulated before the collapses (they
   // used to stay fine: at this cell 11840 triangles were left for the
-  // collapses, 6852 of them in edge bricks, now about 2000; rotated by 0.7,
-  // 20836 then and 12452 now); rotated, the chains cross the lattice at
-  // every angle. Closed, manifold, no self-intersections, corners
-  // exact.
+  // collapses, 6852 of them in edge bricks, then about 2000; rotated by 0.7,
+  // 20836 and 12452); rotated, the chains cross the lattice at every angle.
+  // Since a dropped vertex where a run bends round the end of a chain may be
+  // covered by the brick across, 300 are left (3258 rotated). Closed,
+  // manifold, no self-intersections, corners exact.
   const vec3 size(2.0, 1.5, 1.0);
   for (const double angle : {0.0, 0.7}) {
     INFO("angle " << angle);
@@ -93,7 +94,7 @@ TEST_CASE("adaptive: bricks along sharp edges are re-triangulated patch by patch
     // the flat nodes, before the collapses.
     CHECK(st.planar_regions >= 6);
     // (Rotated, fewer patches pass: the chains zigzag within the error.)
-    CHECK(st.triangles_after_flattening * (angle == 0.0 ? 25 : 10) < st.triangles_before_coarsening);
+    CHECK(st.triangles_after_flattening * (angle == 0.0 ? 300 : 40) < st.triangles_before_coarsening);
     if (angle == 0.0) CHECK(m.num_triangles() <= 40);
     CHECK(m.num_triangles() * 50 < st.triangles_before_coarsening);
     // Every corner of the box is a vertex of the mesh.
@@ -105,6 +106,42 @@ TEST_CASE("adaptive: bricks along sharp edges are re-triangulated patch by patch
       CHECK(best < 1e-9);
     }
   }
+}
+
+TEST_CASE("adaptive: bricks cut by one plane keep only their polygon's vertices on their faces", "[tessellate]") {
+  // Boxes at random rotations: the bricks holding one face (and nothing
+  // else) are reduced to ears of the polygon before the merge. The stats
+  // still count the fine mesh (the same as the feature mode's without
+  // coarsening); the result is valid and on the box's faces.
+  std::mt19937_64 g(3);
+  std::normal_distribution<double> n01(0.0, 1.0);
+  std::uniform_real_distribution<double> u(0.2, 1.4);
+  const Box3 region(vec3(-1.45), vec3(1.45));
+  const Solid flat = box(vec3(2.0, 1.5, 1.0));
+  for (int trial = 0; trial < 3; ++trial) {
+    const vec3 axis = glm::normalize(vec3(n01(g), n01(g), n01(g)));
+    const double angle = u(g);
+    INFO("trial " << trial);
+    const Solid b = flat.rotate(axis, angle);
+    TessellateStats st;
+    const Mesh m = tessellate(b, settings(1.0 / 32, region, true, 1e-2), &st);
+    require_valid(m);
+    CHECK(st.planar_bricks * 2 > st.bricks);   // most bricks hold one face
+    CHECK(st.planar_bricks < st.bricks);       // not those at the edges
+    CHECK(st.triangles_before_coarsening == tessellate(b, settings(1.0 / 32, region, true, 0.0)).num_triangles());
+    // Every vertex on the surface (the error is the limit's, at the edges).
+    const Tape t = compile(b.field());
+    PointEvaluator pe(t);
+    std::vector<double> v(m.positions.size());
+    pe.eval(m.positions, v);
+    for (const double f : v) CHECK(std::fabs(f) < 1e-9);
+    CHECK(max_error(b, m) <= 2.0 * 1e-2);  // (pessimistic where the max switches face)
+  }
+  // No false positives on a curved surface.
+  TessellateStats st;
+  const Mesh m = tessellate(sphere(1.0), settings(1.0 / 32, Box3(vec3(-1.2), vec3(1.2)), true, 1e-3), &st);
+  require_valid(m);
+  CHECK(st.planar_bricks == 0);
 }
 
 TEST_CASE("adaptive: plane faces with holes are re-triangulated whole, genus kept", "[tessellate]") {

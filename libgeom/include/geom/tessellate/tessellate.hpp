@@ -85,6 +85,7 @@ struct TessellateStats {
   std::size_t bricks = 0;           ///< leaf bricks meshed (8×8×8 cells)
   std::size_t corner_evaluations = 0;
   std::size_t surface_cells = 0;    ///< cells with a sign change
+  std::size_t planar_bricks = 0;    ///< with max_error: bricks whose surface is one plane, kept as a polygon on their faces
   std::size_t tape_length = 0;      ///< instructions of the full tape
   double mean_leaf_tape_length = 0; ///< average over the bricks
   bool clipped = false;             ///< the surface was cut by the bounds
