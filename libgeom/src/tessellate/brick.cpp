@@ -290,6 +290,18 @@ namespace {
 // point of both planes nearest it; twice, with delta = h/4 then h/16. Returns
 // false (p unchanged) when a projection fails (degenerate gradient, a jump
 // to another surface, a normal that does not match its face).
+// The field for the points refine_edge_point evaluates around a loop's
+// cell (within a cell of it: the line's point up to a quarter cell out, a
+// quarter-cell offset, Newton steps of at most half a cell): the block's
+// simplified tape when the cell is not on the block's boundary layer (the
+// same values on the block's closed box, a shorter tape), else the whole one.
+const Tape& tape_for(const FeatureOptions& f, const LoopRecord& r) {
+  if (!f.local_tape) return *f.tape;
+  for (std::size_t k = 0; k < 3; ++k)
+    if (r.cell[k] < f.local_lo[k] + 1 || r.cell[k] + 1 > f.local_hi[k] - 1) return *f.tape;
+  return *f.local_tape;
+}
+
 bool refine_edge_point(const BlockMesh& m, const std::uint32_t* ids, int len, const vec3& na, const vec3& nb,
                        const vec3& d, double h, double cos_angle, const Tape& tape, vec3& p) {
   GradientEvaluator& ge = thread_gradient_evaluator(tape);
@@ -427,7 +439,7 @@ bool feature_point(const BlockMesh& m, const LoopRecord& r, const Lattice& lat,
         return true;
       };
       vec3 q = p;
-      if (refine_edge_point(m, ids, len, m.normals[ids[ia]], m.normals[ids[ib]], d, lat.h.x, f.cos_angle, *f.tape, q)) {
+      if (refine_edge_point(m, ids, len, m.normals[ids[ia]], m.normals[ids[ib]], d, lat.h.x, f.cos_angle, tape_for(f, r), q)) {
         if (inside(q)) {
           p = q;
         } else {
@@ -448,7 +460,7 @@ bool feature_point(const BlockMesh& m, const LoopRecord& r, const Lattice& lat,
             vec3 q2 = q + std::clamp(0.0, t0, t1) * d;
             for (int a = 0; a < 3; ++a) q2[a] = std::clamp(q2[a], lo[a], hi[a]);
             if (refine_edge_point(m, ids, len, m.normals[ids[ia]], m.normals[ids[ib]], d, lat.h.x, f.cos_angle,
-                                  *f.tape, q2) && inside(q2))
+                                  tape_for(f, r), q2) && inside(q2))
               p = q2;
           }
         }
@@ -498,7 +510,7 @@ bool extended_point(const BlockMesh& m, const LoopRecord& r, const Lattice& lat,
   // The loop's vertices all face one way: the side of each of the edge's
   // faces is taken from the loop that found the edge.
   if (!refine_edge_point(m, m.loop_verts.data() + source.first, source.length, e.na, e.nb, e.d, h,
-                         f.cos_angle, *f.tape, p))
+                         f.cos_angle, tape_for(f, r), p))
     return false;
   for (int a = 0; a < 3; ++a)
     if (!(p[a] >= lo[a] && p[a] <= hi[a])) return false;

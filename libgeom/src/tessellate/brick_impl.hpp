@@ -110,6 +110,11 @@ struct FeatureOptions {
   /// a fraction of a cell from it on either face (second-order accurate on
   /// curved edges, where the loop's tangent planes are up to a cell away).
   const Tape* tape = nullptr;
+  /// The block's simplified tape (valid on its cells local_lo..local_hi - 1,
+  /// lattice cell indices), used instead of `tape` around the cells inside
+  /// its boundary layer.
+  const Tape* local_tape = nullptr;
+  std::array<std::int64_t, 3> local_lo{}, local_hi{};
 };
 
 /// Key of the vertex inside cell `cell` for its loop number `loop`.

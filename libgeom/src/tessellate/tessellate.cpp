@@ -361,6 +361,17 @@ Mesh tessellate(const Solid& solid, const TessellateSettings& s, TessellateStats
     progress.phase("marching cubes", 0.15, 0.9);
     const auto t_cells = Clock::now();
     std::vector<BlockMesh> blocks(order.size());
+    // The feature options of block `li`: its own simplified tape for the
+    // field evaluations well inside it.
+    const auto block_features = [&](std::size_t li) {
+      detail::FeatureOptions f = features;
+      f.local_tape = &order[li].tape;
+      for (std::size_t k = 0; k < 3; ++k) {
+        f.local_lo[k] = order[li].brick[k] * kBrick;
+        f.local_hi[k] = std::min(f.local_lo[k] + kBrick, cells[k]);
+      }
+      return f;
+    };
     tbb::enumerable_thread_specific<Worker> workers;
     std::atomic<std::size_t> corner_evals{0}, planar_bricks{0};
     // Planarity tolerance of the adaptive mode's planar bricks (0: off): far
@@ -425,7 +436,8 @@ Mesh tessellate(const Solid& solid, const TessellateSettings& s, TessellateStats
           if (s.normals || s.features) {
             set_normals(bm, *w.gradient);
           }
-          detail::triangulate_block(bm, lat, s.features ? &features : nullptr);
+          const detail::FeatureOptions local = block_features(li);
+          detail::triangulate_block(bm, lat, s.features ? &local : nullptr);
           if (!s.features) detail::compact_block(bm);  // crossings and loops are kept only for feature re-runs
         }
       });
@@ -457,7 +469,9 @@ Mesh tessellate(const Solid& solid, const TessellateSettings& s, TessellateStats
         if (round > 0) {
           features.disabled = &disabled;
           tbb::parallel_for(std::size_t(0), blocks.size(), [&](std::size_t b) {
-            if (!blocks[b].planar) detail::triangulate_block(blocks[b], lat, &features);
+            if (blocks[b].planar) return;
+            const detail::FeatureOptions local = block_features(b);
+            detail::triangulate_block(blocks[b], lat, &local);
           });
         }
         mesh = detail::merge_blocks(blocks, s.normals || s.features, s.features ? &flags : nullptr,
