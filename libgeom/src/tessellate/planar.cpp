@@ -132,6 +132,13 @@ bool reduce_planar_block(BlockMesh& m, const std::array<std::int64_t, 3>& lo, co
   double area2 = 0.0;
   for (std::size_t i = 0; i < n; ++i) area2 += q[i].x * q[(i + 1) % n].y - q[i].y * q[(i + 1) % n].x;
   if (!(area2 > 0.0)) return false;
+  // Convex, up to rounding along its sides (a crossing kept 2^-32 cells off a
+  // lattice corner that lies on the plane can make a vertex reflex by far
+  // more: such a brick takes the normal path).
+  for (std::size_t i = 0; i < n; ++i) {
+    const vec2 e0 = q[i] - q[(i + n - 1) % n], e1 = q[(i + 1) % n] - q[i];
+    if (!(e0.x * e1.y - e0.y * e1.x >= -1e-12 * glm::length(e0) * glm::length(e1))) return false;
+  }
   // Ears at strictly convex corners, the best-shaped first (twice the area
   // over the longest edge squared), until three are left; the corners are
   // kept in a short list (a convex polygon has at most six, and an ear

@@ -137,6 +137,18 @@ TEST_CASE("adaptive: bricks cut by one plane keep only their polygon's vertices 
     for (const double f : v) CHECK(std::fabs(f) < 1e-9);
     CHECK(max_error(b, m) <= 2.0 * 1e-2);  // (pessimistic where the max switches face)
   }
+  // Planes through lattice corners (values exactly 0 there, crossings kept
+  // 2^-32 cells off them): a box whose faces are lattice planes, and a
+  // diagonal plane through lattice corners cutting a box. (The lattice has
+  // half a cell to spare: its corners are at -1 - 1/64 + k / 32 here.)
+  for (const Solid& aligned :
+       {box(vec3(2.0 * (-1.015625 + 54.0 / 32))), box(vec3(1.5)) & half_space(vec3(1.0, 1.0, 0.0), -2.0 * (-1.015625 + 40.0 / 32))}) {
+    TessellateStats sa;
+    const Mesh m = tessellate(aligned, settings(1.0 / 32, Box3(vec3(-1.0), vec3(1.0)), true, 1e-2), &sa);
+    require_valid(m);
+    CHECK(sa.planar_bricks > 0);
+    CHECK(max_error(aligned, m) <= 2e-2);
+  }
   // No false positives on a curved surface.
   TessellateStats st;
   const Mesh m = tessellate(sphere(1.0), settings(1.0 / 32, Box3(vec3(-1.2), vec3(1.2)), true, 1e-3), &st);
