@@ -236,8 +236,9 @@ std::string TessellateStats::summary() const {
   std::string out = buf;
   if (fragments_removed > 0) out += "; " + std::to_string(fragments_removed) + " fragments of thin parts removed";
   if (triangles_before_coarsening > 0) {
-    std::snprintf(buf, sizeof buf, "; coarsened %zu triangles (%zu flat nodes re-triangulated, %zu collapses) in %.3f s",
-                  triangles_before_coarsening, flat_nodes, collapses, time_coarsen);
+    std::snprintf(buf, sizeof buf,
+                  "; coarsened %zu triangles (%zu planar bricks, %zu flat nodes re-triangulated, %zu collapses) in %.3f s",
+                  triangles_before_coarsening, planar_bricks, flat_nodes, collapses, time_coarsen);
     out += buf;
   }
   return out;
