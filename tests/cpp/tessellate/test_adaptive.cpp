@@ -136,6 +136,16 @@ TEST_CASE("adaptive: bricks cut by one plane keep only their polygon's vertices 
     pe.eval(m.positions, v);
     for (const double f : v) CHECK(std::fabs(f) < 1e-9);
     CHECK(max_error(b, m) <= 2.0 * 1e-2);  // (pessimistic where the max switches face)
+    // The same mesh on one thread; and without feature vertices (smooth
+    // mode), planar bricks too, still valid.
+    TessellateSettings one = settings(1.0 / 32, region, true, 1e-2);
+    one.threads = 1;
+    const Mesh m1 = tessellate(b, one);
+    CHECK(m1.positions == m.positions);
+    CHECK(m1.triangles == m.triangles);
+    TessellateStats ss;
+    require_valid(tessellate(b, settings(1.0 / 32, region, false, 1e-2), &ss));
+    CHECK(ss.planar_bricks == st.planar_bricks);
   }
   // Planes through lattice corners (values exactly 0 there, crossings kept
   // 2^-32 cells off them): a box whose faces are lattice planes, and a
