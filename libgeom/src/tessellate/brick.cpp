@@ -283,13 +283,6 @@ bool project_to_surface(GradientEvaluator& ge, vec3& x, double h, int fixed_axis
 
 namespace {
 
-// Refine a sharp edge's point p (edge direction d) with the field: on each of
-// the two faces (normals na, nb, the loop vertices telling which side is
-// which), project a point a distance delta from p onto the surface by Newton
-// steps along the gradient, take the tangent plane there, and move p to the
-// point of both planes nearest it; twice, with delta = h/4 then h/16. Returns
-// false (p unchanged) when a projection fails (degenerate gradient, a jump
-// to another surface, a normal that does not match its face).
 // The field for the points refine_edge_point evaluates around a loop's
 // cell (within a cell of it: the line's point up to a quarter cell out, a
 // quarter-cell offset, Newton steps of at most half a cell): the block's
@@ -302,6 +295,13 @@ const Tape& tape_for(const FeatureOptions& f, const LoopRecord& r) {
   return *f.local_tape;
 }
 
+// Refine a sharp edge's point p (edge direction d) with the field: on each of
+// the two faces (normals na, nb, the loop vertices telling which side is
+// which), project a point a distance delta from p onto the surface by Newton
+// steps along the gradient, take the tangent plane there, and move p to the
+// point of both planes nearest it; twice, with delta = h/4 then h/16. Returns
+// false (p unchanged) when a projection fails (degenerate gradient, a jump
+// to another surface, a normal that does not match its face).
 bool refine_edge_point(const BlockMesh& m, const std::uint32_t* ids, int len, const vec3& na, const vec3& nb,
                        const vec3& d, double h, double cos_angle, const Tape& tape, vec3& p) {
   GradientEvaluator& ge = thread_gradient_evaluator(tape);
