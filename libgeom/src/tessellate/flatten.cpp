@@ -818,7 +818,9 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
           };
           if (!inside(s.probes) || !inside(s.samples)) tape_id = -1;
         }
-        if (const Tape* tape = tape_of(tape_id)) {
+        const bool in_plane = !feature && n.size == B && o.planar &&
+                              std::binary_search(o.planar->begin(), o.planar->end(), n.brick);
+        if (const Tape* tape = in_plane ? nullptr : tape_of(tape_id)) {
           if (!s.ge) s.ge = std::make_unique<GradientEvaluator>(*tape);
           else s.ge->set_tape(*tape);
           for (const auto* set : {&s.probes, &s.samples}) {

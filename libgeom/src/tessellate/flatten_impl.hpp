@@ -26,6 +26,10 @@ struct FlattenOptions {
   /// feature vertices are cut along their sharp edges into flat patches.
   const std::vector<std::uint8_t>* flags = nullptr;
   double cos_sharp = 0.866;    ///< an edge between feature vertices is sharp when its normals differ by more
+  /// Sorted linear ids of the planar bricks (reduce_planar_block; may be
+  /// null): their surface is a plane, so their new triangles, in it, need no
+  /// field samples.
+  const std::vector<std::int64_t>* planar = nullptr;
 };
 
 struct FlattenStats {

@@ -552,6 +552,10 @@ Mesh tessellate(const Solid& solid, const TessellateSettings& s, TessellateStats
       fo.max_edge = s.max_cell;
       fo.brick = kBrick;
       fo.bricks = bricks;
+      std::vector<std::int64_t> planar_ids;  // (in order: `order` is sorted)
+      for (std::size_t li = 0; li < blocks.size(); ++li)
+        if (blocks[li].planar) planar_ids.push_back(order[li].order);
+      fo.planar = &planar_ids;
       if (s.features) {
         fo.flags = &flags;
         fo.cos_sharp = std::cos(s.feature_angle);
