@@ -161,6 +161,45 @@ inline KeyEdge decode_key(std::uint64_t key) {
   return d;
 }
 
+/// Number of the face planes of the box of lattice corners lo..hi (per axis)
+/// that hold both lattice edges (0: the edges share none of its faces).
+inline int common_face_planes(const KeyEdge& a, const KeyEdge& b, const std::array<std::int64_t, 3>& lo,
+                              const std::array<std::int64_t, 3>& hi) {
+  int k = 0;
+  for (unsigned d = 0; d < 3; ++d)
+    if (d != a.axis && d != b.axis && a.c[d] == b.c[d] && (a.c[d] == lo[d] || a.c[d] == hi[d])) ++k;
+  return k;
+}
+
+// Directed edges sorted by their first vertex (`tail`), walked into closed
+// loops: each loop as the indices of its edges in order. False when a vertex
+// starts two edges or a walk does not come back to where it started.
+template <class Edge, class Tail, class Head>
+bool edge_loops(const std::vector<Edge>& edges, const Tail& tail, const Head& head,
+                std::vector<std::vector<std::size_t>>& loops) {
+  loops.clear();
+  for (std::size_t i = 1; i < edges.size(); ++i)
+    if (tail(edges[i]) == tail(edges[i - 1])) return false;
+  std::vector<char> used(edges.size(), 0);
+  for (std::size_t s0 = 0; s0 < edges.size(); ++s0) {
+    if (used[s0]) continue;
+    std::vector<std::size_t> loop;
+    std::size_t e = s0;
+    while (!used[e]) {
+      used[e] = 1;
+      loop.push_back(e);
+      const index_t next = head(edges[e]);
+      auto it = std::lower_bound(edges.begin(), edges.end(), next,
+                                 [&](const Edge& x, index_t v) { return tail(x) < v; });
+      if (it == edges.end() || tail(*it) != next) return false;
+      e = static_cast<std::size_t>(it - edges.begin());
+    }
+    if (e != s0) return false;
+    loops.push_back(std::move(loop));
+  }
+  return true;
+}
+
 /// Flip edges between neighbouring feature vertices so that sharp edges run
 /// through them (only flips that keep the mesh manifold and unfolded).
 void flip_feature_edges(Mesh& mesh, const std::vector<std::uint8_t>& feature);

@@ -77,34 +77,6 @@ using EdgePair = std::pair<index_t, index_t>;
 const auto first_of = [](const EdgePair& e) { return e.first; };
 const auto second_of = [](const EdgePair& e) { return e.second; };
 
-// Directed edges sorted by their first vertex (`tail`), walked into closed
-// loops: each loop as the indices of its edges in order. False when a vertex
-// starts two edges or a walk does not come back to where it started.
-template <class Edge, class Tail, class Head>
-bool edge_loops(const std::vector<Edge>& edges, const Tail& tail, const Head& head,
-                std::vector<std::vector<std::size_t>>& loops) {
-  loops.clear();
-  for (std::size_t i = 1; i < edges.size(); ++i)
-    if (tail(edges[i]) == tail(edges[i - 1])) return false;
-  std::vector<char> used(edges.size(), 0);
-  for (std::size_t s0 = 0; s0 < edges.size(); ++s0) {
-    if (used[s0]) continue;
-    std::vector<std::size_t> loop;
-    std::size_t e = s0;
-    while (!used[e]) {
-      used[e] = 1;
-      loop.push_back(e);
-      const index_t next = head(edges[e]);
-      auto it = std::lower_bound(edges.begin(), edges.end(), next,
-                                 [&](const Edge& x, index_t v) { return tail(x) < v; });
-      if (it == edges.end() || tail(*it) != next) return false;
-      e = static_cast<std::size_t>(it - edges.begin());
-    }
-    if (e != s0) return false;
-    loops.push_back(std::move(loop));
-  }
-  return true;
-}
 
 // The mesh with these triangles and the vertices they use, in their order
 // (with their normals, if any).
@@ -218,12 +190,7 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
   };
   // Number of face planes of node n holding both a and b.
   const auto common_planes = [&](index_t a, index_t b, const Node& n) {
-    const KeyEdge &wa = where[a], &wb = where[b];
-    int k = 0;
-    for (unsigned d = 0; d < 3; ++d)
-      if (d != wa.axis && d != wb.axis && wa.c[d] == wb.c[d] && (wa.c[d] == n.lo[d] || wa.c[d] == n.lo[d] + n.size))
-        ++k;
-    return k;
+    return common_face_planes(where[a], where[b], n.lo, {n.lo[0] + n.size, n.lo[1] + n.size, n.lo[2] + n.size});
   };
 
   // Triangle centroids in lattice units (a marching-cubes triangle lies in
@@ -475,13 +442,8 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
           if (is_feature(v)) return true;
       return false;
     };
-    const auto common = [&](const KeyEdge& wa, const KeyEdge& wb) {
-      int k = 0;
-      for (unsigned d = 0; d < 3; ++d)
-        if (d != wa.axis && d != wb.axis && wa.c[d] == wb.c[d] && (wa.c[d] == n.lo[d] || wa.c[d] == n.lo[d] + n.size))
-          ++k;
-      return k;
-    };
+    const std::array<std::int64_t, 3> n_hi{n.lo[0] + n.size, n.lo[1] + n.size, n.lo[2] + n.size};
+    const auto common = [&](const KeyEdge& wa, const KeyEdge& wb) { return common_face_planes(wa, wb, n.lo, n_hi); };
     s.tri_normal.resize(n.tris.size());
     vec3 nrm(0.0);
     for (std::size_t i = 0; i < n.tris.size(); ++i) {

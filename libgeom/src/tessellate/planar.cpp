@@ -26,20 +26,6 @@
 
 namespace geom::detail {
 
-namespace {
-
-// Face planes of the block [lo, hi] (corner indices) holding both lattice
-// edges.
-int common_planes(const KeyEdge& a, const KeyEdge& b, const std::array<std::int64_t, 3>& lo,
-                  const std::array<std::int64_t, 3>& hi) {
-  int k = 0;
-  for (unsigned d = 0; d < 3; ++d)
-    if (d != a.axis && d != b.axis && a.c[d] == b.c[d] && (a.c[d] == lo[d] || a.c[d] == hi[d])) ++k;
-  return k;
-}
-
-}  // namespace
-
 bool planar_candidate(const BlockMesh& m, double tol) {
   const std::size_t n = m.verts.size();
   if (n < 3 || !(tol > 0.0)) return false;
@@ -101,28 +87,22 @@ bool reduce_planar_block(BlockMesh& m, const std::array<std::int64_t, 3>& lo, co
   for (const auto& t : m.tris)
     for (int k = 0; k < 3; ++k) {
       const std::uint32_t a = t[k], b = t[(k + 1) % 3];
-      if (common_planes(where[a], where[b], lo, hi) > 0) edges.emplace_back(a, b);
+      if (common_face_planes(where[a], where[b], lo, hi) > 0) edges.emplace_back(a, b);
     }
   // One disc: V - E + F = 1 with E = (3F + boundary) / 2.
   if (edges.size() < 3 || (3 * nt + edges.size()) % 2 != 0) return false;
   if (static_cast<std::int64_t>(nv) - static_cast<std::int64_t>((3 * nt + edges.size()) / 2) +
           static_cast<std::int64_t>(nt) != 1)
     return false;
-  // The loop, walked from its smallest vertex (deterministic).
+  // The loop (one, without a pinch), from its smallest vertex.
   std::sort(edges.begin(), edges.end());
-  for (std::size_t i = 1; i < edges.size(); ++i)
-    if (edges[i].first == edges[i - 1].first) return false;  // pinched
+  std::vector<std::vector<std::size_t>> loops;
+  if (!edge_loops(edges, [](const auto& e) { return e.first; }, [](const auto& e) { return e.second; }, loops) ||
+      loops.size() != 1)
+    return false;
   std::vector<std::uint32_t> loop;
   loop.reserve(edges.size());
-  std::uint32_t v = edges[0].first;
-  for (std::size_t step = 0; step < edges.size(); ++step) {
-    loop.push_back(v);
-    const auto it = std::lower_bound(edges.begin(), edges.end(), std::make_pair(v, std::uint32_t(0)));
-    if (it == edges.end() || it->first != v) return false;
-    v = it->second;
-    if (v == loop[0]) break;
-  }
-  if (v != loop[0] || loop.size() != edges.size()) return false;  // more than one loop
+  for (const std::size_t e : loops[0]) loop.push_back(edges[e].first);
   // In the plane: (u, w, nrm) right-handed, the loop counter-clockwise.
   const vec3 u = glm::normalize(std::fabs(nrm.x) < 0.6 ? glm::cross(nrm, vec3(1, 0, 0)) : glm::cross(nrm, vec3(0, 1, 0)));
   const vec3 w = glm::cross(nrm, u);
@@ -157,7 +137,7 @@ bool reduce_planar_block(BlockMesh& m, const std::array<std::int64_t, 3>& lo, co
     if (max_edge > 0.0 && l2 > max_edge) return -1.0;  // (in the plane: the same length)
     // No diagonal in a face plane (cannot happen for a convex polygon with
     // one side per face; checked, being cheap).
-    if (common_planes(where[loop[prev[i]]], where[loop[next[i]]], lo, hi) != 0) return -1.0;
+    if (common_face_planes(where[loop[prev[i]]], where[loop[next[i]]], lo, hi) != 0) return -1.0;
     return cr / (std::max({l0, l1, l2}) * std::max({l0, l1, l2}));
   };
   std::vector<double> qual(n);
