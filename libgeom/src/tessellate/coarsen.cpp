@@ -38,6 +38,10 @@ enum Kind : unsigned char { Smooth = 0, Line = 1, Fixed = 2 };
 // Tapes simplified on the cubes of an octree over the mesh (interval
 // evaluation + simplify, computed on first use): the new triangles of a
 // collapse are tested with the tape of the smallest cube that holds them.
+// Each level has eight grids of cubes, shifted by half a cube or not along
+// each axis: a box up to half a cube wide fits one of them wherever it lies
+// (with the aligned grid alone, a small box across a cube boundary high in
+// the tree gets that level's tape, or the whole one).
 class TapeCache {
  public:
   TapeCache(const Tape& full, const vec3& origin, double base) : full_(full), ie_(full), origin_(origin), base_(base) {}
@@ -46,21 +50,31 @@ class TapeCache {
     if (!(base_ > 0.0)) return full_;
     double size = base_;
     for (int level = 0; level < 24; ++level, size *= 2.0) {
-      std::int64_t i0[3], i1[3];
-      bool same = true;
-      for (int k = 0; k < 3; ++k) {
-        i0[k] = static_cast<std::int64_t>(std::floor((b.min[k] - origin_[k]) / size));
-        i1[k] = static_cast<std::int64_t>(std::floor((b.max[k] - origin_[k]) / size));
-        same = same && i0[k] == i1[k];
+      std::int64_t i0[3];
+      unsigned shift = 0;
+      bool fits = true;
+      for (int k = 0; k < 3 && fits; ++k) {
+        const double lo = (b.min[k] - origin_[k]) / size, hi = (b.max[k] - origin_[k]) / size;
+        if (std::floor(lo) == std::floor(hi)) {
+          i0[k] = static_cast<std::int64_t>(std::floor(lo));
+        } else if (std::floor(lo + 0.5) == std::floor(hi + 0.5)) {
+          i0[k] = static_cast<std::int64_t>(std::floor(lo + 0.5));  // cube [i0 - 1/2, i0 + 1/2)
+          shift |= 1u << k;
+        } else {
+          fits = false;
+        }
       }
-      if (!same) continue;
+      if (!fits) continue;
       if (i0[0] < 0 || i0[1] < 0 || i0[2] < 0 || i0[0] >= (1 << 18) || i0[1] >= (1 << 18) || i0[2] >= (1 << 18))
         return full_;
-      const std::uint64_t key = (static_cast<std::uint64_t>(level) << 54) | (static_cast<std::uint64_t>(i0[0]) << 36) |
-                                (static_cast<std::uint64_t>(i0[1]) << 18) | static_cast<std::uint64_t>(i0[2]);
+      const std::uint64_t key = (static_cast<std::uint64_t>(level) << 57) | (static_cast<std::uint64_t>(shift) << 54) |
+                                (static_cast<std::uint64_t>(i0[0]) << 36) | (static_cast<std::uint64_t>(i0[1]) << 18) |
+                                static_cast<std::uint64_t>(i0[2]);
       auto it = cache_.find(key);
       if (it == cache_.end()) {
-        const vec3 lo = origin_ + vec3(double(i0[0]), double(i0[1]), double(i0[2])) * size;
+        vec3 lo;
+        for (int k = 0; k < 3; ++k)
+          lo[k] = origin_[k] + (static_cast<double>(i0[k]) - ((shift >> k) & 1u ? 0.5 : 0.0)) * size;
         (void)ie_.eval(Box3(lo, lo + vec3(size)));
         it = cache_.emplace(key, ie_.simplify()).first;
       }
@@ -332,17 +346,17 @@ Mesh coarsen_serial(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o,
 
 namespace {
 
-// One parallel pass: the triangles are cut into slabs along the longest axis
-// (equal numbers of triangles, a fixed count, so the result does not depend
-// on the threads; `shifted`: the cuts half a slab further on), each slab is
-// coarsened with its cut vertices fixed (they are boundary vertices of the
-// slab's open mesh), and the slabs are stitched back. `locked` and `start`
+// One parallel pass: the triangles are cut into `slabs` slabs along the
+// longest axis (equal numbers of triangles, a fixed count, so the result does
+// not depend on the threads; `shifted`: the cuts half a slab further on),
+// each slab is coarsened with its cut vertices fixed (they are boundary
+// vertices of the slab's open mesh), and the slabs are stitched back. `locked` and `start`
 // (may be null) are per input vertex; on return `locked_out` and `cut_out`
 // are per output vertex (cut: on a cut of this pass).
 Mesh slab_pass(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o, ProgressReporter& progress,
                const std::vector<char>* locked, const std::vector<char>* start, bool shifted,
-               std::vector<char>& locked_out, std::vector<char>& cut_out, CoarsenStats& acc) {
-  constexpr std::size_t kSlabs = 8;
+               std::vector<char>& locked_out, std::vector<char>& cut_out, CoarsenStats& acc,
+               std::size_t slabs) {
   const std::size_t nt = mesh.triangles.size(), nv = mesh.positions.size();
   Box3 all;
   for (const vec3& p : mesh.positions) all.expand(p);
@@ -354,10 +368,10 @@ Mesh slab_pass(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o, Prog
                   static_cast<index_t>(t)};
   }
   std::sort(by_axis.begin(), by_axis.end());
-  const std::size_t n_slabs = shifted ? kSlabs + 1 : kSlabs;
+  const std::size_t n_slabs = shifted ? slabs + 1 : slabs;
   std::vector<unsigned char> slab_of(nt);
   for (std::size_t q = 0; q < nt; ++q)
-    slab_of[by_axis[q].second] = static_cast<unsigned char>(shifted ? (2 * q * kSlabs / nt + 1) / 2 : q * kSlabs / nt);
+    slab_of[by_axis[q].second] = static_cast<unsigned char>(shifted ? (2 * q * slabs / nt + 1) / 2 : q * slabs / nt);
   std::vector<unsigned char> first_slab(nv, 0xff);
   std::vector<char> cut(nv, 0);
   for (std::size_t t = 0; t < nt; ++t)
@@ -433,11 +447,15 @@ Mesh slab_pass(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o, Prog
 
 Mesh coarsen(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o, ProgressReporter& progress,
              CoarsenStats* stats, const std::vector<char>* locked) {
-  // Large meshes: a parallel pass on slabs, a second one on slabs cut half a
-  // slab further on (which starts from the first pass's cut vertices), then
-  // the whole mesh once more, serially, starting from the second pass's cuts.
-  constexpr std::size_t kMinParallel = 5000;
-  if (mesh.triangles.size() < kMinParallel || !(o.max_error > 0.0))
+  // Large meshes: a parallel pass on eight slabs, a second one on slabs cut
+  // half a slab further on (which starts from the first pass's cut vertices),
+  // then the whole mesh once more, serially, starting from the second pass's
+  // cuts. Mid-sized ones (a few thousand triangles, typically what the flat
+  // nodes leave): two halves in parallel, then the whole mesh from the cut
+  // (thinner slabs would block most collapses there: the coarse triangles
+  // span more than a slab). Small ones: serially.
+  constexpr std::size_t kMinHalves = 1000, kMinParallel = 5000;
+  if (mesh.triangles.size() < kMinHalves || !(o.max_error > 0.0))
     return coarsen_serial(mesh, tape, o, progress, stats, locked, nullptr, nullptr);
   std::vector<char> lock0, locked1, cut1, locked2, cut2;
   if (locked) {
@@ -445,8 +463,16 @@ Mesh coarsen(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o, Progre
     lock0.resize(mesh.positions.size(), 0);
   }
   CoarsenStats acc, last;
-  const Mesh m1 = slab_pass(mesh, tape, o, progress, locked ? &lock0 : nullptr, nullptr, false, locked1, cut1, acc);
-  const Mesh m2 = slab_pass(m1, tape, o, progress, &locked1, &cut1, true, locked2, cut2, acc);
+  const Mesh m1 = slab_pass(mesh, tape, o, progress, locked ? &lock0 : nullptr, nullptr, false, locked1, cut1, acc,
+                            mesh.triangles.size() < kMinParallel ? 2 : 8);
+  if (mesh.triangles.size() < kMinParallel) {
+    Mesh out = coarsen_serial(m1, tape, o, progress, &last, &locked1, &cut1, nullptr);
+    if (stats)
+      *stats = {acc.collapses + last.collapses, acc.rejected_error + last.rejected_error,
+                std::max(acc.passes, last.passes)};
+    return out;
+  }
+  const Mesh m2 = slab_pass(m1, tape, o, progress, &locked1, &cut1, true, locked2, cut2, acc, 8);
   Mesh out = coarsen_serial(m2, tape, o, progress, &last, &locked2, &cut2, nullptr);
   if (stats)
     *stats = {acc.collapses + last.collapses, acc.rejected_error + last.rejected_error, std::max(acc.passes, last.passes)};
