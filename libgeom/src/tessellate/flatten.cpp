@@ -495,33 +495,52 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
     n.normal = nrm;
     n.candidate = true;
   };
-  // Replace node i by its non-empty children (appended, to be analyzed).
-  const auto split = [&](std::size_t i) {
-    const std::int64_t half = nodes[i].size / 2;
-    Node kids[8];
-    for (index_t t : nodes[i].tris) {
-      int c = 0;
-      const vec3 ct = cen(t);
-      for (int d = 0; d < 3; ++d)
-        if (ct[d] >= static_cast<double>(nodes[i].lo[static_cast<std::size_t>(d)] + half)) c |= 1 << d;
-      kids[c].tris.push_back(t);
-    }
-    for (int c = 0; c < 8; ++c) {
-      if (kids[c].tris.empty()) continue;
-      for (int d = 0; d < 3; ++d)
-        kids[c].lo[static_cast<std::size_t>(d)] = nodes[i].lo[static_cast<std::size_t>(d)] + ((c >> d) & 1) * half;
-      kids[c].size = half;
-      kids[c].brick = nodes[i].brick;
-      for (std::size_t q = 0; q < kids[c].tris.size(); ++q) {
-        node_of[kids[c].tris[q]] = static_cast<std::uint32_t>(nodes.size());
-        local_index[kids[c].tris[q]] = static_cast<index_t>(q);
+  // Replace the nodes `ids` (in increasing order) by their non-empty
+  // children, appended in that order (to be analyzed); the children are
+  // built in parallel.
+  const auto split = [&](const std::vector<std::size_t>& ids) {
+    if (ids.empty()) return;
+    std::vector<std::array<Node, 8>> kids(ids.size());
+    tbb::parallel_for(std::size_t(0), ids.size(), [&](std::size_t q) {
+      const Node& n = nodes[ids[q]];
+      const std::int64_t half = n.size / 2;
+      for (index_t t : n.tris) {
+        int c = 0;
+        const vec3 ct = cen(t);
+        for (int d = 0; d < 3; ++d)
+          if (ct[d] >= static_cast<double>(n.lo[static_cast<std::size_t>(d)] + half)) c |= 1 << d;
+        kids[q][static_cast<std::size_t>(c)].tris.push_back(t);
       }
-      nodes.push_back(std::move(kids[c]));
+      for (int c = 0; c < 8; ++c) {
+        Node& k = kids[q][static_cast<std::size_t>(c)];
+        for (int d = 0; d < 3; ++d)
+          k.lo[static_cast<std::size_t>(d)] = n.lo[static_cast<std::size_t>(d)] + ((c >> d) & 1) * half;
+        k.size = half;
+        k.brick = n.brick;
+      }
+    });
+    std::vector<std::size_t> first(ids.size() + 1, nodes.size());
+    for (std::size_t q = 0; q < ids.size(); ++q) {
+      first[q + 1] = first[q];
+      for (const Node& k : kids[q]) first[q + 1] += k.tris.empty() ? 0 : 1;
     }
-    nodes[i].state = Node::Split;
-    release(nodes[i].tris);
-    release(nodes[i].out);
-    release(nodes[i].patches);
+    nodes.resize(first.back());
+    tbb::parallel_for(std::size_t(0), ids.size(), [&](std::size_t q) {
+      std::size_t j = first[q];
+      for (Node& k : kids[q]) {
+        if (k.tris.empty()) continue;
+        for (std::size_t r = 0; r < k.tris.size(); ++r) {
+          node_of[k.tris[r]] = static_cast<std::uint32_t>(j);
+          local_index[k.tris[r]] = static_cast<index_t>(r);
+        }
+        nodes[j++] = std::move(k);
+      }
+      Node& n = nodes[ids[q]];
+      n.state = Node::Split;
+      release(n.tris);
+      release(n.out);
+      release(n.patches);
+    });
   };
   // Analyze nodes [first, end); non-candidates above the smallest size are
   // split into their eight children (appended and analyzed in turn).
@@ -529,15 +548,17 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
     while (first < nodes.size()) {
       const std::size_t end = nodes.size();
       tbb::parallel_for(first, end, [&](std::size_t i) { analyze(i); });
+      std::vector<std::size_t> ids;
       for (std::size_t i = first; i < end; ++i) {
         if (nodes[i].candidate) {
           nodes[i].state = Node::Flat;
         } else if (nodes[i].size > kMinNode) {
-          split(i);
+          ids.push_back(i);
         } else {
           nodes[i].state = Node::Fine;
         }
       }
+      split(ids);
       first = end;
     }
   };
@@ -802,36 +823,63 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
       // vertices is covered by some passing node (this round's or an
       // unchanged one); nodes that do not are failed until that holds for
       // all that are left (the coverage is geometric, so the dropped
-      // vertices are then within the limit of the final mesh).
-      for (bool changed = true; changed;) {
-        changed = false;
-        for (const Node& n : nodes)
-          if (n.state == Node::Flat)
-            for (index_t v : n.covered) cover[v] = 1;
-        for (std::size_t ni = 0; ni < nodes.size(); ++ni) {
+      // vertices are then within the limit of the final mesh). The largest
+      // such set, found by counting each pending vertex's covering nodes and
+      // failing nodes from a work list (the result does not depend on the
+      // order).
+      std::vector<std::pair<index_t, std::uint32_t>> waiting;  // (pending vertex, node)
+      for (std::size_t ni = 0; ni < nodes.size(); ++ni) {
+        const Node& n = nodes[ni];
+        if (n.state == Node::Flat && !failed[ni])
+          for (index_t v : n.pending) waiting.emplace_back(v, static_cast<std::uint32_t>(ni));
+      }
+      if (!waiting.empty()) {
+        std::sort(waiting.begin(), waiting.end());
+        for (const auto& [v, ni] : waiting) cover[v] = 1;  // (marks the pending vertices)
+        const auto slot = [&](index_t v) {
+          return static_cast<std::size_t>(
+              std::lower_bound(waiting.begin(), waiting.end(), std::make_pair(v, std::uint32_t(0))) - waiting.begin());
+        };
+        std::vector<int> coverers(waiting.size(), 0);  // at the first entry of each vertex
+        tbb::parallel_for(std::size_t(0), nodes.size(), [&](std::size_t ni) {
+          const Node& n = nodes[ni];
+          if (n.state != Node::Flat) return;
+          for (index_t v : n.covered)
+            if (cover[v]) std::atomic_ref<int>(coverers[slot(v)]).fetch_add(1, std::memory_order_relaxed);
+        });
+        std::vector<std::uint32_t> work;
+        for (const auto& [v, ni] : waiting) work.push_back(ni);
+        while (!work.empty()) {
+          const std::uint32_t ni = work.back();
+          work.pop_back();
           Node& n = nodes[ni];
-          if (n.state != Node::Flat || failed[ni] || n.pending.empty()) continue;
-          if (std::all_of(n.pending.begin(), n.pending.end(), [&](index_t v) { return cover[v] != 0; })) continue;
+          if (failed[ni] || std::all_of(n.pending.begin(), n.pending.end(), [&](index_t v) { return coverers[slot(v)] > 0; }))
+            continue;
           failed[ni] = 1;
+          for (index_t v : n.covered) {
+            if (!cover[v]) continue;
+            const std::size_t q = slot(v);
+            if (--coverers[q] > 0) continue;
+            for (std::size_t r = q; r < waiting.size() && waiting[r].first == v; ++r) work.push_back(waiting[r].second);
+          }
           n.out.clear();
           n.covered.clear();
-          changed = true;
         }
-        for (const Node& n : nodes)
-          if (n.state == Node::Flat)
-            for (index_t v : n.covered) cover[v] = 0;
+        for (const auto& [v, ni] : waiting) cover[v] = 0;
       }
       const std::size_t before = nodes.size();
       std::size_t n_failed = 0;
+      std::vector<std::size_t> ids;
       for (std::size_t i = 0; i < before; ++i) {
         if (!failed[i]) continue;
         ++n_failed;
         if (nodes[i].size > kMinNode) {
-          split(i);  // the children are analyzed (and split further) below
+          ids.push_back(i);  // the children are analyzed (and split further) below
         } else {
           nodes[i].state = Node::Fine;
         }
       }
+      split(ids);
       if (n_failed == 0) break;
       settle(before);
     }
