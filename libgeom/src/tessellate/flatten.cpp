@@ -159,6 +159,8 @@ struct Scratch {
   std::vector<index_t> patch_of, root_patch, sharp_degree, on_loops;
   std::vector<std::vector<std::size_t>> loops;  // edge_loops output
   std::vector<vec3> tri_normal;
+  std::vector<std::uint64_t> edge_key;  // open-addressing table: directed edge (a, b) -> its local half-edge
+  std::vector<index_t> edge_at;
 };
 
 }  // namespace
@@ -245,14 +247,12 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
     n.size = B;
     n.tris.resize(node_size[i]);
   });
-  std::vector<std::uint32_t> node_of(nt);  // the current (unsplit) node of each triangle
-  std::vector<index_t> local_index(nt);    // and its place in that node's list
+  std::vector<std::uint32_t> node_of(nt);  // the current (unsplit) node of each triangle (see n_users)
   tbb::parallel_for(std::size_t(0), n_runs, [&](std::size_t r) {
     const std::size_t end = r + 1 < n_runs ? run_start[r + 1] : nt;
     auto& tris = nodes[run_node[r]].tris;
     for (std::size_t t = run_start[r], q = run_offset[r]; t < end; ++t, ++q) {
       node_of[t] = run_node[r];
-      local_index[t] = static_cast<index_t>(q);
       tris[q] = static_cast<index_t>(t);
     }
   });
@@ -270,7 +270,7 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
   // reach out of the node (fans around feature points are flipped across
   // cells), so its boundary is found from the edges' twins, not from faces.
   constexpr std::size_t kMaxPatches = 8;
-  const auto analyze_feature = [&](Node& n, std::uint32_t self, Scratch& s) {
+  const auto analyze_feature = [&](Node& n, Scratch& s) {
     const std::size_t F = n.tris.size();
     s.tri_normal.resize(F);
     s.parent.resize(F);
@@ -294,19 +294,32 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
     // Half-edge 3i + k runs from corner k to corner k + 1 of triangle i; its
     // twin (found among the triangles around its end) if in the node.
     constexpr index_t kNone = static_cast<index_t>(-1);
+    // (The mesh is a closed 2-manifold: each directed edge is in one
+    // triangle; a table of the node's half-edges finds the reverse ones.)
+    std::size_t cap = 64;
+    while (cap < 6 * F) cap *= 2;
+    constexpr std::uint64_t kEmpty = ~std::uint64_t(0);
+    s.edge_key.assign(cap, kEmpty);
+    s.edge_at.resize(cap);
+    const auto slot = [&](std::uint64_t key) {
+      std::size_t q = static_cast<std::size_t>((key * 0x9E3779B97F4A7C15ull) >> 40) & (cap - 1);
+      while (s.edge_key[q] != kEmpty && s.edge_key[q] != key) q = (q + 1) & (cap - 1);
+      return q;
+    };
+    const auto edge = [](index_t a, index_t b) { return (static_cast<std::uint64_t>(a) << 32) | b; };
     for (std::size_t i = 0; i < F; ++i) {
       const auto& tr = mesh.triangles[n.tris[i]];
       for (int k = 0; k < 3; ++k) {
-        const index_t a = tr[k], b = tr[(k + 1) % 3];
-        index_t tw = kNone;
-        for (index_t q = adj_start[b]; q < adj_start[b + 1] && tw == kNone; ++q) {
-          const index_t r = adj[q];
-          if (node_of[r] != self) continue;
-          const auto& u = mesh.triangles[r];
-          for (int j = 0; j < 3; ++j)
-            if (u[j] == b && u[(j + 1) % 3] == a) tw = 3 * local_index[r] + static_cast<index_t>(j);
-        }
-        s.twin[3 * i + static_cast<std::size_t>(k)] = tw;
+        const std::size_t q = slot(edge(tr[k], tr[(k + 1) % 3]));
+        s.edge_key[q] = edge(tr[k], tr[(k + 1) % 3]);
+        s.edge_at[q] = static_cast<index_t>(3 * i + static_cast<std::size_t>(k));
+      }
+    }
+    for (std::size_t i = 0; i < F; ++i) {
+      const auto& tr = mesh.triangles[n.tris[i]];
+      for (int k = 0; k < 3; ++k) {
+        const std::size_t q = slot(edge(tr[(k + 1) % 3], tr[k]));
+        s.twin[3 * i + static_cast<std::size_t>(k)] = s.edge_key[q] == kEmpty ? kNone : s.edge_at[q];
       }
     }
     const auto head = [&](index_t e) { return mesh.triangles[n.tris[e / 3]][e % 3]; };
@@ -425,7 +438,6 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
   // node's boundary, with every normal inside a cone.
   const auto analyze = [&](std::size_t index) {
     Node& n = nodes[index];
-    const auto self = static_cast<std::uint32_t>(index);
     n.candidate = false;
     n.patches.clear();
     Scratch& s = scratch.local();
@@ -451,7 +463,7 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
       const KeyEdge* w[3];
       for (int k = 0; k < 3; ++k) {
         const index_t v = tr[k];
-        if (is_feature(v)) return analyze_feature(n, self, s);
+        if (is_feature(v)) return analyze_feature(n, s);
         w[k] = &where[v];
         bool bad = w[k]->axis == 3;  // a centre vertex: stays fine
         for (unsigned d = 0; d < 3 && !bad; ++d) {
@@ -459,7 +471,7 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
           bad = w[k]->c[d] < n.lo[d] || hi > n.lo[d] + n.size;  // not inside the node
         }
         if (bad) {
-          if (rest_has_feature(i)) analyze_feature(n, self, s);
+          if (rest_has_feature(i)) analyze_feature(n, s);
           return;
         }
         if (s.stamp[v] != mark) {
@@ -529,10 +541,7 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
       std::size_t j = first[q];
       for (Node& k : kids[q]) {
         if (k.tris.empty()) continue;
-        for (std::size_t r = 0; r < k.tris.size(); ++r) {
-          node_of[k.tris[r]] = static_cast<std::uint32_t>(j);
-          local_index[k.tris[r]] = static_cast<index_t>(r);
-        }
+        for (index_t t : k.tris) node_of[t] = static_cast<std::uint32_t>(j);
         nodes[j++] = std::move(k);
       }
       Node& n = nodes[ids[q]];
