@@ -8,9 +8,11 @@ degenerate, below a fifth of its median). Against it, at the same finest cell h:
 - plain marching cubes decimated by OpenMesh's quadric decimater with the
   same bound (Mesh.decimate, max_error = E) -- the usual "mesh, then simplify"
   pipeline.
-Reported: triangles, measured maximum error, time (best of at least 3 runs,
-more while they add up to less than 2 s, for the libgeom runs; one run of
-the decimater), and the ratios.
+Reported: triangles, measured maximum error, time (for the libgeom runs:
+best of at least 3 rounds, more until they have taken 2 s per configuration,
+each round running plain, adaptive and feature-only in turn so that a slow
+spell of the machine hits all three; one run of the decimater), and the
+ratios.
 
 --reference: instead, check the drill's error estimate against a reference
 (the plain mesh at h/4): the distance from each sample point whose estimate
@@ -74,13 +76,25 @@ def reference_check(drill, bounds, h=0.1):
 def timed(fn, repeat=1):
     """Best time of `repeat` runs; with repeat > 1, more runs (up to 15) until
     they add up to 2 s: runs of a few milliseconds differ by 20 % here."""
-    best, out, total, n = float("inf"), None, 0.0, 0
-    while n < repeat or (repeat > 1 and n < 15 and total < 2.0):
-        t = time.perf_counter()
-        out = fn()
-        dt = time.perf_counter() - t
-        best, total, n = min(best, dt), total + dt, n + 1
+    (best,), (out,) = timed_together([fn], repeat)
     return best, out
+
+
+def timed_together(fns, repeat=1):
+    """Best time of each of `fns`, run in turn (one of each per round, so a
+    slow spell of the machine hits all of them alike and their ratios stay
+    fair): at least `repeat` rounds; with repeat > 1, more (up to 15) until
+    they have taken 2 s per function."""
+    best, outs, total, n = [float("inf")] * len(fns), [None] * len(fns), 0.0, 0
+    while n < repeat or (repeat > 1 and n < 15 and total < 2.0):
+        for i, fn in enumerate(fns):
+            t = time.perf_counter()
+            outs[i] = fn()
+            dt = time.perf_counter() - t
+            best[i] = min(best[i], dt)
+            total += dt / len(fns)
+        n += 1
+    return best, outs
 
 
 def main():
@@ -104,14 +118,16 @@ def main():
     print(f"{'part':<36} {'cell':>7} | {'plain MC':>32} | {'libgeom adaptive':>52} | {'MC + OpenMesh decimate':>41}")
     for name, solid, bounds, cells in cases:
         for h in cells:
-            tp, plain = timed(lambda: lg.mesh(solid, cell=h, bounds=bounds), 3)
+            plain = lg.mesh(solid, cell=h, bounds=bounds)
             E, E9 = max_error(solid, plain)
-            ta, ad = timed(lambda: lg.mesh(solid, cell=h, bounds=bounds, features=True, max_error=E), 3)
+            (tp, ta, tf), (plain, ad, _) = timed_together(
+                [lambda: lg.mesh(solid, cell=h, bounds=bounds),
+                 lambda: lg.mesh(solid, cell=h, bounds=bounds, features=True, max_error=E),
+                 lambda: lg.mesh(solid, cell=h, bounds=bounds, features=True)], 3)
             Ea, Ea9 = max_error(solid, ad)
             assert ad.check().is_valid_solid
             td, dec = timed(lambda: plain.decimate(max_error=E))
             Ed, Ed9 = max_error(solid, dec)
-            tf, _ = timed(lambda: lg.mesh(solid, cell=h, bounds=bounds, features=True), 3)
             print(f"{name:<36} {h:7.4f} | {plain.num_faces:>8} {E:.2e} {E9:.2e} {tp:6.3f}s | "
                   f"{ad.num_faces:>7} {Ea:.2e} {Ea9:.2e} {ta:6.3f}s {plain.num_faces / ad.num_faces:6.0f}x "
                   f"{ta / tp:4.1f}x ({tf / tp:3.1f}x) | "
