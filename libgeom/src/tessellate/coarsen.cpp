@@ -350,9 +350,10 @@ namespace {
 // longest axis (equal numbers of triangles, a fixed count, so the result does
 // not depend on the threads; `shifted`: the cuts half a slab further on),
 // each slab is coarsened with its cut vertices fixed (they are boundary
-// vertices of the slab's open mesh), and the slabs are stitched back. `locked` and `start`
-// (may be null) are per input vertex; on return `locked_out` and `cut_out`
-// are per output vertex (cut: on a cut of this pass).
+// vertices of the slab's open mesh), and the slabs are stitched back.
+// `locked` and `start` (may be null) are per input vertex; on return
+// `locked_out` and `cut_out` are per output vertex (cut: on a cut of this
+// pass).
 Mesh slab_pass(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o, ProgressReporter& progress,
                const std::vector<char>* locked, const std::vector<char>* start, bool shifted,
                std::vector<char>& locked_out, std::vector<char>& cut_out, CoarsenStats& acc,

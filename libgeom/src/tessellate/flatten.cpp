@@ -292,10 +292,9 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
       s.parent[i] = static_cast<index_t>(i);
     }
     // Half-edge 3i + k runs from corner k to corner k + 1 of triangle i; its
-    // twin (found among the triangles around its end) if in the node.
+    // twin, if in the node, from a table of the node's half-edges (the mesh
+    // is a closed 2-manifold: each directed edge is in one triangle).
     constexpr index_t kNone = static_cast<index_t>(-1);
-    // (The mesh is a closed 2-manifold: each directed edge is in one
-    // triangle; a table of the node's half-edges finds the reverse ones.)
     std::size_t cap = 64;
     while (cap < 6 * F) cap *= 2;
     constexpr std::uint64_t kEmpty = ~std::uint64_t(0);
@@ -507,49 +506,30 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
     n.normal = nrm;
     n.candidate = true;
   };
-  // Replace the nodes `ids` (in increasing order) by their non-empty
-  // children, appended in that order (to be analyzed); the children are
-  // built in parallel.
-  const auto split = [&](const std::vector<std::size_t>& ids) {
-    if (ids.empty()) return;
-    std::vector<std::array<Node, 8>> kids(ids.size());
-    tbb::parallel_for(std::size_t(0), ids.size(), [&](std::size_t q) {
-      const Node& n = nodes[ids[q]];
-      const std::int64_t half = n.size / 2;
-      for (index_t t : n.tris) {
-        int c = 0;
-        const vec3 ct = cen(t);
-        for (int d = 0; d < 3; ++d)
-          if (ct[d] >= static_cast<double>(n.lo[static_cast<std::size_t>(d)] + half)) c |= 1 << d;
-        kids[q][static_cast<std::size_t>(c)].tris.push_back(t);
-      }
-      for (int c = 0; c < 8; ++c) {
-        Node& k = kids[q][static_cast<std::size_t>(c)];
-        for (int d = 0; d < 3; ++d)
-          k.lo[static_cast<std::size_t>(d)] = n.lo[static_cast<std::size_t>(d)] + ((c >> d) & 1) * half;
-        k.size = half;
-        k.brick = n.brick;
-      }
-    });
-    std::vector<std::size_t> first(ids.size() + 1, nodes.size());
-    for (std::size_t q = 0; q < ids.size(); ++q) {
-      first[q + 1] = first[q];
-      for (const Node& k : kids[q]) first[q + 1] += k.tris.empty() ? 0 : 1;
+  // Replace node i by its non-empty children (appended, to be analyzed).
+  const auto split = [&](std::size_t i) {
+    const std::int64_t half = nodes[i].size / 2;
+    Node kids[8];
+    for (index_t t : nodes[i].tris) {
+      int c = 0;
+      const vec3 ct = cen(t);
+      for (int d = 0; d < 3; ++d)
+        if (ct[d] >= static_cast<double>(nodes[i].lo[static_cast<std::size_t>(d)] + half)) c |= 1 << d;
+      kids[c].tris.push_back(t);
     }
-    nodes.resize(first.back());
-    tbb::parallel_for(std::size_t(0), ids.size(), [&](std::size_t q) {
-      std::size_t j = first[q];
-      for (Node& k : kids[q]) {
-        if (k.tris.empty()) continue;
-        for (index_t t : k.tris) node_of[t] = static_cast<std::uint32_t>(j);
-        nodes[j++] = std::move(k);
-      }
-      Node& n = nodes[ids[q]];
-      n.state = Node::Split;
-      release(n.tris);
-      release(n.out);
-      release(n.patches);
-    });
+    for (int c = 0; c < 8; ++c) {
+      if (kids[c].tris.empty()) continue;
+      for (int d = 0; d < 3; ++d)
+        kids[c].lo[static_cast<std::size_t>(d)] = nodes[i].lo[static_cast<std::size_t>(d)] + ((c >> d) & 1) * half;
+      kids[c].size = half;
+      kids[c].brick = nodes[i].brick;
+      for (index_t t : kids[c].tris) node_of[t] = static_cast<std::uint32_t>(nodes.size());
+      nodes.push_back(std::move(kids[c]));
+    }
+    nodes[i].state = Node::Split;
+    release(nodes[i].tris);
+    release(nodes[i].out);
+    release(nodes[i].patches);
   };
   // Analyze nodes [first, end); non-candidates above the smallest size are
   // split into their eight children (appended and analyzed in turn).
@@ -557,17 +537,15 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
     while (first < nodes.size()) {
       const std::size_t end = nodes.size();
       tbb::parallel_for(first, end, [&](std::size_t i) { analyze(i); });
-      std::vector<std::size_t> ids;
       for (std::size_t i = first; i < end; ++i) {
         if (nodes[i].candidate) {
           nodes[i].state = Node::Flat;
         } else if (nodes[i].size > kMinNode) {
-          ids.push_back(i);
+          split(i);
         } else {
           nodes[i].state = Node::Fine;
         }
       }
-      split(ids);
       first = end;
     }
   };
@@ -878,17 +856,15 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
       }
       const std::size_t before = nodes.size();
       std::size_t n_failed = 0;
-      std::vector<std::size_t> ids;
       for (std::size_t i = 0; i < before; ++i) {
         if (!failed[i]) continue;
         ++n_failed;
         if (nodes[i].size > kMinNode) {
-          ids.push_back(i);  // the children are analyzed (and split further) below
+          split(i);  // the children are analyzed (and split further) below
         } else {
           nodes[i].state = Node::Fine;
         }
       }
-      split(ids);
       if (n_failed == 0) break;
       settle(before);
     }
