@@ -573,7 +573,7 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
   // Rounds: triangulate each flat node's loop of kept vertices and test it;
   // a node that fails is split (or stays fine), which keeps more vertices of
   // its neighbours, until nothing changes.
-  std::vector<char> kept(nv, 0), cover(nv, 0);
+  std::vector<char> kept(nv, 0), is_pending(nv, 0);
   const double limit = 0.9 * o.max_error;
   const double cell = lat.h[0];
   const double max_edge2 = o.max_edge > 0.0 ? o.max_edge * o.max_edge : 0.0;
@@ -822,7 +822,7 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
       }
       if (!waiting.empty()) {
         std::sort(waiting.begin(), waiting.end());
-        for (const auto& [v, ni] : waiting) cover[v] = 1;  // (marks the pending vertices)
+        for (const auto& [v, ni] : waiting) is_pending[v] = 1;
         const auto slot = [&](index_t v) {
           return static_cast<std::size_t>(
               std::lower_bound(waiting.begin(), waiting.end(), std::make_pair(v, std::uint32_t(0))) - waiting.begin());
@@ -832,19 +832,19 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
           const Node& n = nodes[ni];
           if (n.state != Node::Flat) return;
           for (index_t v : n.covered)
-            if (cover[v]) std::atomic_ref<int>(coverers[slot(v)]).fetch_add(1, std::memory_order_relaxed);
+            if (is_pending[v]) std::atomic_ref<int>(coverers[slot(v)]).fetch_add(1, std::memory_order_relaxed);
         });
+        const auto has_cover = [&](index_t v) { return coverers[slot(v)] > 0; };
         std::vector<std::uint32_t> work;
         for (const auto& [v, ni] : waiting) work.push_back(ni);
         while (!work.empty()) {
           const std::uint32_t ni = work.back();
           work.pop_back();
           Node& n = nodes[ni];
-          if (failed[ni] || std::all_of(n.pending.begin(), n.pending.end(), [&](index_t v) { return coverers[slot(v)] > 0; }))
-            continue;
+          if (failed[ni] || std::all_of(n.pending.begin(), n.pending.end(), has_cover)) continue;
           failed[ni] = 1;
           for (index_t v : n.covered) {
-            if (!cover[v]) continue;
+            if (!is_pending[v]) continue;
             const std::size_t q = slot(v);
             if (--coverers[q] > 0) continue;
             for (std::size_t r = q; r < waiting.size() && waiting[r].first == v; ++r) work.push_back(waiting[r].second);
@@ -852,7 +852,7 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
           n.out.clear();
           n.covered.clear();
         }
-        for (const auto& [v, ni] : waiting) cover[v] = 0;
+        for (const auto& [v, ni] : waiting) is_pending[v] = 0;
       }
       const std::size_t before = nodes.size();
       std::size_t n_failed = 0;
