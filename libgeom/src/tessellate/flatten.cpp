@@ -36,8 +36,11 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <limits>
 #include <memory>
+#include <string>
 #include <tuple>
+#include <unordered_map>
 #include <utility>
 
 #include <tbb/enumerable_thread_specific.h>
@@ -72,6 +75,54 @@ double dist2_point_triangle(const vec3& p, const vec3& a, const vec3& b, const v
   return len2(p - (a + ab * (vb * denom) + ac * (vc * denom)));
 }
 
+
+#if !defined(NDEBUG) || defined(LIBGEOM_CHECK_INVARIANTS)
+// The property the flat nodes keep (checked in debug builds, independently
+// of the per-node bookkeeping of covered and pending vertices): every vertex
+// of `mesh` that `tris` no longer uses lies within `limit` of one of `tris`
+// (a hash grid of cell `g` over the triangles' boxes grown by the limit).
+void check_dropped_vertices(const Mesh& mesh, const std::vector<Mesh::Triangle>& tris, double limit, double g) {
+  const auto cell_of = [g](double c) { return static_cast<std::int64_t>(std::floor(c / g)); };
+  const auto key = [](std::int64_t i, std::int64_t j, std::int64_t k) {
+    return (static_cast<std::uint64_t>(i & 0x1FFFFF) << 42) | (static_cast<std::uint64_t>(j & 0x1FFFFF) << 21) |
+           static_cast<std::uint64_t>(k & 0x1FFFFF);
+  };
+  std::unordered_map<std::uint64_t, std::vector<index_t>> grid;
+  std::vector<char> used(mesh.positions.size(), 0);
+  for (std::size_t t = 0; t < tris.size(); ++t) {
+    vec3 lo(std::numeric_limits<double>::infinity()), hi(-std::numeric_limits<double>::infinity());
+    for (index_t v : tris[t]) {
+      used[v] = 1;
+      lo = glm::min(lo, mesh.positions[v]);
+      hi = glm::max(hi, mesh.positions[v]);
+    }
+    for (std::int64_t i = cell_of(lo.x - limit); i <= cell_of(hi.x + limit); ++i)
+      for (std::int64_t j = cell_of(lo.y - limit); j <= cell_of(hi.y + limit); ++j)
+        for (std::int64_t k = cell_of(lo.z - limit); k <= cell_of(hi.z + limit); ++k)
+          grid[key(i, j, k)].push_back(static_cast<index_t>(t));
+  }
+  const double bound2 = limit * limit * (1.0 + 1e-9);
+  for (std::size_t v = 0; v < mesh.positions.size(); ++v) {
+    if (used[v]) continue;
+    const vec3& p = mesh.positions[v];
+    const auto it = grid.find(key(cell_of(p.x), cell_of(p.y), cell_of(p.z)));
+    bool near = false;
+    if (it != grid.end())
+      for (index_t t : it->second) {
+        const auto& tr = tris[t];
+        if (dist2_point_triangle(p, mesh.positions[tr[0]], mesh.positions[tr[1]], mesh.positions[tr[2]]) <= bound2) {
+          near = true;
+          break;
+        }
+      }
+    if (!near)
+      throw Error(ErrorCode::Internal, "flatten_bricks: dropped vertex " + std::to_string(v) + " at (" +
+                                           std::to_string(p.x) + ", " + std::to_string(p.y) + ", " +
+                                           std::to_string(p.z) + ") is farther than " + std::to_string(limit) +
+                                           " from the new triangles");
+  }
+}
+#endif
 
 using EdgePair = std::pair<index_t, index_t>;
 const auto first_of = [](const EdgePair& e) { return e.first; };
@@ -882,6 +933,9 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
       for (index_t t : n.tris) tris.push_back(mesh.triangles[t]);
     }
   }
+#if !defined(NDEBUG) || defined(LIBGEOM_CHECK_INVARIANTS)
+  check_dropped_vertices(mesh, tris, limit, static_cast<double>(B) * lat.h[0]);
+#endif
   if (stats) *stats = st;
   return with_triangles(mesh, tris);
 }
