@@ -243,6 +243,25 @@ bool planar_candidate(const BlockMesh& m, double tol);
 bool reduce_planar_block(BlockMesh& m, const std::array<std::int64_t, 3>& lo, const std::array<std::int64_t, 3>& hi,
                          double max_edge);
 
+/// True when the tape's field has the sign of the affine g . p + c
+/// everywhere on `box` (so its surface there is that plane): it is affine
+/// there (additions, subtractions, multiplications by constants, absolute
+/// values of fixed sign), or built from such values by the forms a box's
+/// exact distance takes near one of its faces (see planar.cpp).
+bool planar_field(const Tape& tape, const Box3& box, vec3& g, double& c);
+
+/// Adaptive mode: the block of `dims` corners per axis from lattice corner
+/// `base` whose field has the sign of g . p + c (planar_field), built straight from the plane
+/// (no corner evaluation, marching cubes or fine triangles): the same
+/// result as reduce_planar_block on its marching-cubes mesh (a vertex on
+/// every crossed lattice edge of its faces, ears cut at the polygon's
+/// corners; `fine_triangles` and `surface_cells` counted from the corner
+/// signs). False (block untouched) when a corner is too near the plane for
+/// its sign to be certain, the polygon would have fewer than two fine
+/// triangles, or no ear can be cut within `max_edge`: the normal path.
+bool plane_block(const Lattice& lat, const std::array<std::int64_t, 3>& base, const std::array<int, 3>& dims,
+                 const vec3& g, double c, double max_edge, BlockMesh& m);
+
 /// Keep of a triangulated block only what merge_blocks reads (vertex keys,
 /// positions, normals, triangles): the loops go too (the crossings' records,
 /// 80 bytes each, went when it was triangulated). triangulate_block cannot

@@ -400,6 +400,22 @@ Mesh tessellate(const Solid& solid, const TessellateSettings& s, TessellateStats
             dims[k] = static_cast<int>(std::min<std::int64_t>(kBrick, cells[static_cast<std::size_t>(k)] -
                                                                           base[static_cast<std::size_t>(k)])) + 1;
           }
+          BlockMesh& bm = blocks[li];
+          // Adaptive mode: a brick whose field has the sign of an affine
+          // function holds a piece of a plane, built straight from it (see
+          // planar.cpp).
+          if (planar_tol > 0.0) {
+            vec3 g;
+            double c;
+            const Box3 brick_box(lat.point(base[0], base[1], base[2]),
+                                 lat.point(base[0] + dims[0] - 1, base[1] + dims[1] - 1, base[2] + dims[2] - 1));
+            if (detail::planar_field(leaf.tape, brick_box, g, c) &&
+                detail::plane_block(lat, base, {dims[0], dims[1], dims[2]}, g, c, s.max_cell, bm)) {
+              if (s.normals || s.features) set_normals(bm, *w.gradient);
+              planar_bricks.fetch_add(1, std::memory_order_relaxed);
+              continue;
+            }
+          }
           const std::size_t nc = static_cast<std::size_t>(dims[0]) * dims[1] * dims[2];
           w.xs.resize(nc);
           w.ys.resize(nc);
@@ -415,7 +431,6 @@ Mesh tessellate(const Solid& solid, const TessellateSettings& s, TessellateStats
               }
           w.point->eval(w.xs.data(), w.ys.data(), w.zs.data(), w.values.data(), nc);
           corner_evals.fetch_add(nc, std::memory_order_relaxed);
-          BlockMesh& bm = blocks[li];
           detail::mesh_block(lat, base, dims[0], dims[1], dims[2], w.values.data(), w.scratch, bm, w.point.get());
           if (s.polish) polish(bm, *w.point, w);
           finish_positions(bm);

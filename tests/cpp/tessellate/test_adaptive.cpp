@@ -166,6 +166,40 @@ TEST_CASE("adaptive: bricks cut by one plane keep only their polygon's vertices 
   CHECK(st.planar_bricks == 0);
 }
 
+TEST_CASE("adaptive: bricks whose field has a plane's sign are built from the plane, counted exactly", "[tessellate]") {
+  // A sphere cut by a tilted half-space, a box (near a face its exact
+  // distance has that face's sign) and the box rotated: their plane bricks
+  // are built without evaluating their corners, yet the fine mesh they stand
+  // for is counted exactly (cells, triangles), and the result is valid with
+  // every vertex on the surface (the feature vertices on the cut sphere's
+  // circle to 1e-3, 0.03 cells: the point of the tangent planes is off a
+  // curved edge; the feature mode alone places them so too).
+  const vec3 n = glm::normalize(vec3(0.3, 0.5, 0.8));
+  const Box3 region(vec3(-1.45), vec3(1.45));
+  const Solid flat = box(vec3(2.0, 1.5, 1.0));
+  int i = 0;
+  for (const Solid& s : {sphere(1.0) & half_space(n, 0.2), flat, flat.rotate(n, 0.7)}) {
+    const bool curved = i == 0;
+    INFO("solid " << i++);
+    for (const bool features : {false, true}) {
+      INFO("features " << features);
+      TessellateStats fine_st, st;
+      const Mesh fine = tessellate(s, settings(1.0 / 32, region, features, 0.0), &fine_st);
+      const Mesh m = tessellate(s, settings(1.0 / 32, region, features, 1e-2), &st);
+      require_valid(m);
+      CHECK(st.planar_bricks > 0);
+      CHECK(st.corner_evaluations + 729 * st.planar_bricks / 2 < fine_st.corner_evaluations);
+      CHECK(st.surface_cells == fine_st.surface_cells);
+      CHECK(st.triangles_before_coarsening == fine.num_triangles());
+      const Tape t = compile(s.field());
+      PointEvaluator pe(t);
+      std::vector<double> v(m.positions.size());
+      pe.eval(m.positions, v);
+      for (const double f : v) CHECK(std::fabs(f) < (curved && features ? 1e-3 : 1e-9));
+    }
+  }
+}
+
 TEST_CASE("adaptive: plane faces with holes are re-triangulated whole, genus kept", "[tessellate]") {
   // A cube with a cylinder hole: its top and bottom faces are planar regions
   // with a hole each (annular loops), its four sides plain ones. The
