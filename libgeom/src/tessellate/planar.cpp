@@ -19,6 +19,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <utility>
 #include <vector>
 
@@ -209,20 +210,25 @@ void finish_planar(BlockMesh& m, PlanarScratch& s, std::vector<Mesh::Triangle>&&
 
 bool planar_field(const Tape& tape, const Box3& box, vec3& g, double& c) {
   if (tape.size() == 0 && tape.data().result >= 3) return false;
-  // Each SSA value as an affine function L = g . p + c of the position, or
-  // as a function of known sign on the box: Sign (the sign of L: positive,
-  // zero and negative where L is), Pos (positive where L is, zero elsewhere:
+  // Each SSA value as an affine function L = g . p + c of the position, as
+  // the largest of a few affine values (Convex: the members' ids), or as a
+  // function of known sign on the box: Sign (the sign of L: positive, zero
+  // and negative where L is), Pos (positive where L is, zero elsewhere:
   // max(L, 0), its square, its square root) or Neg (negative where L is,
-  // zero elsewhere: min(L, 0)); `arg` names the affine value L. That covers
-  // the exact distance of a box near one face: sqrt(max(q, 0)^2 + 0 + 0) +
-  // min(max(q, q', ...), 0) with q' < 0 on the box has q's sign.
-  enum Form : unsigned char { Bad, Affine, Sign, Pos, Neg };
+  // zero elsewhere: min(L, 0)); `arg` names the affine value L. max(X, B)
+  // has X's sign (that of L) when L > 0 wherever B >= 0 on the box (L then
+  // dominates B). That covers the exact distance of a box near one face,
+  // sqrt(max(q, 0)^2 + 0 + 0) + min(max(q, q', ...), 0) with q dominating
+  // the other faces' q', and the meshed region's bounds joined by a max.
+  enum Form : unsigned char { Bad, Affine, Convex, Sign, Pos, Neg };
+  constexpr std::size_t kMaxMembers = 8;
   struct Value {
     Form form = Bad;
     bool constant = false;  // an affine constant
     vec3 g{0.0};
     double c = 0.0;
     std::uint32_t arg = 0;  // Sign, Pos, Neg: the affine value L
+    std::uint32_t n = 0, members[kMaxMembers] = {};  // Convex
   };
   thread_local std::vector<Value> v;
   const auto code = tape.code();
@@ -245,7 +251,51 @@ bool planar_field(const Tape& tape, const Box3& box, vec3& g, double& c) {
     r.arg = arg;
     return r;
   };
-  // Sign-like operand: an affine non-constant value (its own L) or a Sign.
+  // The size of an affine value's terms over the box, and a margin far
+  // above the rounding of its evaluation.
+  const auto margin_of = [&](const Value& a) {
+    double scale = std::fabs(a.c);
+    for (int k = 0; k < 3; ++k) scale += std::fabs(a.g[k]) * std::max(std::fabs(box.min[k]), std::fabs(box.max[k]));
+    return 1e-9 * scale;
+  };
+  const auto eval = [](const Value& a, const vec3& p) { return glm::dot(a.g, p) + a.c; };
+  // L dominates B: L > its margin wherever B >= -(B's margin) on the box
+  // (the smallest L over that polytope, at one of its vertices: a box corner
+  // or where a box edge crosses B's plane); true when B < 0 on all of it.
+  const auto dominates = [&](const Value& L, const Value& B) {
+    const double mb = margin_of(B);
+    double lowest = std::numeric_limits<double>::infinity();
+    vec3 corner[8];
+    double b[8];
+    for (int q = 0; q < 8; ++q) {
+      corner[q] = vec3((q & 1) ? box.max.x : box.min.x, (q & 2) ? box.max.y : box.min.y, (q & 4) ? box.max.z : box.min.z);
+      b[q] = eval(B, corner[q]) + mb;
+      if (b[q] >= 0.0) lowest = std::min(lowest, eval(L, corner[q]));
+    }
+    for (int q = 0; q < 8; ++q)
+      for (int d = 0; d < 3; ++d) {
+        const int r = q | (1 << d);
+        if (r == q || (b[q] >= 0.0) == (b[r] >= 0.0)) continue;
+        const double t = b[q] / (b[q] - b[r]);
+        lowest = std::min(lowest, eval(L, corner[q] + t * (corner[r] - corner[q])));
+      }
+    return lowest > margin_of(L);
+  };
+  // The affine members of an Affine or Convex value (false otherwise).
+  const auto members = [&](std::uint32_t id, std::uint32_t* out, std::uint32_t& n) {
+    const Value& a = v[id];
+    if (a.form == Affine) {
+      out[0] = id;
+      n = 1;
+      return true;
+    }
+    if (a.form != Convex) return false;
+    n = a.n;
+    std::copy(a.members, a.members + a.n, out);
+    return true;
+  };
+  // Sign-like operand: an affine non-constant value (its own L), a Sign, or
+  // a Convex with a member that dominates all the others.
   const auto sign_arg = [&](std::uint32_t id, std::uint32_t& arg) {
     const Value& a = v[id];
     if (a.form == Affine && !a.constant) {
@@ -255,6 +305,18 @@ bool planar_field(const Tape& tape, const Box3& box, vec3& g, double& c) {
     if (a.form == Sign) {
       arg = a.arg;
       return true;
+    }
+    if (a.form == Convex) {
+      for (std::uint32_t i = 0; i < a.n; ++i) {
+        const Value& L = v[a.members[i]];
+        if (L.constant) continue;
+        bool all = true;
+        for (std::uint32_t j = 0; j < a.n && all; ++j) all = j == i || dominates(L, v[a.members[j]]);
+        if (all) {
+          arg = a.members[i];
+          return true;
+        }
+      }
     }
     return false;
   };
@@ -320,11 +382,29 @@ bool planar_field(const Tape& tape, const Box3& box, vec3& g, double& c) {
         if (aa && a.constant && a.c >= 0.0) o = affine(vec3(0.0), std::sqrt(a.c), true);
         else if (a.form == Pos) o = a;
         break;
-      case TapeOp::Max:
-        // max(X, B) with B < 0 on the box has X's sign (and the other way).
-        if (sign_arg(ins.a, arg) && strictly(b, -1.0)) o = signed_form(Sign, arg);
-        else if (sign_arg(ins.b, arg) && strictly(a, -1.0)) o = signed_form(Sign, arg);
+      case TapeOp::Max: {
+        // Two affine or Convex operands: their members together. Otherwise
+        // max(X, B) has X's sign when X's L dominates every member of B.
+        std::uint32_t ma[kMaxMembers], mb[kMaxMembers], na = 0, nb = 0;
+        const bool ca = members(ins.a, ma, na), cb = members(ins.b, mb, nb);
+        if (ca && cb && na + nb <= kMaxMembers) {
+          o.form = Convex;
+          o.n = na + nb;
+          std::copy(ma, ma + na, o.members);
+          std::copy(mb, mb + nb, o.members + na);
+          break;
+        }
+        const auto signed_max = [&](std::uint32_t x, const std::uint32_t* m, std::uint32_t nm) {
+          if (!sign_arg(x, arg)) return false;
+          for (std::uint32_t i = 0; i < nm; ++i)
+            if (!dominates(v[arg], v[m[i]])) return false;
+          o = signed_form(Sign, arg);
+          return true;
+        };
+        if (cb && v[ins.a].form == Sign && signed_max(ins.a, mb, nb)) break;
+        if (ca && v[ins.b].form == Sign) signed_max(ins.b, ma, na);
         break;
+      }
       case TapeOp::Min:
         if (sign_arg(ins.a, arg) && strictly(b, 1.0)) o = signed_form(Sign, arg);
         else if (sign_arg(ins.b, arg) && strictly(a, 1.0)) o = signed_form(Sign, arg);

@@ -174,15 +174,19 @@ TEST_CASE("adaptive: bricks whose field has a plane's sign are built from the pl
   // every vertex on the surface (the feature vertices on the cut sphere's
   // circle to 1e-3, 0.03 cells: the point of the tangent planes is off a
   // curved edge; the feature mode alone places them so too).
+  // With bounds away from the solid, and with the default ones (a cell
+  // beyond it: the bricks of its faces then reach the bounds' planes, which
+  // join the field, and must be found to lie outside them).
   const vec3 n = glm::normalize(vec3(0.3, 0.5, 0.8));
-  const Box3 region(vec3(-1.45), vec3(1.45));
   const Solid flat = box(vec3(2.0, 1.5, 1.0));
   int i = 0;
   for (const Solid& s : {sphere(1.0) & half_space(n, 0.2), flat, flat.rotate(n, 0.7)}) {
     const bool curved = i == 0;
     INFO("solid " << i++);
-    for (const bool features : {false, true}) {
-      INFO("features " << features);
+    for (int run = 0; run < 4; ++run) {
+      const bool features = run % 2 == 1;
+      const Box3 region = run < 2 ? Box3(vec3(-1.45), vec3(1.45)) : Box3();
+      INFO("features " << features << ", default bounds " << region.is_empty());
       TessellateStats fine_st, st;
       const Mesh fine = tessellate(s, settings(1.0 / 32, region, features, 0.0), &fine_st);
       const Mesh m = tessellate(s, settings(1.0 / 32, region, features, 1e-2), &st);
