@@ -16,6 +16,17 @@
 // final triangle. The new triangles lie in the box (their corners are on its
 // boundary and it is convex), as the fine ones did, so they meet the
 // neighbours' triangles only along the shared face segments.
+//
+// Plane blocks (planar_field, plane_block): when the block's simplified tape
+// provably has the sign of an affine L on the block, the same polygon is
+// built from L without meshing the block. Why the neighbours still agree:
+// they evaluate the shared corners with their own tapes, which agree with
+// the full field there, hence in sign with L wherever |L| exceeds the margin
+// (a corner inside it sends the block down the normal path); so both see the
+// same crossed lattice edges on the shared face, and the block keeps a
+// vertex on each, keyed by its edge, as the marching-cubes path would. The
+// positions (L's roots against the neighbour's polished roots of the same
+// field) differ by rounding only, and the merge keeps one of them.
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
