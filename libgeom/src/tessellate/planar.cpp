@@ -248,8 +248,10 @@ bool planar_field(const Tape& tape, const Box3& box, vec3& g, double& c) {
     v[k].form = Affine;
     v[k].g[static_cast<glm::length_t>(k)] = 1.0;
   }
+  // (Not finite, e.g. a division by 0: no form, so no test passes vacuously.)
   const auto affine = [](const vec3& gg, double cc, bool constant) {
     Value r;
+    if (!std::isfinite(cc) || !std::isfinite(gg.x) || !std::isfinite(gg.y) || !std::isfinite(gg.z)) return r;
     r.form = Affine;
     r.g = gg;
     r.c = cc;
@@ -360,8 +362,9 @@ bool planar_field(const Tape& tape, const Box3& box, vec3& g, double& c) {
         if (aa) o = affine(-a.g, -a.c, a.constant);
         break;
       case TapeOp::Abs:
-        if (aa && (a.constant || strictly(a, 1.0))) o = a;
-        else if (aa && strictly(a, -1.0)) o = affine(-a.g, -a.c, a.constant);
+        if (aa && a.constant) o = affine(vec3(0.0), std::fabs(a.c), true);
+        else if (aa && strictly(a, 1.0)) o = a;
+        else if (aa && strictly(a, -1.0)) o = affine(-a.g, -a.c, false);
         break;
       case TapeOp::Add:
       case TapeOp::Sub: {

@@ -202,6 +202,21 @@ TEST_CASE("adaptive: bricks whose field has a plane's sign are built from the pl
       for (const double f : v) CHECK(std::fabs(f) < (curved && features ? 1e-3 : 1e-9));
     }
   }
+  // Clipped by the bounds: the bounds' planes are the surface there (they
+  // dominate the solid's field in the bricks at its faces).
+  for (const bool features : {false, true}) {
+    INFO("clipped, features " << features);
+    const Box3 clip(vec3(-0.8), vec3(0.8));
+    TessellateStats fine_st, st;
+    const Mesh fine = tessellate(box(vec3(2.0)), settings(1.0 / 32, clip, features, 0.0), &fine_st);
+    const Mesh m = tessellate(box(vec3(2.0)), settings(1.0 / 32, clip, features, 1e-2), &st);
+    require_valid(m);
+    CHECK(st.clipped);
+    CHECK(st.corner_evaluations + 729 * st.planar_bricks / 2 < fine_st.corner_evaluations);
+    CHECK(st.surface_cells == fine_st.surface_cells);
+    CHECK(st.triangles_before_coarsening == fine.num_triangles());
+    if (features) CHECK(m.num_triangles() == 12);
+  }
 }
 
 TEST_CASE("adaptive: plane faces with holes are re-triangulated whole, genus kept", "[tessellate]") {
