@@ -220,7 +220,7 @@ void finish_planar(BlockMesh& m, PlanarScratch& s, std::vector<Mesh::Triangle>&&
 
 
 bool planar_field(const Tape& tape, const Box3& box, vec3& g, double& c) {
-  if (tape.size() == 0 && tape.data().result >= 3) return false;
+  if (!tape.valid() || tape.data().result >= 3 + tape.size()) return false;
   // Each SSA value as an affine function L = g . p + c of the position, as
   // the largest of a few affine values (Convex: the members' ids), or as a
   // function of known sign on the box: Sign (the sign of L: positive, zero
