@@ -243,8 +243,9 @@ bool planar_field(const Tape& tape, const Box3& box, vec3& g, double& c) {
   };
   thread_local std::vector<Value> v;
   const auto code = tape.code();
-  v.assign(3 + code.size(), Value{});
+  v.resize(3 + code.size());
   for (std::uint32_t k = 0; k < 3; ++k) {
+    v[k] = Value{};
     v[k].form = Affine;
     v[k].g[static_cast<glm::length_t>(k)] = 1.0;
   }
@@ -353,6 +354,7 @@ bool planar_field(const Tape& tape, const Box3& box, vec3& g, double& c) {
     const TapeInstruction& ins = code[k];
     const Value &a = v[ins.a], &b = v[ins.b];
     Value& o = v[3 + k];
+    o = Value{};
     const double imm = ins.imm;
     const bool aa = a.form == Affine, ab = b.form == Affine;
     std::uint32_t arg = 0;
@@ -445,6 +447,9 @@ bool planar_field(const Tape& tape, const Box3& box, vec3& g, double& c) {
         break;
       default: break;
     }
+    // No form takes a value without one, and a simplified tape has no dead
+    // instructions: the result would have none either.
+    if (o.form == Bad) return false;
   }
   std::uint32_t arg = 0;
   if (!sign_arg(tape.data().result, arg)) return false;
