@@ -5,8 +5,10 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <functional>
+#include <utility>
 #include <vector>
 
 #include <tbb/parallel_for.h>
@@ -242,6 +244,14 @@ bool planar_candidate(const BlockMesh& m, double tol);
 /// unchanged) otherwise. See planar.cpp.
 bool reduce_planar_block(BlockMesh& m, const std::array<std::int64_t, 3>& lo, const std::array<std::int64_t, 3>& hi,
                          double max_edge);
+
+/// Unit axes (u, w) of the plane with unit normal `nrm`, (u, w, nrm)
+/// right-handed: coordinates in which a loop counter-clockwise about nrm
+/// has a positive area.
+inline std::pair<vec3, vec3> plane_axes(const vec3& nrm) {
+  const vec3 u = glm::normalize(std::fabs(nrm.x) < 0.6 ? glm::cross(nrm, vec3(1, 0, 0)) : glm::cross(nrm, vec3(0, 1, 0)));
+  return {u, glm::cross(nrm, u)};
+}
 
 /// True when the tape's field has the sign of the affine g . p + c
 /// everywhere on `box` (so its surface there is that plane): it is affine

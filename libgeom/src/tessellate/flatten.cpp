@@ -648,8 +648,7 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
   const auto triangulate_loop = [&](const std::vector<index_t>& poly, const vec3& nrm, const Node& n, bool feature,
                                     Scratch& s, std::vector<Mesh::Triangle>& tris) {
     if (poly.size() < 3) return false;
-    const vec3 u = glm::normalize(std::fabs(nrm.x) < 0.6 ? glm::cross(nrm, vec3(1, 0, 0)) : glm::cross(nrm, vec3(0, 1, 0)));
-    const vec3 w = glm::cross(nrm, u);
+    const auto [u, w] = plane_axes(nrm);
     s.pts2.resize(poly.size());
     for (std::size_t i = 0; i < poly.size(); ++i) {
       const vec3& p = mesh.positions[poly[i]];

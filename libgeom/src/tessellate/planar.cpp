@@ -112,7 +112,13 @@ unsigned char face_bits(const KeyEdge& w, const std::array<std::int64_t, 3>& lo,
 double cross2(const vec2& a, const vec2& b) { return a.x * b.y - a.y * b.x; }
 double len2(const vec2& a) { return a.x * a.x + a.y * a.y; }
 
-}  // namespace
+// Twice the signed area of the polygon q.
+double area2_of(const std::vector<vec2>& q) {
+  double a = 0.0;
+  for (std::size_t i = 0; i < q.size(); ++i) a += cross2(q[i], q[(i + 1) % q.size()]);
+  return a;
+}
+
 
 // Ears at strictly convex corners of the convex loop s.loop (plane
 // coordinates s.q, counter-clockwise; face planes s.faces), the best-shaped
@@ -217,6 +223,8 @@ void finish_planar(BlockMesh& m, PlanarScratch& s, std::vector<Mesh::Triangle>&&
   m.planar = true;
   m.fine_triangles = fine_tris;
 }
+
+}  // namespace
 
 
 bool planar_field(const Tape& tape, const Box3& box, vec3& g, double& c) {
@@ -541,9 +549,7 @@ bool plane_block(const Lattice& lat, const std::array<std::int64_t, 3>& base, co
   if (n < 3 || 2 * crossed < n + 4) return false;  // fewer than two fine triangles: the normal path
   // Counter-clockwise about the normal (g points out of the solid): by angle
   // about the centroid, the polygon being convex.
-  const vec3 nrm = glm::normalize(g);
-  const vec3 u = glm::normalize(std::fabs(nrm.x) < 0.6 ? glm::cross(nrm, vec3(1, 0, 0)) : glm::cross(nrm, vec3(0, 1, 0)));
-  const vec3 w = glm::cross(nrm, u);
+  const auto [u, w] = plane_axes(glm::normalize(g));
   vec2 mid(0.0);
   s.q.resize(n);
   for (std::size_t i = 0; i < n; ++i) {
@@ -562,17 +568,15 @@ bool plane_block(const Lattice& lat, const std::array<std::int64_t, 3>& base, co
   std::vector<std::uint64_t> keys(n);
   std::vector<vec3> positions(n);
   s.faces.resize(n);
+  s.loop.resize(n);
   for (std::size_t k = 0; k < n; ++k) {
     keys[k] = s.keys[s.index[k]];
     positions[k] = s.points[s.index[k]];
     s.faces[k] = s.faces_found[s.index[k]];
-    s.q[k] = {glm::dot(positions[k], u), glm::dot(positions[k], w)};
+    s.loop[k] = static_cast<std::uint32_t>(k);
   }
-  s.loop.resize(n);
-  for (std::size_t k = 0; k < n; ++k) s.loop[k] = static_cast<std::uint32_t>(k);
-  double area2 = 0.0;
-  for (std::size_t i = 0; i < n; ++i) area2 += cross2(s.q[i], s.q[(i + 1) % n]);
-  if (!(area2 > 0.0)) return false;
+  for (std::size_t k = 0; k < n; ++k) s.q[k] = {glm::dot(positions[k], u), glm::dot(positions[k], w)};
+  if (!(area2_of(s.q) > 0.0)) return false;
   std::vector<Mesh::Triangle> tris;
   if (!cut_ears(s, max_edge, tris)) return false;
   m = BlockMesh();
@@ -641,16 +645,13 @@ bool reduce_planar_block(BlockMesh& m, const std::array<std::int64_t, 3>& lo, co
   auto& loop = s.loop;
   loop.clear();
   for (const std::size_t e : s.loops[0]) loop.push_back(edges[e].first);
-  // In the plane: (u, w, nrm) right-handed, the loop counter-clockwise.
-  const vec3 u = glm::normalize(std::fabs(nrm.x) < 0.6 ? glm::cross(nrm, vec3(1, 0, 0)) : glm::cross(nrm, vec3(0, 1, 0)));
-  const vec3 w = glm::cross(nrm, u);
+  // In the plane: the loop counter-clockwise.
+  const auto [u, w] = plane_axes(nrm);
   const std::size_t n = loop.size();
   auto& q = s.q;
   q.resize(n);
   for (std::size_t i = 0; i < n; ++i) q[i] = {glm::dot(m.positions[loop[i]], u), glm::dot(m.positions[loop[i]], w)};
-  double area2 = 0.0;
-  for (std::size_t i = 0; i < n; ++i) area2 += cross2(q[i], q[(i + 1) % n]);
-  if (!(area2 > 0.0)) return false;
+  if (!(area2_of(q) > 0.0)) return false;
   // Convex, up to rounding along its sides (a crossing kept 2^-32 cells off a
   // lattice corner that lies on the plane can make a vertex reflex by far
   // more: such a brick takes the normal path). The tolerances below are on

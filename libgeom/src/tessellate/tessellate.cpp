@@ -401,6 +401,11 @@ Mesh tessellate(const Solid& solid, const TessellateSettings& s, TessellateStats
                                                                           base[static_cast<std::size_t>(k)])) + 1;
           }
           BlockMesh& bm = blocks[li];
+          // A planar brick's last step (its normals are the plane's).
+          const auto planar_done = [&] {
+            if (s.normals || s.features) set_normals(bm, *w.gradient);
+            planar_bricks.fetch_add(1, std::memory_order_relaxed);
+          };
           // Adaptive mode: a brick whose field has the sign of an affine
           // function holds a piece of a plane, built straight from it (see
           // planar.cpp).
@@ -411,8 +416,7 @@ Mesh tessellate(const Solid& solid, const TessellateSettings& s, TessellateStats
                                  lat.point(base[0] + dims[0] - 1, base[1] + dims[1] - 1, base[2] + dims[2] - 1));
             if (detail::planar_field(leaf.tape, brick_box, g, c) &&
                 detail::plane_block(lat, base, {dims[0], dims[1], dims[2]}, g, c, s.max_cell, bm)) {
-              if (s.normals || s.features) set_normals(bm, *w.gradient);
-              planar_bricks.fetch_add(1, std::memory_order_relaxed);
+              planar_done();
               continue;
             }
           }
@@ -442,8 +446,7 @@ Mesh tessellate(const Solid& solid, const TessellateSettings& s, TessellateStats
             for (int k = 0; k < 3; ++k)
               hi[static_cast<std::size_t>(k)] = base[static_cast<std::size_t>(k)] + dims[k] - 1;
             if (detail::reduce_planar_block(bm, base, hi, s.max_cell)) {
-              if (s.normals || s.features) set_normals(bm, *w.gradient);
-              planar_bricks.fetch_add(1, std::memory_order_relaxed);
+              planar_done();
               continue;
             }
             // Not one flat disc after all: the normal path (the plain
