@@ -439,9 +439,11 @@ bool feature_point(const BlockMesh& m, const LoopRecord& r, const Lattice& lat,
         return true;
       };
       vec3 q = p;
+      bool refined = false;
       if (refine_edge_point(m, ids, len, m.normals[ids[ia]], m.normals[ids[ib]], d, lat.h.x, f.cos_angle, tape_for(f, r), q)) {
         if (inside(q)) {
           p = q;
+          refined = true;
         } else {
           // The edge crosses only a corner of the cell: slide along it into
           // the cell and re-linearize there once more.
@@ -460,10 +462,37 @@ bool feature_point(const BlockMesh& m, const LoopRecord& r, const Lattice& lat,
             vec3 q2 = q + std::clamp(0.0, t0, t1) * d;
             for (int a = 0; a < 3; ++a) q2[a] = std::clamp(q2[a], lo[a], hi[a]);
             if (refine_edge_point(m, ids, len, m.normals[ids[ia]], m.normals[ids[ib]], d, lat.h.x, f.cos_angle,
-                                  tape_for(f, r), q2) && inside(q2))
+                                  tape_for(f, r), q2) && inside(q2)) {
               p = q2;
+              refined = true;
+            }
           }
+          // (Else the edge passes the cell by: the refined point, brought
+          // into the cell, is the nearest start for the fallback below.)
+          if (!refined)
+            for (int a = 0; a < 3; ++a) q[a] = std::clamp(q[a], lo[a], hi[a]);
         }
+      }
+      if (!refined) {
+        // The sharp edge is not found inside the cell (it runs past one of
+        // the cell's faces or corners, or its faces' tangent planes could
+        // not be taken). The point of the planes' line would sit off the
+        // surface by up to a few hundredths of a cell on a curved edge: it
+        // is put on the surface instead, projected from the refined point
+        // brought into the cell or else from its own place, freely or within
+        // a face of the cell it lies on, the first that stays in the cell
+        // without folding the fan.
+        bool placed = false;
+        for (const vec3 start : {q, p})
+          for (int a = -1; a < 3 && !placed; ++a) {
+            if (a >= 0 && start[a] != lo[a] && start[a] != hi[a]) continue;
+            vec3 x = start, nrm;
+            if (project_to_surface(thread_gradient_evaluator(tape_for(f, r)), x, lat.h.x, a, nrm) && inside(x) &&
+                fan_ok(m, ids, len, x, lat.h.x)) {
+              p = x;
+              placed = true;
+            }
+          }
       }
       if (line) *line = {p, d, m.normals[ids[ia]], m.normals[ids[ib]], true};
     }

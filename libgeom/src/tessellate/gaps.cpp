@@ -76,7 +76,7 @@ bool face_crossing(const vec3& pu, const vec3& nu, const vec3& pw, const vec3& n
                    const vec3& lo, const vec3& hi, double h, double cos_angle, GradientEvaluator& ge, vec3& out) {
   vec3 x;
   if (!three_planes(nu, glm::dot(nu, pu), nw, glm::dot(nw, pw), axis, plane, x)) return false;
-  for (const double delta : {0.25 * h, 0.0625 * h}) {
+  for (const double delta : {0.25 * h, 0.0625 * h, 0.015625 * h}) {
     vec3 s[2], n[2];
     const vec3 ends[2] = {pu, pw}, sides[2] = {nu, nw};
     for (int k = 0; k < 2; ++k) {

@@ -2,6 +2,7 @@
 #include <cmath>
 #include <random>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include <glm/gtc/matrix_transform.hpp>
@@ -245,6 +246,46 @@ TessellateSettings feature_settings(double cell, const Box3& bounds) {
 }
 
 }  // namespace
+
+TEST_CASE("features: vertices on curved convex edges off the grid lie on the surface", "[tessellate]") {
+  // Where a curved sharp edge runs past a cell's face or corner, its point
+  // cannot be found inside the cell; the planes' point there used to sit up
+  // to 0.018 h off the surface (a sphere cut by a tilted plane: 5.6e-4 at
+  // 1/32; a rotated cylinder: 17 of 352 feature vertices more than 2e-4 h
+  // off). Such points are projected onto the surface within the cell now.
+  const Solid cut = sphere(1.0) & half_space(vec3(0.3, 0.2, 1.0), -0.3);
+  const Solid can = cylinder(0.6, 1.0).rotate(vec3(1.0, 1.0, 0.0), 0.37);
+  const Solid part = (difference(box(vec3(2.0)), sphere(1.2, vec3(1.0))) - cylinder(0.4)).rotate(vec3(0.2, 1.0, 0.4), 0.6);
+  for (const auto& [name, solid, half] : {std::tuple{"cut sphere", cut, 1.1}, std::tuple{"rotated cylinder", can, 1.1},
+                                          std::tuple{"rotated part", part, 1.9}}) {
+    const Tape t = compile(solid.field());
+    PointEvaluator pe(t);
+    GradientEvaluator ge(t);
+    for (const double h : {1.0 / 32, 1.0 / 64}) {
+      INFO(name << " at h = " << h);
+      TessellateSettings s = feature_settings(h, Box3(vec3(-half), vec3(half)));
+      TessellateStats st;
+      const Mesh m = tessellate(solid, s, &st);
+      require_valid(m);
+      REQUIRE(st.feature_vertices >= 200);
+      std::vector<double> v(m.positions.size());
+      std::vector<vec3> g(m.positions.size());
+      pe.eval(m.positions, v);
+      ge.eval(m.positions, {}, g);
+      // (A rare point whose fan would fold anywhere on the surface in its
+      // cell keeps the planes' point: up to 0.01 h off.)
+      double worst = 0.0;
+      std::size_t off = 0;
+      for (std::size_t i = 0; i < v.size(); ++i) {
+        const double e = std::fabs(v[i]) / glm::length(g[i]);
+        worst = std::max(worst, e);
+        off += e > 2e-4 * h ? 1 : 0;
+      }
+      CHECK(off * 100 <= st.feature_vertices);
+      CHECK(worst < 0.01 * h);
+    }
+  }
+}
 
 TEST_CASE("features: a cube with a cylinder hole keeps its corners and the hole's rims", "[tessellate]") {
   const Solid part = box(vec3(2.0)) - cylinder(0.5, 4.0);
