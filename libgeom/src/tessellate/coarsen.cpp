@@ -6,8 +6,15 @@
 // T-junction (there are no hanging vertices, only fewer triangles), whatever
 // the sizes of the neighbouring triangles; the error is measured against the
 // exact field, not against the fine mesh, so it is a bound on the distance to
-// the true surface at the sample points.
+// the true surface at the sample points. The other way round, the points of
+// the surface that the new triangles replace (fine vertices the flat nodes
+// dropped, one per 2 x 2 cells, and the vertices the collapses remove) are
+// carried by the triangles and must stay within the limit of them: sample
+// points spaced up to eight to a side of a long triangle can miss a crease of
+// the surface below the feature angle that crosses it (the drill's waist at
+// z = 41 at a cell of 0.05: 1.14 E), the fine vertices along it do not.
 #include "coarsen_impl.hpp"
+#include "brick_impl.hpp"
 
 #include <algorithm>
 #include <cstdint>
@@ -97,16 +104,22 @@ namespace {
 
 // One sequential coarsening (see coarsen()); `start` (null: all) marks the
 // vertices whose halfedges are tried first; `survivors` receives, per output
-// vertex, its index in the input.
+// vertex, its index in the input. `carried` (may be null) holds, per
+// triangle, the surface points it answers for: on input those of the
+// input's triangles, on return those of the output's.
 Mesh coarsen_serial(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o, ProgressReporter& progress,
                     CoarsenStats* stats, const std::vector<char>* locked, const std::vector<char>* start,
-                    std::vector<index_t>* survivors) {
+                    std::vector<index_t>* survivors, Carried* carried) {
   CoarsenStats st;
   if (mesh.triangles.empty() || !(o.max_error > 0.0)) {
     if (stats) *stats = st;
+    if (carried) carried->resize(mesh.triangles.size());
     return mesh;
   }
-  TriMesh m = to_openmesh(mesh);
+  TriMesh m = to_openmesh(mesh);  // (face t is triangle t)
+  // The surface points each face answers for (each within the limit of it).
+  Carried points(mesh.triangles.size());
+  if (carried && carried->size() == mesh.triangles.size()) points.swap(*carried);
   m.update_face_normals();
   const std::size_t nv = m.n_vertices();
 
@@ -143,8 +156,11 @@ Mesh coarsen_serial(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o,
     vec3 a, b;  // the new face's corners other than v1, in order
     double e2;  // its longest edge, squared
     bool plain; // well shaped, and no corner on a feature line or fixed
+    OpenMesh::FaceHandle f;  // the face (it keeps its handle through the collapse)
   };
   std::vector<Fan> fans;
+  std::vector<vec3> moving;          // v0 and the points its faces answer for
+  std::vector<std::uint32_t> holder;  // per moving point: the fan that takes it
   std::vector<double> values;
   const double max_edge2 = o.max_edge > 0.0 ? o.max_edge * o.max_edge : 0.0;
   // Only halfedges leaving a vertex whose neighbourhood changed in the
@@ -187,7 +203,7 @@ Mesh coarsen_serial(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o,
       const auto& old = m.normal(f);
       if ((n.x * old[0] + n.y * old[1] + n.z * old[2]) < o.cos_normal * len) return false;  // turns too far
       // (Well shaped: the height over the longest edge at least 0.3 of it.)
-      fans.push_back({q[(i0 + 1) % 3], q[(i0 + 2) % 3], e2, smooth && len >= 0.3 * e2});
+      fans.push_back({q[(i0 + 1) % 3], q[(i0 + 2) % 3], e2, smooth && len >= 0.3 * e2, f});
     }
     if (fans.empty()) return false;
     if (!m.is_collapse_ok(h)) return false;
@@ -282,6 +298,35 @@ Mesh coarsen_serial(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o,
       ++st.rejected_error;
       return false;
     }
+    // Surface -> mesh: v0 and every removed vertex its faces answer for (all
+    // on the surface) within the limit of a new face. The samples bound the
+    // new faces' distance where they are; a crease of the surface below the
+    // feature angle crossing a long face between them shows up here (the
+    // fine vertices along it).
+    moving.clear();
+    holder.clear();
+    moving.push_back(P(m, v0));
+    for (const auto f : m.vf_range(v0)) {
+      const auto& c = points[static_cast<std::size_t>(f.idx())];
+      moving.insert(moving.end(), c.begin(), c.end());
+    }
+    const double limit2 = limit * limit;
+    std::size_t hit = 0;
+    for (const vec3& q : moving) {
+      std::size_t k = 0;
+      while (k < fans.size() && !(dist2_point_triangle(q, p1, fans[(hit + k) % fans.size()].a,
+                                                       fans[(hit + k) % fans.size()].b) <= limit2))
+        ++k;
+      if (k == fans.size()) {
+        ++st.rejected_error;
+        return false;
+      }
+      hit = (hit + k) % fans.size();
+      holder.push_back(static_cast<std::uint32_t>(hit));
+    }
+    for (const auto f : m.vf_range(v0)) points[static_cast<std::size_t>(f.idx())].clear();
+    for (std::size_t i = 0; i < moving.size(); ++i)
+      points[static_cast<std::size_t>(fans[holder[i]].f.idx())].push_back(moving[i]);
     m.collapse(h);
     for (const auto f : m.vf_range(v1)) m.update_normal(f);
     next_dirty[static_cast<std::size_t>(v1.idx())] = 1;
@@ -332,8 +377,10 @@ Mesh coarsen_serial(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o,
     if (survivors) survivors->push_back(static_cast<index_t>(i));
   }
   out.triangles.reserve(m.n_faces());
+  if (carried) carried->clear();
   for (const auto f : m.all_faces()) {
     if (m.status(f).deleted()) continue;
+    if (carried) carried->push_back(std::move(points[static_cast<std::size_t>(f.idx())]));
     Mesh::Triangle t{};
     int k = 0;
     for (const auto v : m.fv_range(f)) t[static_cast<std::size_t>(k++)] = map[static_cast<std::size_t>(v.idx())];
@@ -357,7 +404,7 @@ namespace {
 Mesh slab_pass(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o, ProgressReporter& progress,
                const std::vector<char>* locked, const std::vector<char>* start, bool shifted,
                std::vector<char>& locked_out, std::vector<char>& cut_out, CoarsenStats& acc,
-               std::size_t slabs) {
+               std::size_t slabs, Carried& carried) {
   const std::size_t nt = mesh.triangles.size(), nv = mesh.positions.size();
   Box3 all;
   for (const vec3& p : mesh.positions) all.expand(p);
@@ -383,6 +430,8 @@ Mesh slab_pass(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o, Prog
   std::vector<Mesh> parts(n_slabs);
   std::vector<std::vector<index_t>> global(n_slabs);  // part vertex -> mesh vertex
   std::vector<CoarsenStats> part_stats(n_slabs);
+  std::vector<Carried> part_carried(n_slabs);
+  if (carried.size() != nt) carried.assign(nt, {});
   ProgressReporter quiet(nullptr, progress.token());  // workers report no progress
   tbb::parallel_for(std::size_t(0), n_slabs, [&](std::size_t k) {
     std::vector<index_t> local(nv, static_cast<index_t>(-1));
@@ -402,6 +451,7 @@ Mesh slab_pass(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o, Prog
       if (slab_of[t] == k) {
         const auto& tr = mesh.triangles[t];
         sub.triangles.push_back({local[tr[0]], local[tr[1]], local[tr[2]]});
+        part_carried[k].push_back(std::move(carried[t]));
       }
     std::vector<char> sub_locked, sub_start;
     if (locked) {
@@ -414,7 +464,7 @@ Mesh slab_pass(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o, Prog
     }
     std::vector<index_t> survivors;
     parts[k] = coarsen_serial(sub, tape, o, quiet, &part_stats[k], locked ? &sub_locked : nullptr,
-                              start ? &sub_start : nullptr, &survivors);
+                              start ? &sub_start : nullptr, &survivors, &part_carried[k]);
     global[k].resize(survivors.size());
     for (std::size_t i = 0; i < survivors.size(); ++i) global[k][i] = ids[survivors[i]];
   });
@@ -438,16 +488,19 @@ Mesh slab_pass(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o, Prog
       cut_out.push_back(cut[v]);
       locked_out.push_back(locked ? (*locked)[v] : 0);
     }
-  for (std::size_t k = 0; k < n_slabs; ++k)
+  carried.clear();
+  for (std::size_t k = 0; k < n_slabs; ++k) {
     for (const auto& t : parts[k].triangles)
       stitched.triangles.push_back({out_index[global[k][t[0]]], out_index[global[k][t[1]]], out_index[global[k][t[2]]]});
+    for (auto& c : part_carried[k]) carried.push_back(std::move(c));
+  }
   return stitched;
 }
 
 }  // namespace
 
 Mesh coarsen(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o, ProgressReporter& progress,
-             CoarsenStats* stats, const std::vector<char>* locked) {
+             CoarsenStats* stats, const std::vector<char>* locked, const Carried* carried_in) {
   // Large meshes: a parallel pass on eight slabs, a second one on slabs cut
   // half a slab further on (which starts from the first pass's cut vertices),
   // then the whole mesh once more, serially, starting from the second pass's
@@ -456,8 +509,10 @@ Mesh coarsen(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o, Progre
   // (thinner slabs would block most collapses there: the coarse triangles
   // span more than a slab). Small ones: serially.
   constexpr std::size_t kMinHalves = 1000, kMinParallel = 5000;
+  Carried carried;  // (passed from pass to pass)
+  if (carried_in && carried_in->size() == mesh.triangles.size()) carried = *carried_in;
   if (mesh.triangles.size() < kMinHalves || !(o.max_error > 0.0))
-    return coarsen_serial(mesh, tape, o, progress, stats, locked, nullptr, nullptr);
+    return coarsen_serial(mesh, tape, o, progress, stats, locked, nullptr, nullptr, &carried);
   std::vector<char> lock0, locked1, cut1, locked2, cut2;
   if (locked) {
     lock0 = *locked;
@@ -465,30 +520,31 @@ Mesh coarsen(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o, Progre
   }
   CoarsenStats acc, last;
   const Mesh m1 = slab_pass(mesh, tape, o, progress, locked ? &lock0 : nullptr, nullptr, false, locked1, cut1, acc,
-                            mesh.triangles.size() < kMinParallel ? 2 : 8);
+                            mesh.triangles.size() < kMinParallel ? 2 : 8, carried);
   if (mesh.triangles.size() < kMinParallel) {
-    Mesh out = coarsen_serial(m1, tape, o, progress, &last, &locked1, &cut1, nullptr);
+    Mesh out = coarsen_serial(m1, tape, o, progress, &last, &locked1, &cut1, nullptr, &carried);
     if (stats)
       *stats = {acc.collapses + last.collapses, acc.rejected_error + last.rejected_error,
                 std::max(acc.passes, last.passes)};
     return out;
   }
-  const Mesh m2 = slab_pass(m1, tape, o, progress, &locked1, &cut1, true, locked2, cut2, acc, 8);
-  Mesh out = coarsen_serial(m2, tape, o, progress, &last, &locked2, &cut2, nullptr);
+  const Mesh m2 = slab_pass(m1, tape, o, progress, &locked1, &cut1, true, locked2, cut2, acc, 8, carried);
+  Mesh out = coarsen_serial(m2, tape, o, progress, &last, &locked2, &cut2, nullptr, &carried);
   if (stats)
     *stats = {acc.collapses + last.collapses, acc.rejected_error + last.rejected_error, std::max(acc.passes, last.passes)};
   return out;
 }
 
 Mesh coarsen_checked(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o, double cell,
-                     ProgressReporter& progress, CoarsenStats* stats, const Mesh* fallback, bool* fell_back) {
+                     ProgressReporter& progress, CoarsenStats* stats, const Mesh* fallback, bool* fell_back,
+                     const Carried* carried) {
   if (fell_back) *fell_back = false;
   std::vector<char> locked(mesh.positions.size(), 0);
   CheckOptions co;
   co.self_intersections = true;
   co.max_reported = 100000;
   for (int round = 0; round < 4; ++round) {
-    Mesh c = coarsen(mesh, tape, o, progress, stats, &locked);
+    Mesh c = coarsen(mesh, tape, o, progress, stats, &locked, carried);
     const MeshReport r = check_mesh(c, co);
     if (r.intersecting_pairs.empty() && r.duplicate_triangles.empty() && r.closed && r.edge_manifold &&
         r.vertex_manifold)

@@ -1,7 +1,8 @@
 #pragma once
 // Adaptive coarsening of a tessellated surface against its field: half-edge
 // collapses (shortest first) that keep every new triangle within max_error of
-// the true surface (|f| / |∇f| at sample points), keep sharp feature lines
+// the true surface (|f| / |∇f| at sample points) and the surface points they
+// replace within max_error of the new triangles, keep sharp feature lines
 // and corners, never flip a normal and keep the mesh closed and 2-manifold
 // (OpenMesh's link condition).
 
@@ -11,6 +12,8 @@
 #include <geom/core/progress.hpp>
 #include <geom/implicit/tape.hpp>
 #include <geom/mesh/mesh.hpp>
+
+#include "brick_impl.hpp"
 
 namespace geom::detail {
 
@@ -32,10 +35,13 @@ struct CoarsenStats {
 
 /// The coarsened mesh (normals not set). `tape` is the field the mesh
 /// approximates; vertices with locked[i] != 0 never move (may be null).
+/// `carried` (may be null): per triangle, surface points it answers for
+/// (fine vertices the flat nodes dropped); a collapse must keep them, and
+/// the vertices it removes, within the limit of its new triangles.
 /// Cancellation via `progress`.
 [[nodiscard]] Mesh coarsen(const Mesh& mesh, const Tape& tape, const CoarsenOptions& options,
                            ProgressReporter& progress, CoarsenStats* stats = nullptr,
-                           const std::vector<char>* locked = nullptr);
+                           const std::vector<char>* locked = nullptr, const Carried* carried = nullptr);
 
 /// coarsen() with the guarantee kept: the result is checked for
 /// self-intersections and duplicate triangles (CGAL, exact predicates); the
@@ -45,6 +51,7 @@ struct CoarsenStats {
 /// sizes the locked neighbourhoods.
 [[nodiscard]] Mesh coarsen_checked(const Mesh& mesh, const Tape& tape, const CoarsenOptions& options,
                                    double cell, ProgressReporter& progress, CoarsenStats* stats = nullptr,
-                                   const Mesh* fallback = nullptr, bool* fell_back = nullptr);
+                                   const Mesh* fallback = nullptr, bool* fell_back = nullptr,
+                                   const Carried* carried = nullptr);
 
 }  // namespace geom::detail

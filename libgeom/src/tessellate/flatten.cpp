@@ -53,29 +53,6 @@ namespace geom::detail {
 
 namespace {
 
-double dist2_point_triangle(const vec3& p, const vec3& a, const vec3& b, const vec3& c) {
-  const auto len2 = [](const vec3& v) { return glm::dot(v, v); };
-  const vec3 ab = b - a, ac = c - a, ap = p - a;
-  const double d1 = glm::dot(ab, ap), d2 = glm::dot(ac, ap);
-  if (d1 <= 0.0 && d2 <= 0.0) return len2(ap);
-  const vec3 bp = p - b;
-  const double d3 = glm::dot(ab, bp), d4 = glm::dot(ac, bp);
-  if (d3 >= 0.0 && d4 <= d3) return len2(bp);
-  const double vc = d1 * d4 - d3 * d2;
-  if (vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0) return len2(p - (a + (d1 / (d1 - d3)) * ab));
-  const vec3 cp = p - c;
-  const double d5 = glm::dot(ab, cp), d6 = glm::dot(ac, cp);
-  if (d6 >= 0.0 && d5 <= d6) return len2(cp);
-  const double vb = d5 * d2 - d1 * d6;
-  if (vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0) return len2(p - (a + (d2 / (d2 - d6)) * ac));
-  const double va = d3 * d6 - d5 * d4;
-  if (va <= 0.0 && d4 - d3 >= 0.0 && d5 - d6 >= 0.0)
-    return len2(p - (b + ((d4 - d3) / ((d4 - d3) + (d5 - d6))) * (c - b)));
-  const double denom = 1.0 / (va + vb + vc);
-  return len2(p - (a + ab * (vb * denom) + ac * (vc * denom)));
-}
-
-
 #if !defined(NDEBUG) || defined(LIBGEOM_CHECK_INVARIANTS)
 // The property the flat nodes keep (checked in debug builds, independently
 // of the per-node bookkeeping of covered and pending vertices): every vertex
@@ -195,6 +172,7 @@ struct Node {
   // those that are not, which another node using them must cover (`pending`).
   std::vector<index_t> covered, pending;
   std::vector<Mesh::Triangle> out;
+  std::vector<std::pair<std::uint32_t, index_t>> held;  // (triangle of `out`, dropped vertex within the limit of it; see Carried)
 };
 
 struct Scratch {
@@ -218,11 +196,12 @@ struct Scratch {
 
 Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, const Lattice& lat,
                     const FlattenOptions& o, const std::function<const Tape*(std::int64_t)>& tape_of,
-                    ProgressReporter& progress, FlattenStats* stats) {
+                    ProgressReporter& progress, FlattenStats* stats, Carried* carried) {
   FlattenStats st;
   const std::size_t nv = mesh.positions.size(), nt = mesh.triangles.size();
   if (nt == 0 || keys.size() != nv || !(o.max_error > 0.0)) {
     if (stats) *stats = st;
+    if (carried) carried->assign(nt, {});
     return mesh;
   }
   const std::int64_t B = o.brick;
@@ -580,6 +559,7 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
     nodes[i].state = Node::Split;
     release(nodes[i].tris);
     release(nodes[i].out);
+    release(nodes[i].held);
     release(nodes[i].patches);
   };
   // Analyze nodes [first, end); non-candidates above the smallest size are
@@ -769,6 +749,7 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
         const auto fail = [&] {
           failed[ni] = 1;
           n.out.clear();
+          n.held.clear();
           n.covered.clear();
           n.pending.clear();
         };
@@ -805,6 +786,7 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
             for (index_t v : P.loop) s.stamp[v] = on_loop;
         }
         std::vector<index_t> covered, pending;
+        std::vector<std::pair<std::uint32_t, index_t>> held;
         std::size_t hit = 0;
         for (index_t v : n.verts) {
           if (kept[v]) continue;
@@ -819,6 +801,12 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
             }
           }
           if (near) {
+            // Held for the collapses (see Carried): the vertices on every
+            // other lattice line across the surface, about one per 2 x 2
+            // cells, and all off the lattice edges (feature vertices).
+            const KeyEdge& w = where[v];
+            if (w.axis == 3 || (w.c[(w.axis + 1) % 3] % 2 == 0 && w.c[(w.axis + 2) % 3] % 2 == 0))
+              held.emplace_back(static_cast<std::uint32_t>(hit), v);
             if (s.stamp[v] == on_loop) covered.push_back(v);
           } else if (feature && s.stamp[v] == on_loop) {
             pending.push_back(v);
@@ -852,6 +840,7 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
           }
         }
         n.out = std::move(tris);
+        n.held = std::move(held);
         n.kept = std::move(all);
         n.covered = std::move(covered);
         n.pending = std::move(pending);
@@ -900,6 +889,7 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
             for (std::size_t r = q; r < waiting.size() && waiting[r].first == v; ++r) work.push_back(waiting[r].second);
           }
           n.out.clear();
+          n.held.clear();
           n.covered.clear();
         }
         for (const auto& [v, ni] : waiting) is_pending[v] = 0;
@@ -924,12 +914,19 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
   // The new mesh, nodes in order, vertices compacted in their order.
   std::vector<Mesh::Triangle> tris;
   tris.reserve(nt);
+  if (carried) carried->clear();
   for (const Node& n : nodes) {
     if (n.state == Node::Flat) {
       ++st.flat;
+      const std::size_t base = tris.size();
       tris.insert(tris.end(), n.out.begin(), n.out.end());
+      if (carried) {
+        carried->resize(tris.size());
+        for (const auto& [t, v] : n.held) (*carried)[base + t].push_back(mesh.positions[v]);
+      }
     } else if (n.state == Node::Fine) {
       for (index_t t : n.tris) tris.push_back(mesh.triangles[t]);
+      if (carried) carried->resize(tris.size());
     }
   }
 #if !defined(NDEBUG) || defined(LIBGEOM_CHECK_INVARIANTS)
@@ -939,7 +936,7 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
   return with_triangles(mesh, tris);
 }
 
-Mesh merge_planar_regions(const Mesh& mesh, double max_edge, std::size_t* regions) {
+Mesh merge_planar_regions(const Mesh& mesh, double max_edge, std::size_t* regions, Carried* carried) {
   if (regions) *regions = 0;
   const auto& T = mesh.triangles;
   const auto& P = mesh.positions;
@@ -1073,19 +1070,42 @@ Mesh merge_planar_regions(const Mesh& mesh, double max_edge, std::size_t* region
   for (char d : done) count += d ? 1 : 0;
   if (regions) *regions = count;
   if (count == 0) return mesh;
-  // Triangles: each region where its first triangle was.
+  // Triangles: each region where its first triangle was. The points a
+  // region's triangles answered for go to the nearest new triangle of the
+  // region unless they lie in its plane (then they are on it).
   std::vector<Mesh::Triangle> tris;
   tris.reserve(nt);
   std::vector<char> emitted(members.size(), 0);
+  const bool carry = carried && carried->size() == nt;
+  Carried out_carried;
   for (std::size_t t = 0; t < nt; ++t) {
     const std::uint32_t g = region_of[t];
     if (g == kNo || !done[g]) {
       tris.push_back(T[t]);
+      if (carry) out_carried.push_back(std::move((*carried)[t]));
     } else if (!emitted[g]) {
       emitted[g] = 1;
+      const std::size_t base = tris.size();
       tris.insert(tris.end(), redone[g].begin(), redone[g].end());
+      if (!carry) continue;
+      out_carried.resize(tris.size());
+      const vec3 n = nrm[members[g].front()];
+      const vec3& o = P[T[members[g].front()][0]];
+      const double scale = 1e-12 * (1.0 + glm::length(o));
+      for (index_t old : members[g])
+        for (const vec3& q : (*carried)[old]) {
+          if (std::fabs(glm::dot(q - o, n)) <= scale) continue;
+          std::size_t best = base;
+          double bd = std::numeric_limits<double>::infinity();
+          for (std::size_t k = base; k < tris.size(); ++k) {
+            const double d = dist2_point_triangle(q, P[tris[k][0]], P[tris[k][1]], P[tris[k][2]]);
+            if (d < bd) bd = d, best = k;
+          }
+          out_carried[best].push_back(q);
+        }
     }
   }
+  if (carry) carried->swap(out_carried);
   return with_triangles(mesh, tris);
 }
 

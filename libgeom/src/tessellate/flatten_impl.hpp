@@ -43,11 +43,14 @@ struct FlattenStats {
 /// those shared with bricks that stay fine. `keys` are the vertices' lattice
 /// edge keys (merge_blocks); `tape_of(brick)` gives the simplified tape of a
 /// brick (or null: the field is not sampled there). Vertex order is kept
-/// (unused vertices dropped), so the result is deterministic.
+/// (unused vertices dropped), so the result is deterministic. `carried`
+/// (may be null) receives, per output triangle, the dropped fine vertices
+/// it answers for (for the collapses; see Carried).
 [[nodiscard]] Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys,
                                   const Lattice& lat, const FlattenOptions& options,
                                   const std::function<const Tape*(std::int64_t)>& tape_of,
-                                  ProgressReporter& progress, FlattenStats* stats = nullptr);
+                                  ProgressReporter& progress, FlattenStats* stats = nullptr,
+                                  Carried* carried = nullptr);
 
 /// The mesh with every region of at least two triangles in one plane (edge-
 /// connected, unit normals equal to 1e-12) re-triangulated from its boundary
@@ -57,7 +60,10 @@ struct FlattenStats {
 /// vertices go. A region is left as it is when its loops are not simple, an
 /// edge would exceed `max_edge` (> 0), or the count does not come out as
 /// F - 2 * (inner vertices). Vertex order kept (unused ones dropped).
-/// `regions`: the number re-triangulated.
-[[nodiscard]] Mesh merge_planar_regions(const Mesh& mesh, double max_edge, std::size_t* regions = nullptr);
+/// `regions`: the number re-triangulated. `carried` (may be null): per
+/// triangle, in and out (a region's points off its plane go to its nearest
+/// new triangle).
+[[nodiscard]] Mesh merge_planar_regions(const Mesh& mesh, double max_edge, std::size_t* regions = nullptr,
+                                        Carried* carried = nullptr);
 
 }  // namespace geom::detail

@@ -586,24 +586,25 @@ Mesh tessellate(const Solid& solid, const TessellateSettings& s, TessellateStats
       detail::FlattenStats fs;
       // Flat nodes, then planar regions re-triangulated whole (box faces:
       // no error test needed, see merge_planar_regions).
+      detail::Carried carried;  // the fine vertices each flattened triangle answers for
       const auto flatten = [&] {
-        Mesh f = detail::flatten_bricks(mesh, keys, lat, fo, tape_of, progress, &fs);
+        Mesh f = detail::flatten_bricks(mesh, keys, lat, fo, tape_of, progress, &fs, &carried);
         st.flat_nodes = fs.flat;
-        f = detail::merge_planar_regions(f, s.max_cell, &st.planar_regions);
+        f = detail::merge_planar_regions(f, s.max_cell, &st.planar_regions, &carried);
         st.triangles_after_flattening = f.triangles.size();
         return f;
       };
       Mesh flat = flatten();
       st.time_flatten = seconds_since(t_coarsen);
       bool fell_back = false;
-      Mesh coarse = detail::coarsen_checked(flat, tape, co, h, progress, &cs, &mesh, &fell_back);
+      Mesh coarse = detail::coarsen_checked(flat, tape, co, h, progress, &cs, &mesh, &fell_back, &carried);
       if (fell_back && !checked_rounds) {
         // The fine mesh is the answer now: make sure of it (the feature
         // rounds with their intersection test), then coarsen that.
         feature_rounds(true);
         st.triangles_before_coarsening = fine_count();
         flat = flatten();
-        coarse = detail::coarsen_checked(flat, tape, co, h, progress, &cs, &mesh);
+        coarse = detail::coarsen_checked(flat, tape, co, h, progress, &cs, &mesh, nullptr, &carried);
       }
       mesh = std::move(coarse);
       st.collapses = cs.collapses;

@@ -46,6 +46,30 @@ double max_error(const Solid& s, const Mesh& m, int random_points = 3, std::uint
   return e;
 }
 
+// Largest |f| / |∇f| on a barycentric grid of spacing about `step` on
+// every triangle (long triangles: far denser than max_error's points).
+double dense_error(const Solid& s, const Mesh& m, double step) {
+  const Tape t = compile(s.field());
+  PointEvaluator pe(t);
+  GradientEvaluator ge(t);
+  double e = 0.0;
+  std::vector<vec3> pts;
+  for (const auto& tri : m.triangles) {
+    const vec3 a = m.positions[tri[0]], b = m.positions[tri[1]], c = m.positions[tri[2]];
+    const double len = std::max({glm::length(b - a), glm::length(c - b), glm::length(a - c)});
+    const int g = std::max(2, static_cast<int>(std::ceil(len / step)));
+    pts.clear();
+    for (int i = 0; i <= g; ++i)
+      for (int j = 0; i + j <= g; ++j) pts.push_back(a + (double(i) / g) * (b - a) + (double(j) / g) * (c - a));
+    std::vector<double> v(pts.size());
+    std::vector<vec3> gr(pts.size());
+    pe.eval(pts, v);
+    ge.eval(pts, {}, gr);
+    for (std::size_t i = 0; i < pts.size(); ++i) e = std::max(e, std::fabs(v[i]) / std::max(glm::length(gr[i]), 1e-12));
+  }
+  return e;
+}
+
 void require_valid(const Mesh& m) {
   const MeshReport r = check_mesh(m);
   INFO(r.summary());
@@ -263,6 +287,27 @@ TEST_CASE("adaptive: at most the plain error with at least 3x fewer triangles", 
     require_valid(smooth);
     CHECK(smooth.num_triangles() * 3 <= plain.num_triangles());
     CHECK(max_error(part, smooth) <= 1.05 * e_plain);
+  }
+}
+
+TEST_CASE("adaptive: long triangles across a crease below the feature angle stay within the error", "[tessellate]") {
+  // A cylinder along x with its top cut flat: two straight creases of 20 and
+  // 15 degrees, not features. The collapses make long triangles along x;
+  // sample points (at most eight to a side) could miss the crease running
+  // near and along an edge (1.06 E here before the triangles carried the
+  // surface points they replace, from a 0.25-cell grid on every triangle).
+  for (const double d : {0.94, 0.966}) {
+    const Solid s = cylinder(1.0, 4.0).rotate(vec3(0.0, 1.0, 0.0), M_PI / 2) & half_space(vec3(0.0, 0.0, 1.0), -d);
+    const Box3 region(vec3(-2.1, -1.1, -1.1), vec3(2.1, 1.1, 1.1));
+    for (const double cell : {1.0 / 24, 1.0 / 32}) {
+      INFO("cut at z = " << d << ", cell " << cell);
+      const Mesh plain = tessellate(s, settings(cell, region, false, 0.0));
+      const double e_plain = max_error(s, plain, 12);
+      const Mesh adaptive = tessellate(s, settings(cell, region, true, e_plain));
+      require_valid(adaptive);
+      CHECK(adaptive.num_triangles() * 100 <= plain.num_triangles());
+      CHECK(dense_error(s, adaptive, 0.25 * cell) <= e_plain);
+    }
   }
 }
 
