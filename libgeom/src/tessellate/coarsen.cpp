@@ -311,17 +311,16 @@ Mesh coarsen_serial(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o,
       moving.insert(moving.end(), c.begin(), c.end());
     }
     const double limit2 = limit * limit;
-    std::size_t hit = 0;
+    std::size_t hit = 0;  // (the fan that took the last point: neighbours share it)
     for (const vec3& q : moving) {
-      std::size_t k = 0;
-      while (k < fans.size() && !(dist2_point_triangle(q, p1, fans[(hit + k) % fans.size()].a,
-                                                       fans[(hit + k) % fans.size()].b) <= limit2))
-        ++k;
+      std::size_t j = hit, k = 0;
+      for (; k < fans.size(); ++k, j = j + 1 == fans.size() ? 0 : j + 1)
+        if (dist2_point_triangle(q, p1, fans[j].a, fans[j].b) <= limit2) break;
       if (k == fans.size()) {
         ++st.rejected_error;
         return false;
       }
-      hit = (hit + k) % fans.size();
+      hit = j;
       holder.push_back(static_cast<std::uint32_t>(hit));
     }
     for (const auto f : m.vf_range(v0)) points[static_cast<std::size_t>(f.idx())].clear();
