@@ -50,7 +50,9 @@ struct TessellateSettings {
   double feature_angle = 0.5235987755982988;
   /// Adaptive resolution: > 0 coarsens the mesh where the surface allows it,
   /// keeping every new triangle within this distance of the true surface
-  /// (|f| / |∇f| at its centroid and edge midpoints), sharp edges (dihedral
+  /// (|f| / |∇f| at sample points of it) and the surface it replaces within
+  /// this distance of it (the fine vertices, about one per 2 × 2 cells, by
+  /// exact point–triangle distance), sharp edges (dihedral
   /// beyond feature_angle) and corners in place, normals within 30° and the
   /// mesh closed and 2-manifold (edge collapses with the link condition; no
   /// cracks or T-junctions by construction). Flat faces end with few large
