@@ -483,7 +483,9 @@ bool feature_point(const BlockMesh& m, const LoopRecord& r, const Lattice& lat,
         // a face of the cell it lies on, the first that stays in the cell
         // without folding the fan.
         bool placed = false;
-        for (const vec3 start : {q, p})
+        for (int which = 0; which < 2 && !placed; ++which) {
+          const vec3 start = which == 0 ? q : p;
+          if (which == 1 && p == q) break;  // (the refinement failed: the same start)
           for (int a = -1; a < 3 && !placed; ++a) {
             if (a >= 0 && start[a] != lo[a] && start[a] != hi[a]) continue;
             vec3 x = start, nrm;
@@ -493,6 +495,7 @@ bool feature_point(const BlockMesh& m, const LoopRecord& r, const Lattice& lat,
               placed = true;
             }
           }
+        }
       }
       if (line) *line = {p, d, m.normals[ids[ia]], m.normals[ids[ib]], true};
     }

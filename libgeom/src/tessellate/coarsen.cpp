@@ -118,8 +118,9 @@ Mesh coarsen_serial(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o,
   }
   TriMesh m = to_openmesh(mesh);  // (face t is triangle t)
   // The surface points each face answers for (each within the limit of it).
-  Carried points(mesh.triangles.size());
+  Carried points;
   if (carried && carried->size() == mesh.triangles.size()) points.swap(*carried);
+  else points.resize(mesh.triangles.size());
   m.update_face_normals();
   const std::size_t nv = m.n_vertices();
 
