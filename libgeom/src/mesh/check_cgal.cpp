@@ -19,6 +19,7 @@
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_sort.h>
 
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/box_intersection_d.h>
@@ -219,10 +220,11 @@ bool intersect(const Mesh& mesh, const std::vector<Point>& pts, index_t ta, inde
 // of similar size (CGAL's box sweep degenerates when many boxes are flat in
 // one axis, as on the faces of a box). Every pair of closed boxes that
 // overlap is reported once: in the cell holding the low corner of their
-// overlap. False (nothing reported) when a box spans more than 8 cells on an
-// axis or the grid would be too large.
-template <class Fn>
-bool grid_pairs(const std::vector<Box>& boxes, double g, Fn&& report) {
+// overlap, unless skip(i, j) says the pair of boxes i and j is not wanted.
+// False (nothing reported) when a box spans more than 8 cells on an axis or
+// the grid would be too large.
+template <class Skip, class Fn>
+bool grid_pairs(const std::vector<Box>& boxes, double g, const Skip& skip, Fn&& report) {
   if (boxes.empty()) return true;
   double lo[3] = {boxes[0].min_coord(0), boxes[0].min_coord(1), boxes[0].min_coord(2)};
   for (const Box& b : boxes)
@@ -244,13 +246,14 @@ bool grid_pairs(const std::vector<Box>& boxes, double g, Fn&& report) {
                                    static_cast<std::uint64_t>(z),
                                i);
   }
-  std::sort(entries.begin(), entries.end());
+  tbb::parallel_sort(entries.begin(), entries.end());  // (distinct entries: one order)
   for (std::size_t a = 0; a < entries.size();) {
     std::size_t e = a;
     while (e < entries.size() && entries[e].first == entries[a].first) ++e;
     const std::uint64_t key = entries[a].first;
     for (std::size_t i = a; i < e; ++i)
       for (std::size_t j = i + 1; j < e; ++j) {
+        if (skip(entries[i].second, entries[j].second)) continue;
         const Box &p = boxes[entries[i].second], &q = boxes[entries[j].second];
         bool overlap = true;
         std::uint64_t owner = 0;
@@ -304,7 +307,15 @@ std::size_t self_intersections(const Mesh& mesh, const std::vector<char>& skip,
     batch.push_back({std::min(ta, tb), std::max(ta, tb)});
     if (batch.size() == kBatch) decide();
   };
-  if (!(grid_cell > 0.0) || !grid_pairs(boxes, grid_cell, candidate))
+  // (With seeds, pairs of two other triangles are not wanted: skipped before
+  // their boxes are compared.)
+  std::vector<char> box_seed;
+  if (seed) {
+    box_seed.reserve(boxes.size());
+    for (const Box& b : boxes) box_seed.push_back((*seed)[b.info()]);
+  }
+  const auto unwanted = [&](std::uint32_t i, std::uint32_t j) { return seed && !box_seed[i] && !box_seed[j]; };
+  if (!(grid_cell > 0.0) || !grid_pairs(boxes, grid_cell, unwanted, candidate))
     CGAL::box_self_intersection_d<CGAL::Sequential_tag>(
         boxes.begin(), boxes.end(), [&](const Box& a, const Box& b) {
           candidate(static_cast<index_t>(a.info()), static_cast<index_t>(b.info()));

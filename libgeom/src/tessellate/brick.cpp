@@ -727,85 +727,135 @@ void flip_feature_edges(Mesh& mesh, const std::vector<std::uint8_t>& feature) {
   }
 }
 
+namespace {
+
+// A set of lattice cells (integer coordinates, any sign), stored as bit
+// blocks of 8 x 8 x 8 cells found through an open-addressing table of their
+// block coordinates: a lookup is a hash probe and a bit test.
+class CellSet {
+ public:
+  // The cells of the boxes [lo, hi] (inclusive) that for_each_box(fn)
+  // passes to fn, each once or more.
+  template <class ForEachBox>
+  explicit CellSet(ForEachBox&& for_each_box) {
+    std::vector<std::uint64_t> blocks;
+    for_each_box([&](const std::int64_t lo[3], const std::int64_t hi[3]) {
+      for (std::int64_t i = lo[0] >> 3; i <= hi[0] >> 3; ++i)
+        for (std::int64_t j = lo[1] >> 3; j <= hi[1] >> 3; ++j)
+          for (std::int64_t k = lo[2] >> 3; k <= hi[2] >> 3; ++k) blocks.push_back(pack(i, j, k));
+    });
+    std::sort(blocks.begin(), blocks.end());
+    blocks.erase(std::unique(blocks.begin(), blocks.end()), blocks.end());
+    std::size_t cap = 16;
+    while (cap < 2 * blocks.size()) cap *= 2;
+    keys_.assign(cap, kEmpty);
+    at_.assign(cap, 0);
+    bits_.assign(blocks.size() * 8, 0);
+    for (std::size_t b = 0; b < blocks.size(); ++b) {
+      const std::size_t q = slot(blocks[b]);
+      keys_[q] = blocks[b];
+      at_[q] = static_cast<std::uint32_t>(b);
+    }
+    for_each_box([&](const std::int64_t lo[3], const std::int64_t hi[3]) {
+      for (std::int64_t i = lo[0]; i <= hi[0]; ++i)
+        for (std::int64_t j = lo[1]; j <= hi[1]; ++j)
+          for (std::int64_t k = lo[2]; k <= hi[2]; ++k) {
+            const std::size_t q = slot(pack(i >> 3, j >> 3, k >> 3));
+            const unsigned bit = static_cast<unsigned>(((i & 7) << 6) | ((j & 7) << 3) | (k & 7));
+            bits_[8 * at_[q] + (bit >> 6)] |= std::uint64_t(1) << (bit & 63);
+          }
+    });
+  }
+
+  // Some cell of the box [lo, hi] is in the set.
+  bool any(const std::int64_t lo[3], const std::int64_t hi[3]) const {
+    for (std::int64_t i = lo[0]; i <= hi[0]; ++i)
+      for (std::int64_t j = lo[1]; j <= hi[1]; ++j)
+        for (std::int64_t k = lo[2]; k <= hi[2]; ++k) {
+          const std::size_t q = slot(pack(i >> 3, j >> 3, k >> 3));
+          if (keys_[q] == kEmpty) continue;
+          const unsigned bit = static_cast<unsigned>(((i & 7) << 6) | ((j & 7) << 3) | (k & 7));
+          if ((bits_[8 * at_[q] + (bit >> 6)] >> (bit & 63)) & 1u) return true;
+        }
+    return false;
+  }
+
+ private:
+  static constexpr std::uint64_t kEmpty = ~std::uint64_t(0);
+  static std::uint64_t pack(std::int64_t i, std::int64_t j, std::int64_t k) {
+    return (static_cast<std::uint64_t>(i & 0x1FFFFF) << 42) | (static_cast<std::uint64_t>(j & 0x1FFFFF) << 21) |
+           static_cast<std::uint64_t>(k & 0x1FFFFF);
+  }
+  std::size_t slot(std::uint64_t key) const {
+    const std::size_t mask = keys_.size() - 1;
+    std::size_t q = static_cast<std::size_t>((key * 0x9E3779B97F4A7C15ull) >> 32) & mask;
+    while (keys_[q] != kEmpty && keys_[q] != key) q = (q + 1) & mask;
+    return q;
+  }
+  std::vector<std::uint64_t> keys_;
+  std::vector<std::uint32_t> at_;
+  std::vector<std::uint64_t> bits_;
+};
+
+}  // namespace
+
 std::vector<std::array<index_t, 2>> feature_intersections(const Mesh& mesh,
                                                          const std::vector<std::uint8_t>& feature,
                                                          double h) {
   const auto& T = mesh.triangles;
   const auto& P = mesh.positions;
-  // Seeds: triangles with a feature vertex. Grid cells they touch (cell h).
-  struct CellHash {
-    std::size_t operator()(std::uint64_t k) const noexcept { return std::hash<std::uint64_t>()(k * 0x9E3779B97F4A7C15ull); }
-  };
-  const auto cell_of = [h](double v) { return static_cast<std::int64_t>(std::floor(v / h)); };
-  const auto pack = [](std::int64_t i, std::int64_t j, std::int64_t k) {
-    return (static_cast<std::uint64_t>(i & 0x1FFFFF) << 42) | (static_cast<std::uint64_t>(j & 0x1FFFFF) << 21) |
-           static_cast<std::uint64_t>(k & 0x1FFFFF);
-  };
-  std::unordered_map<std::uint64_t, char, CellHash> cells;
-  std::vector<char> take(T.size(), 0);
-  const auto for_cells = [&](std::size_t t, auto&& fn) {
-    vec3 lo = P[T[t][0]], hi = lo;
+  // The grid cells (cell h) a triangle's box touches.
+  const auto cells_of = [&](std::size_t t, std::int64_t lo[3], std::int64_t hi[3]) {
+    vec3 a = P[T[t][0]], b = a;
     for (int k = 1; k < 3; ++k) {
-      lo = glm::min(lo, P[T[t][k]]);
-      hi = glm::max(hi, P[T[t][k]]);
+      a = glm::min(a, P[T[t][k]]);
+      b = glm::max(b, P[T[t][k]]);
     }
-    for (std::int64_t i = cell_of(lo.x); i <= cell_of(hi.x); ++i)
-      for (std::int64_t j = cell_of(lo.y); j <= cell_of(hi.y); ++j)
-        for (std::int64_t k = cell_of(lo.z); k <= cell_of(hi.z); ++k) fn(pack(i, j, k));
+    for (int d = 0; d < 3; ++d) {
+      lo[d] = static_cast<std::int64_t>(std::floor(a[d] / h));
+      hi[d] = static_cast<std::int64_t>(std::floor(b[d] / h));
+    }
   };
-  bool any = false;
-  for (std::size_t t = 0; t < T.size(); ++t)
-    if (feature[T[t][0]] || feature[T[t][1]] || feature[T[t][2]]) {
-      take[t] = 1;
-      any = true;
-      for_cells(t, [&](std::uint64_t c) { cells.emplace(c, 1); });
+  const auto is_seed = [&](std::size_t t) { return feature[T[t][0]] || feature[T[t][1]] || feature[T[t][2]]; };
+  // Seeds: triangles with a feature vertex; the cells they touch.
+  const std::vector<std::uint32_t> seeds = parallel_filter(T.size(), is_seed);
+  if (seeds.empty()) return {};
+  const CellSet cells([&](auto&& fn) {
+    for (std::uint32_t t : seeds) {
+      std::int64_t lo[3], hi[3];
+      cells_of(t, lo, hi);
+      fn(lo, hi);
     }
-  if (!any) return {};
-  // The others that touch those cells: a coarse grid (8 cells) first, so
-  // that most triangles, far from any feature, cost one lookup; in parallel.
-  const auto down = [](std::int64_t i) { return i >= 0 ? i / 8 : -((-i + 7) / 8); };  // floor(i / 8)
-  const auto coarse_of = [&](double v) { return down(cell_of(v)); };
-  std::unordered_map<std::uint64_t, char, CellHash> coarse;
-  for (const auto& [c, unused] : cells) {
-    (void)unused;
-    const auto unpack = [](std::uint64_t k, int shift) {
-      std::int64_t v = static_cast<std::int64_t>((k >> shift) & 0x1FFFFF);
-      return v >= 0x100000 ? v - 0x200000 : v;  // sign of the 21-bit field
-    };
-    coarse.emplace(pack(down(unpack(c, 42)), down(unpack(c, 21)), down(unpack(c, 0))), 1);
-  }
-  tbb::parallel_for(std::size_t(0), T.size(), [&](std::size_t t) {
-    if (take[t]) return;
-    vec3 lo = P[T[t][0]], hi = lo;
-    for (int k = 1; k < 3; ++k) {
-      lo = glm::min(lo, P[T[t][k]]);
-      hi = glm::max(hi, P[T[t][k]]);
-    }
-    bool near = false;
-    for (std::int64_t i = coarse_of(lo.x); i <= coarse_of(hi.x) && !near; ++i)
-      for (std::int64_t j = coarse_of(lo.y); j <= coarse_of(hi.y) && !near; ++j)
-        for (std::int64_t k = coarse_of(lo.z); k <= coarse_of(hi.z) && !near; ++k) near = coarse.count(pack(i, j, k)) != 0;
-    if (near) for_cells(t, [&](std::uint64_t c) { if (cells.count(c)) take[t] = 1; });
+  });
+  // The triangles that touch those cells: the seeds and their neighbours
+  // in space (the only ones a seed can meet; plain triangles never meet).
+  const std::vector<std::uint32_t> taken = parallel_filter(T.size(), [&](std::size_t t) {
+    if (is_seed(t)) return true;
+    std::int64_t lo[3], hi[3];
+    cells_of(t, lo, hi);
+    return cells.any(lo, hi);
   });
   // Sub-mesh of the taken triangles, checked with exact predicates.
   Mesh sub;
-  std::vector<index_t> tri_of;
-  std::vector<char> seed;  // the triangles at feature vertices: the others are plain and never meet
-  std::unordered_map<index_t, index_t> vmap;
-  for (std::size_t t = 0; t < T.size(); ++t) {
-    if (!take[t]) continue;
-    seed.push_back(feature[T[t][0]] || feature[T[t][1]] || feature[T[t][2]] ? 1 : 0);
+  std::vector<char> seed;
+  std::vector<index_t> vmap(P.size(), static_cast<index_t>(-1));
+  sub.triangles.reserve(taken.size());
+  seed.reserve(taken.size());
+  for (std::uint32_t t : taken) {
+    seed.push_back(is_seed(t) ? 1 : 0);
     Mesh::Triangle nt;
     for (int k = 0; k < 3; ++k) {
-      auto [it, fresh] = vmap.emplace(T[t][k], static_cast<index_t>(sub.positions.size()));
-      if (fresh) sub.positions.push_back(P[T[t][k]]);
-      nt[k] = it->second;
+      index_t& m = vmap[T[t][k]];
+      if (m == static_cast<index_t>(-1)) {
+        m = static_cast<index_t>(sub.positions.size());
+        sub.positions.push_back(P[T[t][k]]);
+      }
+      nt[k] = m;
     }
     sub.triangles.push_back(nt);
-    tri_of.push_back(static_cast<index_t>(t));
   }
   std::vector<std::array<index_t, 2>> out;
-  for (const auto& p : intersecting_triangles(sub, &seed, h)) out.push_back({tri_of[p[0]], tri_of[p[1]]});
+  for (const auto& p : intersecting_triangles(sub, &seed, h)) out.push_back({taken[p[0]], taken[p[1]]});
   return out;
 }
 
