@@ -503,8 +503,10 @@ Mesh coarsen(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o, Progre
              CoarsenStats* stats, const std::vector<char>* locked, const Carried* carried_in) {
   // Large meshes: a parallel pass on eight slabs, a second one on slabs cut
   // half a slab further on (which starts from the first pass's cut vertices),
-  // then the whole mesh once more, serially, starting from the second pass's
-  // cuts. Mid-sized ones (a few thousand triangles, typically what the flat
+  // a third on two halves starting from the second pass's cuts, then the
+  // whole mesh once more, serially, starting from the halves' cut (a serial
+  // pass from all of the second pass's cuts left one core idle: 14 of the
+  // 87 ms of the drill's collapses at a cell of 0.1). Mid-sized ones (a few thousand triangles, typically what the flat
   // nodes leave): two halves in parallel, then the whole mesh from the cut
   // (thinner slabs would block most collapses there: the coarse triangles
   // span more than a slab). Small ones: serially.
@@ -529,7 +531,9 @@ Mesh coarsen(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o, Progre
     return out;
   }
   const Mesh m2 = slab_pass(m1, tape, o, progress, &locked1, &cut1, true, locked2, cut2, acc, 8, carried);
-  Mesh out = coarsen_serial(m2, tape, o, progress, &last, &locked2, &cut2, nullptr, &carried);
+  std::vector<char> locked3, cut3;
+  const Mesh m3 = slab_pass(m2, tape, o, progress, &locked2, &cut2, false, locked3, cut3, acc, 2, carried);
+  Mesh out = coarsen_serial(m3, tape, o, progress, &last, &locked3, &cut3, nullptr, &carried);
   if (stats)
     *stats = {acc.collapses + last.collapses, acc.rejected_error + last.rejected_error, std::max(acc.passes, last.passes)};
   return out;
