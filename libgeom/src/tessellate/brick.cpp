@@ -187,16 +187,23 @@ void mesh_block(const Lattice& lat, const std::array<std::int64_t, 3>& base, int
 namespace {
 
 // Eigen-decomposition of a symmetric 3×3 matrix by cyclic Jacobi rotations:
-// a = v diag(w) vᵀ, columns of v are the eigenvectors.
+// a = v diag(w) vᵀ, columns of v are the eigenvectors. An off-diagonal
+// entry too small to change the sum of the diagonal's magnitudes (rounding
+// noise) is set to zero: without that, rounding kept such entries alive and
+// every call ran all 32 sweeps (now about 4).
 void symmetric_eigen(double a[3][3], double w[3], double v[3][3]) {
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j) v[i][j] = i == j ? 1.0 : 0.0;
+  const double scale = std::fabs(a[0][0]) + std::fabs(a[1][1]) + std::fabs(a[2][2]);
   for (int sweep = 0; sweep < 32; ++sweep) {
     const double off = std::fabs(a[0][1]) + std::fabs(a[0][2]) + std::fabs(a[1][2]);
     if (off < 1e-300) break;
     for (int p = 0; p < 2; ++p)
       for (int q = p + 1; q < 3; ++q) {
-        if (std::fabs(a[p][q]) < 1e-300) continue;
+        if (std::fabs(a[p][q]) < 1e-300 || scale + std::fabs(a[p][q]) == scale) {
+          a[p][q] = a[q][p] = 0.0;
+          continue;
+        }
         const double theta = (a[q][q] - a[p][p]) / (2.0 * a[p][q]);
         const double t = (theta >= 0 ? 1.0 : -1.0) / (std::fabs(theta) + std::sqrt(theta * theta + 1.0));
         const double c = 1.0 / std::sqrt(t * t + 1.0), s = t * c;
