@@ -776,13 +776,19 @@ class CellSet {
 
   // Some cell of the box [lo, hi] is in the set.
   bool any(const std::int64_t lo[3], const std::int64_t hi[3]) const {
-    for (std::int64_t i = lo[0]; i <= hi[0]; ++i)
-      for (std::int64_t j = lo[1]; j <= hi[1]; ++j)
-        for (std::int64_t k = lo[2]; k <= hi[2]; ++k) {
-          const std::size_t q = slot(pack(i >> 3, j >> 3, k >> 3));
+    // Block by block (a box of a few cells: mostly one probe).
+    for (std::int64_t bi = lo[0] >> 3; bi <= hi[0] >> 3; ++bi)
+      for (std::int64_t bj = lo[1] >> 3; bj <= hi[1] >> 3; ++bj)
+        for (std::int64_t bk = lo[2] >> 3; bk <= hi[2] >> 3; ++bk) {
+          const std::size_t q = slot(pack(bi, bj, bk));
           if (keys_[q] == kEmpty) continue;
-          const unsigned bit = static_cast<unsigned>(((i & 7) << 6) | ((j & 7) << 3) | (k & 7));
-          if ((bits_[8 * at_[q] + (bit >> 6)] >> (bit & 63)) & 1u) return true;
+          const std::uint64_t* bits = &bits_[8 * at_[q]];
+          for (std::int64_t i = std::max(lo[0], 8 * bi); i <= std::min(hi[0], 8 * bi + 7); ++i)
+            for (std::int64_t j = std::max(lo[1], 8 * bj); j <= std::min(hi[1], 8 * bj + 7); ++j)
+              for (std::int64_t k = std::max(lo[2], 8 * bk); k <= std::min(hi[2], 8 * bk + 7); ++k) {
+                const unsigned bit = static_cast<unsigned>(((i & 7) << 6) | ((j & 7) << 3) | (k & 7));
+                if ((bits[bit >> 6] >> (bit & 63)) & 1u) return true;
+              }
         }
     return false;
   }
@@ -811,7 +817,9 @@ std::vector<std::array<index_t, 2>> feature_intersections(const Mesh& mesh,
                                                          double h) {
   const auto& T = mesh.triangles;
   const auto& P = mesh.positions;
-  // The grid cells (cell h) a triangle's box touches.
+  // The grid cells (cell h) a triangle's box touches (any grid will do: two
+  // triangles that meet have overlapping boxes, which share a cell).
+  const double inv_h = 1.0 / h;
   const auto cells_of = [&](std::size_t t, std::int64_t lo[3], std::int64_t hi[3]) {
     vec3 a = P[T[t][0]], b = a;
     for (int k = 1; k < 3; ++k) {
@@ -819,8 +827,8 @@ std::vector<std::array<index_t, 2>> feature_intersections(const Mesh& mesh,
       b = glm::max(b, P[T[t][k]]);
     }
     for (int d = 0; d < 3; ++d) {
-      lo[d] = static_cast<std::int64_t>(std::floor(a[d] / h));
-      hi[d] = static_cast<std::int64_t>(std::floor(b[d] / h));
+      lo[d] = static_cast<std::int64_t>(std::floor(a[d] * inv_h));
+      hi[d] = static_cast<std::int64_t>(std::floor(b[d] * inv_h));
     }
   };
   const auto is_seed = [&](std::size_t t) { return feature[T[t][0]] || feature[T[t][1]] || feature[T[t][2]]; };
