@@ -506,10 +506,11 @@ Mesh coarsen(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o, Progre
   // a third on two halves starting from the second pass's cuts, then the
   // whole mesh once more, serially, starting from the halves' cut (a serial
   // pass from all of the second pass's cuts left one core idle: 14 of the
-  // 87 ms of the drill's collapses at a cell of 0.1). Mid-sized ones (a few thousand triangles, typically what the flat
-  // nodes leave): two halves in parallel, then the whole mesh from the cut
-  // (thinner slabs would block most collapses there: the coarse triangles
-  // span more than a slab). Small ones: serially.
+  // 87 ms of the drill's collapses at a cell of 0.1). Mid-sized ones (a few
+  // thousand triangles, typically what the flat nodes leave): two halves in
+  // parallel, then the whole mesh from the cut (thinner slabs would block
+  // most collapses there: the coarse triangles span more than a slab).
+  // Small ones: serially.
   constexpr std::size_t kMinHalves = 1000, kMinParallel = 5000;
   Carried carried;  // (passed from pass to pass)
   if (carried_in && carried_in->size() == mesh.triangles.size()) carried = *carried_in;
