@@ -3,7 +3,6 @@
 #include <geom/implicit/solid.hpp>
 
 #include <cmath>
-#include <cstdio>
 #include <limits>
 #include <numbers>
 #include <string>
@@ -11,6 +10,7 @@
 
 #include <glm/gtc/matrix_inverse.hpp>
 #include <glm/gtc/matrix_transform.hpp>
+#include <fmt/format.h>
 #include <glm/gtc/quaternion.hpp>
 
 #include <geom/core/error.hpp>
@@ -22,11 +22,8 @@ namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-std::string num(double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.17g", v);
-  return buf;
-}
+// The shortest text that reads back as v (0.1, not 0.10000000000000001).
+std::string num(double v) { return fmt::format("{}", v); }
 
 void require_finite(const char* where, const char* what, double v) {
   if (!std::isfinite(v))

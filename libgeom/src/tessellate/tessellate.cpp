@@ -11,6 +11,7 @@
 #include <numeric>
 #include <string>
 
+#include <fmt/format.h>
 #include <tbb/concurrent_vector.h>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
@@ -40,11 +41,8 @@ double seconds_since(Clock::time_point t) {
   return std::chrono::duration<double>(Clock::now() - t).count();
 }
 
-std::string num(double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.17g", v);
-  return buf;
-}
+// The shortest text that reads back as v (0.1, not 0.10000000000000001).
+std::string num(double v) { return fmt::format("{}", v); }
 
 struct Leaf {
   std::int64_t order;             // linear brick index (z-major)

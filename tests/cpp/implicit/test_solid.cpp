@@ -469,7 +469,7 @@ TEST_CASE("solid builders: errors name the builder, condition and values", "[imp
   CHECK_GEOM_ERROR(box(vec3(1, 1, -2)), InvalidArgument, "box: size must be positive, got (1, 1, -2)");
   CHECK_GEOM_ERROR(box(vec3(1), vec3(INFINITY, 0, 0)), InvalidArgument, "box: center must be finite");
   CHECK_GEOM_ERROR(rounded_box(vec3(1, 2, 3), 0.6), InvalidArgument,
-                   "rounded_box: radius must be at most half the smallest size (0.5), got 0.59999999999999998");
+                   "rounded_box: radius must be at most half the smallest size (0.5), got 0.6");
   CHECK_GEOM_ERROR(rounded_box(vec3(1, 2, 3), 0.0), InvalidArgument, "rounded_box: radius must be a positive number, got 0");
   CHECK_GEOM_ERROR(rounded_box(vec3(0, 2, 3), 0.1), InvalidArgument, "rounded_box: size must be positive");
   CHECK_GEOM_ERROR(cylinder(0.0), InvalidArgument, "cylinder: radius must be a positive number, got 0");
@@ -500,7 +500,7 @@ TEST_CASE("solid builders: errors name the builder, condition and values", "[imp
   CHECK_GEOM_ERROR(half_space(vec3(1), NAN), InvalidArgument, "half_space: offset must be finite, got nan");
   CHECK_GEOM_ERROR(gyroid(0.0, 0.1), InvalidArgument, "tpms: period must be a positive number, got 0");
   CHECK_GEOM_ERROR(tpms(Tpms::SchwarzP, 1.0, -0.1), InvalidArgument,
-                   "tpms: thickness must be a non-negative number, got -0.10000000000000001");
+                   "tpms: thickness must be a non-negative number, got -0.1");
   CHECK_GEOM_ERROR(s.translate(vec3(NAN)), InvalidArgument, "Solid::translate: offset must be finite");
   CHECK_GEOM_ERROR(s.rotate(vec3(0), 1.0), InvalidArgument, "Solid::rotate: the axis must not be zero");
   CHECK_GEOM_ERROR(s.rotate(vec3(NAN), 1.0), InvalidArgument, "Solid::rotate: axis must be finite");

@@ -400,7 +400,8 @@ TEST_CASE("adaptive: settings are validated", "[tessellate]") {
   CHECK_GEOM_ERROR(tessellate(b, s), InvalidArgument, "max_error must be a number >= 0");
   s.max_error = 0.01;
   s.max_cell = 0.05;
-  CHECK_GEOM_ERROR(tessellate(b, s), InvalidArgument, "must not be smaller than the cell");
+  // (Numbers in the shortest form that reads back: 0.1, not 0.10000000000000001.)
+  CHECK_GEOM_ERROR(tessellate(b, s), InvalidArgument, "max_cell (0.05) must not be smaller than the cell (0.1)");
   s.max_cell = NAN;
   CHECK_GEOM_ERROR(tessellate(b, s), InvalidArgument, "max_cell must be a number >= 0");
 }
