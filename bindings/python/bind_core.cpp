@@ -40,7 +40,7 @@ void bind_core(py::module_& m) {
       .def(py::init([](double lo, double hi) {
              if (!(lo <= hi) && !(std::isinf(lo) && std::isinf(hi)))
                throw py::value_error("Interval: expected lo <= hi, got lo=" +
-                                     std::to_string(lo) + " > hi=" + std::to_string(hi));
+                                     pygeom::num(lo) + " > hi=" + pygeom::num(hi));
              return Interval(lo, hi);
            }),
            py::arg("lo"), py::arg("hi"))

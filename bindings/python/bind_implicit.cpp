@@ -102,12 +102,7 @@ std::string clip(std::string s, std::size_t n = 160) {
   return s;
 }
 
-std::string num(double v) {
-  std::ostringstream s;
-  s.precision(17);
-  s << v;
-  return s.str();
-}
+using pygeom::num;
 
 // -------------------------------------------------------- shared queries ---
 

@@ -125,7 +125,7 @@ std::vector<std::vector<double>> rows(const py::handle& obj, const char* arg, py
 index_t whole_index(double v, const char* arg) {
   if (!(v >= 0.0) || v != std::floor(v) || v > 4294967294.0)
     throw py::value_error(std::string(arg) + ": vertex indices must be non-negative integers, got " +
-                          std::to_string(v));
+                          pygeom::num(v));
   return static_cast<index_t>(v);
 }
 

@@ -4,7 +4,6 @@
 // write straight into the returned numpy array.
 #include <numbers>
 #include <optional>
-#include <sstream>
 #include <string>
 
 #include <geom/surface/bezier_patch.hpp>
@@ -120,12 +119,7 @@ py::object pointwise(const py::object& u, const py::object& v, F&& scalar, B&& b
   return py::object(std::move(out));
 }
 
-std::string num(double v) {
-  std::ostringstream s;
-  s.precision(17);
-  s << v;
-  return s.str();
-}
+using pygeom::num;
 
 TessellationOptions tess_options(double tol, std::optional<double> angle, int max_depth) {
   TessellationOptions o;

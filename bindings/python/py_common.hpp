@@ -2,6 +2,7 @@
 // Helpers shared by the bind_<module>.cpp files: numpy conversions with shape
 // checks that name the argument, and the error translation.
 
+#include <charconv>
 #include <cstddef>
 #include <string>
 #include <vector>
@@ -20,6 +21,14 @@ using f64array = py::array_t<double, py::array::c_style | py::array::forcecast>;
 
 /// Shape as text, "(3, 2)".
 std::string shape_str(const py::array& a);
+
+/// A number in messages: the shortest text that reads back as v (0.1, not
+/// 0.100000 or 0.10000000000000001).
+inline std::string num(double v) {
+  char buf[32];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, r.ptr);
+}
 
 /// (n, 3) float64 array → vec3s; (n, 2) is accepted with z = 0 when allow2d.
 /// @throws ValueError naming `name` and the shape received.

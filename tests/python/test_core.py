@@ -46,6 +46,9 @@ def test_interval_edge_cases():
 def test_interval_rejects_reversed_bounds_and_truth_value():
     with pytest.raises(ValueError, match="expected lo <= hi"):
         lg.Interval(2, 1)
+    # Numbers in messages read back as given (not 0.300000 or 0.29999999999999999).
+    with pytest.raises(ValueError, match=r"got lo=0\.3 > hi=0\.1$"):
+        lg.Interval(0.3, 0.1)
     with pytest.raises(TypeError, match="ambiguous"):
         bool(lg.Interval(0, 1))
 

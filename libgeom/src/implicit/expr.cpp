@@ -9,6 +9,7 @@
 #include <geom/core/error.hpp>
 
 #include "ops_impl.hpp"
+#include "core/format_impl.hpp"
 
 namespace geom {
 
@@ -118,7 +119,7 @@ Expr Expr::make(Op op, std::span<const Expr> operands, double constant) {
   if (op == Op::Noise && !(constant >= 0.0 && constant < 8589934592.0 && constant == std::floor(constant)))
     throw Error(ErrorCode::InvalidArgument,
                 "Expr::make: noise takes kind * 2^32 + seed (an integer in [0, 2^33)) as its constant, got " +
-                    std::to_string(constant));
+                    detail::num(constant));
   // Constant folding: the same scalar kernel as the evaluators, so a folded
   // constant equals what the tape would have computed.
   bool all_const = true;
@@ -312,7 +313,7 @@ Expr cos(const Expr& a) { return make1(Op::Cos, a); }
 Expr pow(const Expr& a, double c) {
   if (!std::isfinite(c))
     throw Error(ErrorCode::InvalidArgument,
-                "pow: the exponent must be finite, got " + std::to_string(c));
+                "pow: the exponent must be finite, got " + detail::num(c));
   if (c == 1.0) return a;
   if (c == 2.0) return square(a);
   if (c == 0.0) return Expr(1.0);
@@ -330,7 +331,7 @@ Expr atan2(const Expr& y, const Expr& x) { return make2(Op::Atan2, y, x); }
 Expr clamp(const Expr& a, double lo, double hi) {
   if (!(lo <= hi))
     throw Error(ErrorCode::InvalidArgument,
-                "clamp: needs lo <= hi, got lo=" + std::to_string(lo) + " > hi=" + std::to_string(hi));
+                "clamp: needs lo <= hi, got lo=" + detail::num(lo) + " > hi=" + detail::num(hi));
   return min(max(a, Expr(lo)), Expr(hi));
 }
 Expr select(const Expr& c, const Expr& a, const Expr& b) {

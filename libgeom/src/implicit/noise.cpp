@@ -9,6 +9,7 @@
 #include <geom/core/error.hpp>
 
 #include "noise_impl.hpp"
+#include "core/format_impl.hpp"
 
 namespace geom {
 
@@ -24,9 +25,9 @@ void check_fbm(int octaves, double lacunarity, double gain) {
   check_octaves("fbm", octaves);
   if (!(lacunarity >= 1.0) || !std::isfinite(lacunarity))
     throw Error(ErrorCode::InvalidArgument,
-                "fbm: lacunarity must be a finite number >= 1, got " + std::to_string(lacunarity));
+                "fbm: lacunarity must be a finite number >= 1, got " + detail::num(lacunarity));
   if (!(gain > 0.0 && gain < 1.0))
-    throw Error(ErrorCode::InvalidArgument, "fbm: gain must be in (0, 1), got " + std::to_string(gain));
+    throw Error(ErrorCode::InvalidArgument, "fbm: gain must be in (0, 1), got " + detail::num(gain));
 }
 
 void check_kind(NoiseKind kind) {

@@ -10,11 +10,11 @@
 
 #include <glm/gtc/matrix_inverse.hpp>
 #include <glm/gtc/matrix_transform.hpp>
-#include <fmt/format.h>
 #include <glm/gtc/quaternion.hpp>
 
 #include <geom/core/error.hpp>
 #include <geom/implicit/tape.hpp>
+#include "core/format_impl.hpp"
 
 namespace geom {
 
@@ -22,8 +22,7 @@ namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-// The shortest text that reads back as v (0.1, not 0.10000000000000001).
-std::string num(double v) { return fmt::format("{}", v); }
+using detail::num;
 
 void require_finite(const char* where, const char* what, double v) {
   if (!std::isfinite(v))

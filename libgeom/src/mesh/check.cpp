@@ -8,6 +8,7 @@
 #include <geom/mesh/mesh_ops.hpp>
 
 #include "topology_impl.hpp"
+#include "core/format_impl.hpp"
 
 namespace geom {
 
@@ -34,7 +35,7 @@ std::vector<std::array<index_t, 2>> intersecting_triangles(const Mesh& mesh, con
   mesh.validate();
   if (!(grid_cell >= 0.0) || !std::isfinite(grid_cell))
     throw Error(ErrorCode::InvalidArgument,
-                "intersecting_triangles: grid_cell must be a finite number >= 0, got " + std::to_string(grid_cell));
+                "intersecting_triangles: grid_cell must be a finite number >= 0, got " + detail::num(grid_cell));
   const auto& P = mesh.positions;
   const auto& T = mesh.triangles;
   if (seed && seed->size() != T.size())
@@ -56,7 +57,7 @@ MeshReport check_mesh(const Mesh& mesh, const CheckOptions& options) {
   if (!(options.area_tolerance >= 0.0))
     throw Error(ErrorCode::InvalidArgument,
                 "check_mesh: area_tolerance must be >= 0 (area_tolerance=" +
-                    std::to_string(options.area_tolerance) + ")");
+                    detail::num(options.area_tolerance) + ")");
   const std::size_t cap = options.max_reported;
   const auto& P = mesh.positions;
   const auto& T = mesh.triangles;

@@ -14,6 +14,7 @@
 #include <geom/mesh/openmesh.hpp>
 
 #include "topology_impl.hpp"
+#include "core/format_impl.hpp"
 
 namespace geom {
 
@@ -44,11 +45,11 @@ class ProgressObserver : public OpenMesh::Decimater::Observer {
 Mesh decimate(const Mesh& mesh, const DecimateOptions& options) {
   if (!(options.max_error >= 0.0))
     throw Error(ErrorCode::InvalidArgument, "decimate: max_error must be >= 0 (max_error=" +
-                                                std::to_string(options.max_error) + ")");
+                                                detail::num(options.max_error) + ")");
   if (!(options.max_normal_deviation > 0.0 && options.max_normal_deviation <= 180.0))
     throw Error(ErrorCode::InvalidArgument,
                 "decimate: max_normal_deviation must be in (0, 180] degrees (max_normal_deviation=" +
-                    std::to_string(options.max_normal_deviation) + ")");
+                    detail::num(options.max_normal_deviation) + ")");
   ProgressReporter rep(options.progress, options.cancel);
   rep.phase("decimate", 0.0, 1.0);
   TriMesh om = to_openmesh(mesh);
@@ -91,11 +92,11 @@ Mesh smooth(const Mesh& mesh, const SmoothOptions& options) {
                                                 std::to_string(options.iterations) + ")");
   if (!(options.lambda > 0.0 && options.lambda <= 1.0))
     throw Error(ErrorCode::InvalidArgument, "smooth: lambda must be in (0, 1] (lambda=" +
-                                                std::to_string(options.lambda) + ")");
+                                                detail::num(options.lambda) + ")");
   if (options.method == SmoothMethod::Taubin && !(options.mu < -options.lambda))
     throw Error(ErrorCode::InvalidArgument,
-                "smooth: Taubin needs mu < -lambda (mu=" + std::to_string(options.mu) +
-                    ", lambda=" + std::to_string(options.lambda) + ")");
+                "smooth: Taubin needs mu < -lambda (mu=" + detail::num(options.mu) +
+                    ", lambda=" + detail::num(options.lambda) + ")");
   const std::size_t n = mesh.positions.size();
   const detail::EdgeTable et = detail::build_edges(mesh);
   // Neighbour lists (CSR) and boundary flags from the edge table.

@@ -7,6 +7,7 @@
 #include <geom/mesh/mesh_ops.hpp>
 
 #include "io_impl.hpp"
+#include "core/format_impl.hpp"
 
 namespace geom::detail {
 
@@ -42,7 +43,7 @@ Mesh read_binary(const std::string& path, const std::string& data) {
         fail_byte(kReader, path, static_cast<std::size_t>(p + 12 + 4 * k - data.data()),
                   "coordinate " + std::to_string(k % 3) + " of corner " + std::to_string(k / 3) +
                       " of triangle " + std::to_string(t) + " is not finite (" +
-                      std::to_string(v[k]) + ")");
+                      detail::num(v[k]) + ")");
     for (int c = 0; c < 3; ++c)
       mesh.positions[3ull * t + static_cast<std::size_t>(c)] =
           vec3(v[3 * c], v[3 * c + 1], v[3 * c + 2]);

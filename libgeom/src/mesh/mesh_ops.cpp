@@ -10,6 +10,7 @@
 #include <geom/core/error.hpp>
 
 #include "topology_impl.hpp"
+#include "core/format_impl.hpp"
 
 namespace geom {
 
@@ -189,7 +190,7 @@ Mesh weld_vertices(const Mesh& mesh, double tolerance) {
   if (!(tolerance >= 0.0) || !std::isfinite(tolerance))
     throw Error(ErrorCode::InvalidArgument,
                 "weld_vertices: tolerance must be finite and >= 0 (tolerance=" +
-                    std::to_string(tolerance) + ")");
+                    detail::num(tolerance) + ")");
   check_indices(mesh, "weld_vertices");
   const auto& P = mesh.positions;
   const std::size_t n = P.size();

@@ -15,6 +15,7 @@
 #include <geom/core/error.hpp>
 
 #include "orient_impl.hpp"
+#include "core/format_impl.hpp"
 
 namespace geom {
 
@@ -31,7 +32,7 @@ using P2 = K::Point_2;
 constexpr const char* kWho = "triangulate_polygon";
 
 std::string pt(const vec2& p) {
-  return "(" + std::to_string(p.x) + ", " + std::to_string(p.y) + ")";
+  return "(" + detail::num(p.x) + ", " + detail::num(p.y) + ")";
 }
 
 // Do the closed segments ab and cd intersect (exact predicates)?

@@ -22,6 +22,7 @@
 #include <geom/core/error.hpp>
 
 #include "lsystem_impl.hpp"
+#include "core/format_impl.hpp"
 
 namespace geom {
 
@@ -34,11 +35,7 @@ using detail::LProduction;
 using detail::LProgram;
 using Op = LProgram::Op;
 
-std::string num(double v) {
-  char buf[64];
-  const auto r = std::to_chars(buf, buf + sizeof buf, v);
-  return std::string(buf, r.ptr);
-}
+using detail::num;
 
 // ------------------------------------------------------------ functions ---
 

@@ -11,16 +11,13 @@
 
 #include <geom/core/error.hpp>
 #include <geom/implicit/expr.hpp>
+#include "core/format_impl.hpp"
 
 namespace geom {
 
 namespace {
 
-std::string num(double v) {
-  char buf[64];
-  const auto r = std::to_chars(buf, buf + sizeof buf, v);
-  return std::string(buf, r.ptr);
-}
+using detail::num;
 
 bool finite(const vec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
 

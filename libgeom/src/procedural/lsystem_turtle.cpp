@@ -9,16 +9,13 @@
 #include <vector>
 
 #include <geom/core/error.hpp>
+#include "core/format_impl.hpp"
 
 namespace geom {
 
 namespace {
 
-std::string num(double v) {
-  char buf[64];
-  const auto r = std::to_chars(buf, buf + sizeof buf, v);
-  return std::string(buf, r.ptr);
-}
+using detail::num;
 
 void require_finite(const char* what, double v) {
   if (!std::isfinite(v))

@@ -8,6 +8,7 @@
 #include <glm/gtc/matrix_transform.hpp>
 
 #include <geom/core/error.hpp>
+#include "core/format_impl.hpp"
 
 namespace geom {
 
@@ -20,7 +21,7 @@ std::string lower(std::string_view s) {
 }
 
 std::string str(const vec3& v) {
-  return "(" + std::to_string(v.x) + ", " + std::to_string(v.y) + ", " + std::to_string(v.z) + ")";
+  return "(" + detail::num(v.x) + ", " + detail::num(v.y) + ", " + detail::num(v.z) + ")";
 }
 
 bool finite(const vec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
@@ -106,13 +107,13 @@ Camera::Camera(const vec3& eye, const vec3& center, const vec3& up, double fov_y
                                                 str(up) + ", view direction=" + str(forward_) + ")");
   if (!(fov_y > 0.0 && fov_y < 180.0))
     throw Error(ErrorCode::InvalidArgument,
-                "Camera: fov_y must be in (0, 180) degrees (got " + std::to_string(fov_y) + ")");
+                "Camera: fov_y must be in (0, 180) degrees (got " + detail::num(fov_y) + ")");
   if (!(ortho_height > 0.0) || !std::isfinite(ortho_height))
     throw Error(ErrorCode::InvalidArgument,
-                "Camera: ortho_height must be positive (got " + std::to_string(ortho_height) + ")");
+                "Camera: ortho_height must be positive (got " + detail::num(ortho_height) + ")");
   if (!(near > 0.0 && near < far) || !std::isfinite(far))
     throw Error(ErrorCode::InvalidArgument, "Camera: need 0 < near < far (got near=" +
-                                                std::to_string(near) + ", far=" + std::to_string(far) + ")");
+                                                detail::num(near) + ", far=" + detail::num(far) + ")");
   right_ = glm::normalize(glm::cross(forward_, up));
   true_up_ = glm::cross(right_, forward_);
   tan_half_ = std::tan(0.5 * fov_y_ * std::numbers::pi / 180.0);
@@ -124,13 +125,13 @@ Camera Camera::framing(const Box3& box, View view, Projection projection, double
     throw Error(ErrorCode::InvalidArgument, "Camera::framing: box must be finite and not empty");
   if (!(aspect > 0.0) || !std::isfinite(aspect))
     throw Error(ErrorCode::InvalidArgument,
-                "Camera::framing: aspect must be positive (got " + std::to_string(aspect) + ")");
+                "Camera::framing: aspect must be positive (got " + detail::num(aspect) + ")");
   if (!(fov_y > 0.0 && fov_y < 180.0))
     throw Error(ErrorCode::InvalidArgument,
-                "Camera::framing: fov_y must be in (0, 180) degrees (got " + std::to_string(fov_y) + ")");
+                "Camera::framing: fov_y must be in (0, 180) degrees (got " + detail::num(fov_y) + ")");
   if (!(margin >= 0.0) || !std::isfinite(margin))
     throw Error(ErrorCode::InvalidArgument,
-                "Camera::framing: margin must be >= 0 (got " + std::to_string(margin) + ")");
+                "Camera::framing: margin must be >= 0 (got " + detail::num(margin) + ")");
   const vec3 c = box.center();
   double r = 0.5 * box.diagonal();
   Box3 b = box;

@@ -9,6 +9,7 @@
 #include <geom/core/error.hpp>
 #include <geom/implicit/query.hpp>
 #include <geom/implicit/tape.hpp>
+#include "core/format_impl.hpp"
 
 namespace geom {
 
@@ -126,7 +127,7 @@ HitFunctionFactory solid_hits(const Solid& solid, const Box3& bounds, double tol
     throw Error(ErrorCode::InvalidArgument, "solid_hits: bounds must be finite and not empty");
   if (!(tolerance > 0.0) || !std::isfinite(tolerance))
     throw Error(ErrorCode::InvalidArgument,
-                "solid_hits: tolerance must be positive (got " + std::to_string(tolerance) + ")");
+                "solid_hits: tolerance must be positive (got " + detail::num(tolerance) + ")");
   const Tape tape = compile(solid.field());
   const double diag = std::max(bounds.diagonal(), 1e-300);
   // Below this length a segment is resolved by 17 point evaluations, whose

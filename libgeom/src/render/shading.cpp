@@ -11,6 +11,7 @@
 #include <geom/render/render.hpp>
 
 #include "render/render_impl.hpp"
+#include "core/format_impl.hpp"
 
 namespace geom {
 
@@ -23,13 +24,13 @@ void check_unit_color(const char* field, const vec3& c) {
     if (!(c[i] >= 0.0 && c[i] <= 1.0))
       throw Error(ErrorCode::InvalidArgument,
                   std::string("RenderSettings: ") + field + " components must be in [0, 1] (got (" +
-                      std::to_string(c.x) + ", " + std::to_string(c.y) + ", " + std::to_string(c.z) + "))");
+                      detail::num(c.x) + ", " + detail::num(c.y) + ", " + detail::num(c.z) + "))");
 }
 
 void check_nonneg(const char* field, double v) {
   if (!(v >= 0.0) || !std::isfinite(v))
     throw Error(ErrorCode::InvalidArgument, std::string("RenderSettings: ") + field +
-                                                " must be finite and >= 0 (got " + std::to_string(v) + ")");
+                                                " must be finite and >= 0 (got " + detail::num(v) + ")");
 }
 
 vec3 srgb_to_linear(const vec3& c) {
@@ -63,16 +64,16 @@ void RenderSettings::validate() const {
   check_nonneg("material.specular", material.specular);
   if (!(material.shininess >= 1.0) || !std::isfinite(material.shininess))
     throw Error(ErrorCode::InvalidArgument, "RenderSettings: material.shininess must be >= 1 (got " +
-                                                std::to_string(material.shininess) + ")");
+                                                detail::num(material.shininess) + ")");
   if (!(wire_width > 0.0) || !std::isfinite(wire_width))
     throw Error(ErrorCode::InvalidArgument,
-                "RenderSettings: wire_width must be positive (got " + std::to_string(wire_width) + ")");
+                "RenderSettings: wire_width must be positive (got " + detail::num(wire_width) + ")");
   if (!(shadow_strength >= 0.0 && shadow_strength <= 1.0))
     throw Error(ErrorCode::InvalidArgument, "RenderSettings: shadow_strength must be in [0, 1] (got " +
-                                                std::to_string(shadow_strength) + ")");
+                                                detail::num(shadow_strength) + ")");
   if (!(hit_tolerance > 0.0 && hit_tolerance < 0.1))
     throw Error(ErrorCode::InvalidArgument, "RenderSettings: hit_tolerance must be in (0, 0.1) (got " +
-                                                std::to_string(hit_tolerance) + ")");
+                                                detail::num(hit_tolerance) + ")");
   if (threads < 0 || threads > 1024)
     throw Error(ErrorCode::InvalidArgument,
                 "RenderSettings: threads must be in [0, 1024] (got " + std::to_string(threads) + ")");
@@ -85,7 +86,7 @@ void RenderSettings::validate() const {
       throw Error(ErrorCode::InvalidArgument, name + ": a directional light needs a nonzero direction");
     if (l.intensity < 0.0 || l.color.x < 0.0 || l.color.y < 0.0 || l.color.z < 0.0)
       throw Error(ErrorCode::InvalidArgument,
-                  name + ": intensity and color must be >= 0 (got intensity " + std::to_string(l.intensity) + ")");
+                  name + ": intensity and color must be >= 0 (got intensity " + detail::num(l.intensity) + ")");
   }
 }
 

@@ -11,7 +11,6 @@
 #include <numeric>
 #include <string>
 
-#include <fmt/format.h>
 #include <tbb/concurrent_vector.h>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
@@ -25,6 +24,7 @@
 #include "brick_impl.hpp"
 #include "coarsen_impl.hpp"
 #include "flatten_impl.hpp"
+#include "core/format_impl.hpp"
 
 namespace geom {
 
@@ -41,8 +41,7 @@ double seconds_since(Clock::time_point t) {
   return std::chrono::duration<double>(Clock::now() - t).count();
 }
 
-// The shortest text that reads back as v (0.1, not 0.10000000000000001).
-std::string num(double v) { return fmt::format("{}", v); }
+using detail::num;
 
 struct Leaf {
   std::int64_t order;             // linear brick index (z-major)

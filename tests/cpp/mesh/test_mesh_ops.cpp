@@ -116,7 +116,9 @@ TEST_CASE("mesh_ops: weld merges equal and nearby vertices", "[mesh]") {
   tiny.positions = {vec3(0), vec3(1e-12, 0, 0), vec3(0, 1, 0)};
   tiny.triangles = {{0, 1, 2}};
   CHECK(weld_vertices(tiny, 1e-9).num_triangles() == 0);
-  CHECK_GEOM_ERROR(weld_vertices(soup, -1.0), InvalidArgument, "weld_vertices: tolerance must be finite and >= 0 (tolerance=-1");
+  CHECK_GEOM_ERROR(weld_vertices(soup, -1.0), InvalidArgument, "weld_vertices: tolerance must be finite and >= 0 (tolerance=-1)");
+  // (A tiny value shows as itself, not as -0.000000.)
+  CHECK_GEOM_ERROR(weld_vertices(soup, -1e-9), InvalidArgument, "(tolerance=-1e-09)");
 }
 
 TEST_CASE("mesh_ops: angle-weighted normals of a cube corner and flip", "[mesh]") {

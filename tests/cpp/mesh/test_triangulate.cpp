@@ -139,7 +139,7 @@ TEST_CASE("triangulate_polygon: invalid input", "[mesh]") {
   CHECK_GEOM_ERROR((void)triangulate_polygon(std::vector<std::vector<vec2>>{square(0, 4), square(3, 5)}),
                    InvalidArgument, "the loops intersect (loop 0 edge 1 and loop 1 edge 0)");
   CHECK_GEOM_ERROR((void)triangulate_polygon(std::vector<std::vector<vec2>>{square(0, 4), {{0, 0}, {1, 2}, {2, 1}}}),
-                   InvalidArgument, "vertices coincide (loop 0 vertex 0 and loop 1 vertex 0 at (0.000000, 0.000000))");
+                   InvalidArgument, "vertices coincide (loop 0 vertex 0 and loop 1 vertex 0 at (0, 0))");
   CHECK_GEOM_ERROR((void)triangulate_polygon(std::vector<std::vector<vec2>>{{{0, 0}, {1, std::nan("")}, {0, 1}}}),
                    InvalidArgument, "loop 0 vertex 1 is not finite");
   CHECK_GEOM_ERROR((void)triangulate_polygon(std::vector<std::vector<vec3>>{{vec3(0), vec3(1), vec3(2)}}),

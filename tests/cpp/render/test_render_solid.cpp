@@ -169,7 +169,7 @@ TEST_CASE("render(Solid): default framing, empty and unbounded solids, errors", 
                    "solid_hits: tolerance must be positive (got 0");
   s.hit_tolerance = 0.5;
   CHECK_GEOM_ERROR((void)geom::render(geom::sphere(1.0), s), InvalidArgument,
-                   "RenderSettings: hit_tolerance must be in (0, 0.1) (got 0.5");
+                   "RenderSettings: hit_tolerance must be in (0, 0.1) (got 0.5)");
 }
 
 TEST_CASE("render_hits: a factory may prove regions empty", "[render]") {
