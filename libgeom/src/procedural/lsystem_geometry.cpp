@@ -3,7 +3,6 @@
 #include <geom/procedural/lsystem.hpp>
 
 #include <algorithm>
-#include <charconv>
 #include <cmath>
 #include <numbers>
 #include <string>
