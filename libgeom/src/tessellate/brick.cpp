@@ -1,4 +1,5 @@
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstddef>
 #include <limits>
@@ -63,9 +64,25 @@ void mesh_block(const Lattice& lat, const std::array<std::int64_t, 3>& base, int
   double v[8];
   std::uint32_t vid[12];
   (void)lat;
+  // Inside flags of each row of corners along x (bit i: corner i): a cell
+  // has a crossing exactly when its eight corners disagree, so a row of
+  // cells is read from the four corner rows around it, and only its mixed
+  // cells (a few percent) load their corner values.
+  LIBGEOM_ASSERT(cx >= 1 && cx <= 64, "marching cubes: blocks are at most 64 corners wide");
+  scratch.rows.resize(static_cast<std::size_t>(cy) * cz);
+  for (std::size_t r = 0, q = 0; r < scratch.rows.size(); ++r) {
+    std::uint64_t m = 0;
+    for (int i = 0; i < cx; ++i, ++q) m |= (values[q] < 0.0 ? std::uint64_t(1) : 0) << i;
+    scratch.rows[r] = m;
+  }
+  const std::uint64_t row_cells = (std::uint64_t(1) << (cx - 1)) - 1;
   for (int k = 0; k + 1 < cz; ++k)
-    for (int j = 0; j + 1 < cy; ++j)
-      for (int i = 0; i + 1 < cx; ++i) {
+    for (int j = 0; j + 1 < cy; ++j) {
+      const std::uint64_t* r = scratch.rows.data();
+      const std::size_t r0 = static_cast<std::size_t>(k) * cy + j, r1 = r0 + static_cast<std::size_t>(cy);
+      const std::uint64_t any = r[r0] | r[r0 + 1] | r[r1] | r[r1 + 1], all = r[r0] & r[r0 + 1] & r[r1] & r[r1 + 1];
+      for (std::uint64_t mixed = row_cells & (any | (any >> 1)) & ~(all & (all >> 1)); mixed; mixed &= mixed - 1) {
+        const int i = std::countr_zero(mixed);
         unsigned config = 0;
         for (int c = 0; c < 8; ++c) {
           v[c] = values[corner_index(i + kCornerOffset[c][0], j + kCornerOffset[c][1],
@@ -162,6 +179,7 @@ void mesh_block(const Lattice& lat, const std::array<std::int64_t, 3>& base, int
           pos += len;
         }
       }
+    }
   for (std::uint32_t s : scratch.touched) scratch.edge_vertex[s] = -1;
   scratch.touched.clear();
   // Components of the block: the vertices of a loop (and its centre) are

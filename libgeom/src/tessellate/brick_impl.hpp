@@ -210,6 +210,7 @@ void flip_feature_edges(Mesh& mesh, const std::vector<std::uint8_t>& feature);
 struct BlockScratch {
   std::vector<std::int32_t> edge_vertex;
   std::vector<std::uint32_t> touched;
+  std::vector<std::uint64_t> rows;  // inside flags per row of corners along x
   UnionFind components;  // the block's vertices
 };
 
