@@ -4,7 +4,6 @@
 #include <cmath>
 #include <numbers>
 #include <optional>
-#include <sstream>
 #include <string>
 
 #include <geom/curve/basis.hpp>
@@ -118,13 +117,6 @@ Parametrization to_param(const std::string& s) {
   if (s == "centripetal") return Parametrization::Centripetal;
   if (s == "uniform") return Parametrization::Uniform;
   throw py::value_error("parametrization: expected 'chord_length', 'centripetal' or 'uniform', got '" + s + "'");
-}
-
-std::string fmt_num(double v) {
-  std::ostringstream s;
-  s.precision(17);
-  s << v;
-  return s.str();
 }
 
 py::object weights_or_none(const std::vector<double>& w) {
@@ -318,8 +310,8 @@ void bind_curve(py::module_& m) {
            py::arg("origin"), py::arg("direction"))
       .def("__repr__", [](const BSplineCurve& c) {
         return "BSplineCurve(degree=" + std::to_string(c.degree()) + ", control_points=" +
-               std::to_string(c.control_points().size()) + ", domain=(" + fmt_num(c.domain().lo) + ", " +
-               fmt_num(c.domain().hi) + "), rational=" + (c.is_rational() ? "True" : "False") +
+               std::to_string(c.control_points().size()) + ", domain=(" + pygeom::num(c.domain().lo) + ", " +
+               pygeom::num(c.domain().hi) + "), rational=" + (c.is_rational() ? "True" : "False") +
                ", periodic=" + (c.is_periodic() ? "True" : "False") + ")";
       });
 

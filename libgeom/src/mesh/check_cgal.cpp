@@ -309,12 +309,9 @@ std::size_t self_intersections(const Mesh& mesh, const std::vector<char>& skip,
   };
   // (With seeds, pairs of two other triangles are not wanted: skipped before
   // their boxes are compared.)
-  std::vector<char> box_seed;
-  if (seed) {
-    box_seed.reserve(boxes.size());
-    for (const Box& b : boxes) box_seed.push_back((*seed)[b.info()]);
-  }
-  const auto unwanted = [&](std::uint32_t i, std::uint32_t j) { return seed && !box_seed[i] && !box_seed[j]; };
+  const auto unwanted = [&](std::uint32_t i, std::uint32_t j) {
+    return seed && !(*seed)[boxes[i].info()] && !(*seed)[boxes[j].info()];
+  };
   if (!(grid_cell > 0.0) || !grid_pairs(boxes, grid_cell, unwanted, candidate))
     CGAL::box_self_intersection_d<CGAL::Sequential_tag>(
         boxes.begin(), boxes.end(), [&](const Box& a, const Box& b) {

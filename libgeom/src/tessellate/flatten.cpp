@@ -1034,8 +1034,7 @@ Mesh merge_planar_regions(const Mesh& mesh, double max_edge, std::size_t* region
     // In the region's plane, right-handed (u, w, n): counter-clockwise there
     // is the triangles' orientation.
     const vec3 n = nrm[tris.front()];
-    const vec3 u = glm::normalize(std::fabs(n.x) < 0.6 ? glm::cross(n, vec3(1, 0, 0)) : glm::cross(n, vec3(0, 1, 0)));
-    const vec3 w = glm::cross(n, u);
+    const auto [u, w] = plane_axes(n);
     std::vector<std::vector<vec2>> loops2;
     std::vector<index_t> ids;
     for (const auto& L : loops) {
