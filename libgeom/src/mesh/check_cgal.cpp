@@ -14,6 +14,7 @@
 #include <initializer_list>
 #include <cstdint>
 #include <array>
+#include <atomic>
 #include <mutex>
 #include <vector>
 
@@ -219,55 +220,119 @@ bool intersect(const Mesh& mesh, const std::vector<Point>& pts, index_t ta, inde
 // Broad phase on a uniform grid of cell g, for meshes of small triangles
 // of similar size (CGAL's box sweep degenerates when many boxes are flat in
 // one axis, as on the faces of a box). Every pair of closed boxes that
-// overlap is reported once: in the cell holding the low corner of their
-// overlap, unless skip(i, j) says the pair of boxes i and j is not wanted.
-// False (nothing reported) when a box spans more than 8 cells on an axis or
-// the grid would be too large.
-template <class Skip, class Fn>
-bool grid_pairs(const std::vector<Box>& boxes, double g, const Skip& skip, Fn&& report) {
-  if (boxes.empty()) return true;
+// overlap is passed to visit(i, j, worker) once: in the cell holding the low
+// corner of their overlap, unless skip(i, j) says the pair of boxes i and j
+// is not wanted. The cells are visited in parallel; `worker` (< the number
+// of chunks, see the return value) tells the calls of one task apart, so
+// visit can keep per-worker results. Returns the number of chunks, or 0
+// (nothing visited) when a box spans more than 8 cells on an axis or the
+// grid would be too large.
+template <class Skip, class Visit>
+std::size_t grid_pairs(const std::vector<Box>& boxes, double g, const Skip& skip, const Visit& visit) {
+  if (boxes.empty()) return 1;
+  const std::size_t n = boxes.size();
   double lo[3] = {boxes[0].min_coord(0), boxes[0].min_coord(1), boxes[0].min_coord(2)};
   for (const Box& b : boxes)
     for (int d = 0; d < 3; ++d) lo[d] = std::min(lo[d], b.min_coord(d));
   const auto cell = [&](double v, int d) { return static_cast<std::int64_t>(std::floor((v - lo[d]) / g)); };
-  std::vector<std::pair<std::uint64_t, std::uint32_t>> entries;
-  entries.reserve(boxes.size() * 4);
-  for (std::uint32_t i = 0; i < boxes.size(); ++i) {
-    std::int64_t c0[3], c1[3];
-    for (int d = 0; d < 3; ++d) {
-      c0[d] = cell(boxes[i].min_coord(d), d);
-      c1[d] = cell(boxes[i].max_coord(d), d);
-      if (c1[d] - c0[d] > 8 || c1[d] >= (1 << 20)) return false;
-    }
-    for (std::int64_t x = c0[0]; x <= c1[0]; ++x)
-      for (std::int64_t y = c0[1]; y <= c1[1]; ++y)
-        for (std::int64_t z = c0[2]; z <= c1[2]; ++z)
-          entries.emplace_back((static_cast<std::uint64_t>(x) << 40) | (static_cast<std::uint64_t>(y) << 20) |
-                                   static_cast<std::uint64_t>(z),
-                               i);
-  }
-  tbb::parallel_sort(entries.begin(), entries.end());  // (distinct entries: one order)
-  for (std::size_t a = 0; a < entries.size();) {
-    std::size_t e = a;
-    while (e < entries.size() && entries[e].first == entries[a].first) ++e;
-    const std::uint64_t key = entries[a].first;
-    for (std::size_t i = a; i < e; ++i)
-      for (std::size_t j = i + 1; j < e; ++j) {
-        if (skip(entries[i].second, entries[j].second)) continue;
-        const Box &p = boxes[entries[i].second], &q = boxes[entries[j].second];
-        bool overlap = true;
-        std::uint64_t owner = 0;
-        for (int d = 0; d < 3 && overlap; ++d) {
-          const double l = std::max(p.min_coord(d), q.min_coord(d)), u = std::min(p.max_coord(d), q.max_coord(d));
-          overlap = l <= u;
-          owner = (owner << 20) | static_cast<std::uint64_t>(cell(l, d));
+  // Each box's cell range, and its number of cells.
+  std::vector<std::array<std::uint32_t, 6>> range(n);
+  std::vector<std::size_t> count(n + 1, 0);
+  std::atomic<bool> fits{true};
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096), [&](const auto& r) {
+    for (std::size_t i = r.begin(); i < r.end(); ++i) {
+      std::size_t c = 1;
+      for (int d = 0; d < 3; ++d) {
+        const std::int64_t c0 = cell(boxes[i].min_coord(d), d), c1 = cell(boxes[i].max_coord(d), d);
+        if (!(c1 - c0 <= 8 && c1 < (1 << 20) && c0 >= 0)) {
+          fits.store(false, std::memory_order_relaxed);
+          return;
         }
-        if (overlap && owner == key)
-          report(static_cast<index_t>(p.info()), static_cast<index_t>(q.info()));
+        range[i][static_cast<std::size_t>(d)] = static_cast<std::uint32_t>(c0);
+        range[i][static_cast<std::size_t>(d) + 3] = static_cast<std::uint32_t>(c1);
+        c *= static_cast<std::size_t>(c1 - c0 + 1);
       }
-    a = e;
+      count[i + 1] = c;
+    }
+  });
+  if (!fits) return 0;
+  // Cell keys packed into as few bits as the grid needs (for the radix sort).
+  std::uint32_t top[3] = {0, 0, 0};
+  for (const auto& rg : range)
+    for (int d = 0; d < 3; ++d) top[d] = std::max(top[d], rg[static_cast<std::size_t>(d) + 3]);
+  int bits[3];
+  for (int d = 0; d < 3; ++d) {
+    bits[d] = 1;
+    while ((std::uint64_t(1) << bits[d]) <= top[d]) ++bits[d];
   }
-  return true;
+  const int key_bits = bits[0] + bits[1] + bits[2];
+  const auto key_of = [&](std::uint64_t x, std::uint64_t y, std::uint64_t z) {
+    return (x << (bits[1] + bits[2])) | (y << bits[2]) | z;
+  };
+  for (std::size_t i = 0; i < n; ++i) count[i + 1] += count[i];
+  struct Entry {
+    std::uint64_t key;
+    std::uint32_t box;
+  };
+  std::vector<Entry> entries(count[n]), other(count[n]);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096), [&](const auto& r) {
+    for (std::size_t i = r.begin(); i < r.end(); ++i) {
+      const auto& rg = range[i];
+      std::size_t q = count[i];
+      for (std::uint32_t x = rg[0]; x <= rg[3]; ++x)
+        for (std::uint32_t y = rg[1]; y <= rg[4]; ++y)
+          for (std::uint32_t z = rg[2]; z <= rg[5]; ++z) entries[q++] = {key_of(x, y, z), static_cast<std::uint32_t>(i)};
+    }
+  });
+  // Grouped by cell: least significant digit radix sort (stable, so a
+  // cell's boxes keep their order), 11 bits per pass.
+  constexpr int kDigit = 11;
+  for (int shift = 0; shift < key_bits; shift += kDigit) {
+    std::vector<std::size_t> start(std::size_t(1) << kDigit, 0);
+    const std::uint64_t mask = (std::uint64_t(1) << kDigit) - 1;
+    for (const Entry& e : entries) ++start[(e.key >> shift) & mask];
+    std::size_t sum = 0;
+    for (auto& c : start) {
+      const std::size_t k = c;
+      c = sum;
+      sum += k;
+    }
+    for (const Entry& e : entries) other[start[(e.key >> shift) & mask]++] = e;
+    entries.swap(other);
+  }
+  // Chunks of whole cells, visited in parallel.
+  const std::size_t m = entries.size();
+  const std::size_t chunks = std::max<std::size_t>(1, std::min<std::size_t>(64, m / 2048));
+  std::vector<std::size_t> cut(chunks + 1, m);
+  cut[0] = 0;
+  for (std::size_t c = 1; c < chunks; ++c) {
+    std::size_t q = std::max(cut[c - 1], c * m / chunks);
+    while (q > 0 && q < m && entries[q].key == entries[q - 1].key) ++q;
+    cut[c] = q;
+  }
+  tbb::parallel_for(std::size_t(0), chunks, [&](std::size_t c) {
+    for (std::size_t a = cut[c]; a < cut[c + 1];) {
+      std::size_t e = a;
+      while (e < m && entries[e].key == entries[a].key) ++e;
+      const std::uint64_t key = entries[a].key;
+      for (std::size_t i = a; i < e; ++i)
+        for (std::size_t j = i + 1; j < e; ++j) {
+          if (skip(entries[i].box, entries[j].box)) continue;
+          const Box &p = boxes[entries[i].box], &q = boxes[entries[j].box];
+          bool overlap = true;
+          std::uint64_t owner[3];
+          for (int d = 0; d < 3 && overlap; ++d) {
+            const double l = std::max(p.min_coord(d), q.min_coord(d)), u = std::min(p.max_coord(d), q.max_coord(d));
+            overlap = l <= u;
+            owner[d] = static_cast<std::uint64_t>(cell(l, d));
+          }
+          if (overlap && key_of(owner[0], owner[1], owner[2]) == key)
+            visit(static_cast<index_t>(p.info()), static_cast<index_t>(q.info()), c);
+        }
+      a = e;
+    }
+  });
+  return chunks;
 }
 
 }  // namespace
@@ -286,38 +351,45 @@ std::size_t self_intersections(const Mesh& mesh, const std::vector<char>& skip,
     const auto& f = mesh.triangles[t];
     boxes.emplace_back(pts[f[0]].bbox() + pts[f[1]].bbox() + pts[f[2]].bbox(), t);
   }
-  // Candidate pairs from the boxes, decided in parallel batches (the exact
-  // tests are most of the cost); the sort makes the order deterministic.
-  std::vector<std::array<index_t, 2>> found, batch;
-  std::mutex found_mutex;
-  constexpr std::size_t kBatch = 1 << 18;
-  const auto decide = [&] {
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, batch.size(), 1024), [&](const auto& r) {
-      std::vector<std::array<index_t, 2>> local;
-      for (std::size_t i = r.begin(); i < r.end(); ++i)
-        if (intersect(mesh, pts, batch[i][0], batch[i][1])) local.push_back(batch[i]);
-      if (local.empty()) return;
-      const std::lock_guard<std::mutex> lock(found_mutex);
-      found.insert(found.end(), local.begin(), local.end());
-    });
-    batch.clear();
-  };
-  const auto candidate = [&](index_t ta, index_t tb) {
-    if (seed && !(*seed)[ta] && !(*seed)[tb]) return;
-    batch.push_back({std::min(ta, tb), std::max(ta, tb)});
-    if (batch.size() == kBatch) decide();
-  };
-  // (With seeds, pairs of two other triangles are not wanted: skipped before
-  // their boxes are compared.)
+  // Candidate pairs from the boxes, decided in parallel (the exact tests
+  // are most of the cost); the sort makes the order deterministic.
+  std::vector<std::array<index_t, 2>> found;
+  const auto wanted = [&](index_t ta, index_t tb) { return !seed || (*seed)[ta] || (*seed)[tb]; };
+  // (With seeds, pairs of two other triangles are not wanted: the grid skips
+  // them before their boxes are compared.)
   const auto unwanted = [&](std::uint32_t i, std::uint32_t j) {
     return seed && !(*seed)[boxes[i].info()] && !(*seed)[boxes[j].info()];
   };
-  if (!(grid_cell > 0.0) || !grid_pairs(boxes, grid_cell, unwanted, candidate))
-    CGAL::box_self_intersection_d<CGAL::Sequential_tag>(
-        boxes.begin(), boxes.end(), [&](const Box& a, const Box& b) {
-          candidate(static_cast<index_t>(a.info()), static_cast<index_t>(b.info()));
-        });
-  decide();
+  std::vector<std::vector<std::array<index_t, 2>>> per_chunk(64);
+  const auto visit = [&](index_t ta, index_t tb, std::size_t chunk) {
+    if (intersect(mesh, pts, ta, tb)) per_chunk[chunk].push_back({std::min(ta, tb), std::max(ta, tb)});
+  };
+  if (grid_cell > 0.0 && grid_pairs(boxes, grid_cell, unwanted, visit) > 0) {
+    for (const auto& part : per_chunk) found.insert(found.end(), part.begin(), part.end());
+  } else {
+    // CGAL's box sweep (sequential) in batches, each decided in parallel.
+    std::vector<std::array<index_t, 2>> batch;
+    std::mutex found_mutex;
+    constexpr std::size_t kBatch = 1 << 18;
+    const auto decide = [&] {
+      tbb::parallel_for(tbb::blocked_range<std::size_t>(0, batch.size(), 1024), [&](const auto& r) {
+        std::vector<std::array<index_t, 2>> local;
+        for (std::size_t i = r.begin(); i < r.end(); ++i)
+          if (intersect(mesh, pts, batch[i][0], batch[i][1])) local.push_back(batch[i]);
+        if (local.empty()) return;
+        const std::lock_guard<std::mutex> lock(found_mutex);
+        found.insert(found.end(), local.begin(), local.end());
+      });
+      batch.clear();
+    };
+    CGAL::box_self_intersection_d<CGAL::Sequential_tag>(boxes.begin(), boxes.end(), [&](const Box& a, const Box& b) {
+      const auto ta = static_cast<index_t>(a.info()), tb = static_cast<index_t>(b.info());
+      if (!wanted(ta, tb)) return;
+      batch.push_back({std::min(ta, tb), std::max(ta, tb)});
+      if (batch.size() == kBatch) decide();
+    });
+    decide();
+  }
   std::sort(found.begin(), found.end());
   found.erase(std::unique(found.begin(), found.end()), found.end());
   const std::size_t count = found.size();
