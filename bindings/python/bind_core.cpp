@@ -1,5 +1,4 @@
 // Python bindings of the core module: Interval and Box3.
-#include <sstream>
 
 #include <geom/core/box.hpp>
 #include <geom/core/interval.hpp>
@@ -13,20 +12,16 @@ using geom::Interval;
 namespace {
 
 std::string repr(const Interval& i) {
-  std::ostringstream s;
-  s.precision(17);
   if (i.is_empty()) return "Interval.empty()";
-  s << "Interval(" << i.lo << ", " << i.hi << ")";
-  return s.str();
+  return "Interval(" + pygeom::num(i.lo) + ", " + pygeom::num(i.hi) + ")";
 }
 
 std::string repr(const Box3& b) {
-  std::ostringstream s;
-  s.precision(17);
   if (b.is_empty()) return "Box3.empty()";
-  s << "Box3([" << b.min.x << ", " << b.min.y << ", " << b.min.z << "], [" << b.max.x
-    << ", " << b.max.y << ", " << b.max.z << "])";
-  return s.str();
+  const auto v = [](const geom::vec3& p) {
+    return "[" + pygeom::num(p.x) + ", " + pygeom::num(p.y) + ", " + pygeom::num(p.z) + "]";
+  };
+  return "Box3(" + v(b.min) + ", " + v(b.max) + ")";
 }
 
 }  // namespace

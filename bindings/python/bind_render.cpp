@@ -2,7 +2,6 @@
 // save_image(), resize_image() and Camera.
 #include <algorithm>
 #include <cctype>
-#include <sstream>
 #include <string>
 
 #include <geom/core/error.hpp>
@@ -28,19 +27,11 @@ std::string lower(std::string s) {
 }
 
 std::string repr(const Camera& c) {
-  std::ostringstream s;
-  s.precision(17);
-  auto v = [&](const vec3& p) { s << "[" << p.x << ", " << p.y << ", " << p.z << "]"; };
-  s << "Camera(eye=";
-  v(c.eye());
-  s << ", center=";
-  v(c.center());
-  s << ", up=";
-  v(c.up());
-  s << ", fov=" << c.fov_y() << ", projection='"
-    << (c.projection() == geom::Projection::Perspective ? "perspective" : "orthographic")
-    << "', ortho_height=" << c.ortho_height() << ", near=" << c.near() << ", far=" << c.far() << ")";
-  return s.str();
+  using pygeom::num;
+  const auto v = [](const vec3& p) { return "[" + num(p.x) + ", " + num(p.y) + ", " + num(p.z) + "]"; };
+  return "Camera(eye=" + v(c.eye()) + ", center=" + v(c.center()) + ", up=" + v(c.up()) + ", fov=" + num(c.fov_y()) +
+         ", projection='" + (c.projection() == geom::Projection::Perspective ? "perspective" : "orthographic") +
+         "', ortho_height=" + num(c.ortho_height()) + ", near=" + num(c.near()) + ", far=" + num(c.far()) + ")";
 }
 
 vec3 color3(const py::handle& obj, const char* name) {

@@ -3,7 +3,6 @@
 #include <optional>
 #include <string>
 
-#include <sstream>
 
 #include <geom/scene/scene.hpp>
 
@@ -24,12 +23,8 @@ Box3 bounds_arg(const py::object& obj, const char* name) {
   const double* v = a.data();
   for (int k = 0; k < 3; ++k)
     if (!(v[k] < v[k + 3]))
-    {
-      std::ostringstream msg;
-      msg << name << ": expected min < max on every axis, got " << v[k] << " >= " << v[k + 3] << " on axis "
-          << "xyz"[k];
-      throw py::value_error(msg.str());
-    }
+      throw py::value_error(std::string(name) + ": expected min < max on every axis, got " + pygeom::num(v[k]) +
+                            " >= " + pygeom::num(v[k + 3]) + " on axis " + "xyz"[k]);
   return {vec3(v[0], v[1], v[2]), vec3(v[3], v[4], v[5])};
 }
 

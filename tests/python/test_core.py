@@ -41,6 +41,9 @@ def test_interval_edge_cases():
     s = lg.Interval(0.1) + 0.2
     assert s.lo < 0.1 + 0.2 < s.hi
     assert repr(lg.Interval(1, 2)) == "Interval(1, 2)"
+    # Numbers in their shortest round-trip form (0.1, not 0.10000000000000001).
+    assert repr(lg.Interval(0.1, 0.3)) == "Interval(0.1, 0.3)"
+    assert eval(repr(lg.Interval(1 / 3, 2)), {"Interval": lg.Interval}).lo == 1 / 3
 
 
 def test_interval_rejects_reversed_bounds_and_truth_value():
@@ -67,6 +70,8 @@ def test_box_algebra_and_numpy():
     assert (b & c) == lg.Box3([0, 0, 0], [0, 2, 1])
     assert b.expanded([4, 4, 4]).max.tolist() == [4, 4, 4]
     assert math.isclose(b.padded(1).volume, 3 * 4 * 5)
+    assert repr(lg.Box3([0, 0, 0], [0.1, 0.2, 0.3])) == "Box3([0, 0, 0], [0.1, 0.2, 0.3])"
+    assert repr(e) == "Box3.empty()"
 
 
 def test_box_shape_errors_name_the_argument():

@@ -76,6 +76,8 @@ def test_expr_repr_and_str():
     f = lg.sqrt(lg.x**2 + lg.y**2) - 1
     assert str(f) == "(sqrt((square(x) + square(y))) - 1)"
     assert repr(f) == "Expr((sqrt((square(x) + square(y))) - 1))"
+    assert str(lg.x - 0.1) == "(x - 0.1)"  # shortest round-trip form, not 0.10000000000000001
+    assert str(lg.x * (1 / 3)) == f"(x*{1 / 3!r})"
     deep = lg.x
     for _ in range(100):
         deep = deep + lg.y

@@ -211,6 +211,7 @@ def test_render_errors(ball):
 def test_camera_class():
     cam = lg.Camera(eye=(0, -5, 0), center=(0, 0, 0))
     assert repr(cam).startswith("Camera(eye=[0, -5, 0], center=[0, 0, 0], up=[0, 0, 1], fov=30")
+    assert repr(lg.Camera(eye=(0.1, -5, 0), center=(0, 0, 0))).startswith("Camera(eye=[0.1, -5, 0],")
     np.testing.assert_allclose(cam.forward, [0, 1, 0])
     q = cam.project(np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 1.0]]), 400, 300)
     np.testing.assert_allclose(q[0], [200, 150, 5])

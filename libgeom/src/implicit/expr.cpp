@@ -213,7 +213,7 @@ void print(std::ostringstream& s, const Expr& e, int depth) {
     case Op::X: s << "x"; return;
     case Op::Y: s << "y"; return;
     case Op::Z: s << "z"; return;
-    case Op::Const: s << n.constant; return;
+    case Op::Const: s << detail::num(n.constant); return;
     case Op::Neg: s << "-("; print(s, n.operands[0], depth + 1); s << ")"; return;
     case Op::Add: case Op::Sub: case Op::Mul: case Op::Div: {
       const char* sym = n.op == Op::Add ? " + " : n.op == Op::Sub ? " - " : n.op == Op::Mul ? "*" : "/";
@@ -227,7 +227,7 @@ void print(std::ostringstream& s, const Expr& e, int depth) {
     case Op::Pow:
       s << "pow(";
       print(s, n.operands[0], depth + 1);
-      s << ", " << n.constant << ")";
+      s << ", " << detail::num(n.constant) << ")";
       return;
     case Op::Noise: {
       s << (detail::noise_kind(n.constant) == NoiseKind::Value ? "value_noise(" : "noise(");
@@ -251,8 +251,7 @@ void print(std::ostringstream& s, const Expr& e, int depth) {
 }  // namespace
 
 std::string Expr::to_string() const {
-  std::ostringstream s;
-  s.precision(17);
+  std::ostringstream s;  // (numbers in their shortest round-trip form)
   print(s, *this, 0);
   return s.str();
 }

@@ -91,6 +91,10 @@ TEST_CASE("Expr: to_string prints infix text", "[implicit]") {
   CHECK((x() * Expr(2.0) / y()).to_string() == "((x*2)/y)");
   CHECK((-z()).to_string() == "-(z)");
   CHECK(pow(x(), 0.5).to_string() == "pow(x, 0.5)");
+  // Constants in their shortest round-trip form.
+  CHECK((x() - Expr(0.1)).to_string() == "(x - 0.1)");
+  CHECK((x() * Expr(1.0 / 3.0)).to_string() == "(x*0.3333333333333333)");
+  CHECK(pow(x(), 1e-20).to_string() == "pow(x, 1e-20)");
   CHECK(select(x(), y(), z()).to_string() == "select(x, y, z)");
   // Deep expressions are cut off instead of recursing without bound.
   Expr deep = x();
