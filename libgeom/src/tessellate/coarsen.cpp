@@ -25,6 +25,7 @@
 
 #include <tbb/parallel_for.h>
 
+#include <geom/core/error.hpp>
 #include <geom/mesh/check.hpp>
 #include <geom/mesh/openmesh.hpp>
 
@@ -214,6 +215,12 @@ Mesh coarsen_serial(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o,
     if (m.valence(v0) + m.valence(v1) < 7) return false;
     for (const HalfedgeHandle side : {h, m.opposite_halfedge_handle(h)})
       if (!m.is_boundary(side) && m.valence(m.to_vertex_handle(m.next_halfedge_handle(side))) <= 3) return false;
+    // A slab's open mesh (see slab_pass): no new edge between two of its
+    // boundary vertices (the cut), which another slab may join as well; the
+    // stitched mesh would have an edge of four triangles.
+    if (m.is_boundary(v1))
+      for (const auto w : m.vv_range(v0))
+        if (w != v1 && m.is_boundary(w) && !m.find_halfedge(v1, w).is_valid()) return false;
     probes.clear();
     samples.clear();
     fan_box = Box3();
@@ -549,7 +556,15 @@ Mesh coarsen_checked(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o
   co.self_intersections = true;
   co.max_reported = 100000;
   for (int round = 0; round < 4; ++round) {
-    Mesh c = coarsen(mesh, tape, o, progress, stats, &locked, carried);
+    Mesh c;
+    try {
+      c = coarsen(mesh, tape, o, progress, stats, &locked, carried);
+    } catch (const Error& e) {
+      // The input is not a closed 2-manifold (OpenMesh refused it): a defect
+      // of the stage before (none known); the fallback is the safe answer.
+      if (e.code() != ErrorCode::InvalidTopology) throw;
+      break;
+    }
     const MeshReport r = check_mesh(c, co);
     if (r.intersecting_pairs.empty() && r.duplicate_triangles.empty() && r.closed && r.edge_manifold &&
         r.vertex_manifold)

@@ -604,7 +604,7 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
   // Rounds: triangulate each flat node's loop of kept vertices and test it;
   // a node that fails is split (or stays fine), which keeps more vertices of
   // its neighbours, until nothing changes.
-  std::vector<char> kept(nv, 0), is_pending(nv, 0);
+  std::vector<char> kept(nv, 0), is_pending(nv, 0), touched(nv, 0);
   const double limit = 0.9 * o.max_error;
   const double cell = lat.h[0];
   const double max_edge2 = o.max_edge > 0.0 ? o.max_edge * o.max_edge : 0.0;
@@ -894,6 +894,53 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
         }
         for (const auto& [v, ni] : waiting) is_pending[v] = 0;
       }
+      // Every directed edge once: a feature node's loop can run twice
+      // between the same two kept vertices (along a sharp chain and round
+      // through a neighbour), or a chord can be a sharp edge another patch
+      // keeps; both chords become the same edge, of four triangles. The
+      // feature nodes with such an edge fail. (Between other nodes the
+      // chords are shared, see the top of this file.) Checked on the edges
+      // of every triangle at a vertex of a feature node's new triangles.
+      {
+        std::fill(touched.begin(), touched.end(), 0);
+        bool any = false;
+        for (std::size_t ni = 0; ni < nodes.size(); ++ni) {
+          const Node& n = nodes[ni];
+          if (n.state != Node::Flat || failed[ni] || n.patches.empty()) continue;
+          any = true;
+          for (const auto& t : n.out)
+            for (index_t v : t) touched[v] = 1;
+        }
+        if (any) {
+          std::vector<std::pair<std::uint64_t, std::uint32_t>> edges;  // (directed edge, node)
+          const auto add = [&](const Mesh::Triangle& t, std::size_t ni) {
+            if (!touched[t[0]] && !touched[t[1]] && !touched[t[2]]) return;
+            for (int k = 0; k < 3; ++k)
+              edges.emplace_back((static_cast<std::uint64_t>(t[k]) << 32) | t[(k + 1) % 3], static_cast<std::uint32_t>(ni));
+          };
+          for (std::size_t ni = 0; ni < nodes.size(); ++ni) {
+            const Node& n = nodes[ni];
+            if (n.state == Node::Flat && !failed[ni]) {
+              for (const auto& t : n.out) add(t, ni);
+            } else if (n.state == Node::Fine) {
+              for (index_t t : n.tris) add(mesh.triangles[t], ni);
+            }
+          }
+          std::sort(edges.begin(), edges.end());
+          for (std::size_t i = 0; i + 1 < edges.size(); ++i) {
+            if (edges[i].first != edges[i + 1].first) continue;
+            for (std::size_t j = i; j < edges.size() && edges[j].first == edges[i].first; ++j) {
+              Node& n = nodes[edges[j].second];
+              if (n.state != Node::Flat || n.patches.empty() || failed[edges[j].second]) continue;
+              failed[edges[j].second] = 1;
+              n.out.clear();
+              n.held.clear();
+              n.covered.clear();
+              n.pending.clear();
+            }
+          }
+        }
+      }
       const std::size_t before = nodes.size();
       std::size_t n_failed = 0;
       for (std::size_t i = 0; i < before; ++i) {
@@ -1061,6 +1108,17 @@ Mesh merge_planar_regions(const Mesh& mesh, double max_edge, std::size_t* region
       const double e2 = std::max({glm::dot(b - a, b - a), glm::dot(c - b, c - b), glm::dot(a - c, a - c)});
       if (!(l > 1e-9 * e2) || !(glm::dot(m, n) > 0.999 * l)) return;  // degenerate, or facing away
       if (max_edge2 > 0.0 && e2 > max_edge2) return;
+      // A diagonal (not a loop edge) must not be an edge of a triangle
+      // outside the region: two boundary vertices joined round the region
+      // (across a sharp edge) would get an edge of four triangles.
+      for (int k = 0; k < 3; ++k) {
+        const index_t from = t[k], to = t[(k + 1) % 3];
+        if (std::binary_search(boundary.begin(), boundary.end(), std::make_pair(from, to))) continue;
+        for (index_t q = start[from]; q < start[from + 1]; ++q) {
+          const auto& other = T[around[q]];
+          if (region_of[around[q]] != g && (other[0] == to || other[1] == to || other[2] == to)) return;
+        }
+      }
     }
     redone[g] = std::move(out);
     done[g] = 1;

@@ -3,13 +3,17 @@
 // self-intersections.
 #include <algorithm>
 #include <cmath>
+#include <fstream>
 #include <random>
+#include <sstream>
+#include <string>
 
 #include <glm/gtc/matrix_transform.hpp>
 
 #include <geom/implicit/implicit.hpp>
 #include <geom/mesh/check.hpp>
 #include <geom/mesh/mesh_ops.hpp>
+#include <geom/scene/scene.hpp>
 #include <geom/tessellate/tessellate.hpp>
 
 #include "support/tessellate_settings.hpp"
@@ -404,4 +408,40 @@ TEST_CASE("adaptive: settings are validated", "[tessellate]") {
   CHECK_GEOM_ERROR(tessellate(b, s), InvalidArgument, "max_cell (0.05) must not be smaller than the cell (0.1)");
   s.max_cell = NAN;
   CHECK_GEOM_ERROR(tessellate(b, s), InvalidArgument, "max_cell must be a number >= 0");
+}
+
+TEST_CASE("adaptive: random CSG trees that once gave non-manifold meshes are valid solids", "[tessellate]") {
+  // Found by scripts/stress_tessellate.py (random trees of seven kinds of
+  // primitive, rotated, with smooth unions, at coarse errors and max_cell):
+  // a feature node whose loop ran twice between the same kept vertices (its
+  // chord doubled a sharp edge), a planar region's diagonal that was already
+  // an edge round its boundary, and collapses in two slabs that each joined
+  // the same two cut vertices. Each gave an edge of four triangles, and the
+  // coarsening threw. Now every one is a closed, manifold, oriented solid
+  // free of self-intersections, within the error of the fine mesh's volume.
+  std::ifstream in(test::test_data("adaptive_regressions.txt"));
+  REQUIRE(in);
+  std::string line;
+  int cases = 0;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    std::istringstream ls(line);
+    double cell = 0.0, err = 0.0, max_cell = 0.0;
+    ls >> cell >> err >> max_cell;
+    std::string text;
+    std::getline(ls, text);
+    const Solid s(parse_expression(text));
+    INFO("case " << cases << ": cell " << cell << ", max_error " << err << ", max_cell " << max_cell);
+    TessellateSettings ts = settings(cell, Box3(vec3(-2.2), vec3(2.2)), true, err);
+    ts.max_cell = max_cell;
+    TessellateStats st;
+    const Mesh m = tessellate(s, ts, &st);
+    require_valid(m);
+    CHECK(st.flat_nodes > 0);
+    CHECK(m.num_triangles() * 2 < st.triangles_before_coarsening);
+    const Mesh fine = tessellate(s, settings(cell, Box3(vec3(-2.2), vec3(2.2)), true, 0.0));
+    CHECK(std::fabs(signed_volume(m) - signed_volume(fine)) <= err * surface_area(fine));
+    ++cases;
+  }
+  CHECK(cases == 10);
 }
