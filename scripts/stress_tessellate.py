@@ -12,7 +12,7 @@ The test suite keeps the cases this found (tests/data/adaptive_regressions.txt,
 test_adaptive.cpp); this is for looking further. It runs until the time is up.
 
 Usage (after bash scripts/build.sh):
-  PYTHONPATH=build/tree/python .venv/bin/python scripts/stress_tessellate.py --minutes 10 [--seed 1]
+  PYTHONPATH=build/tree/python .venv/bin/python scripts/stress_tessellate.py --minutes 10 [--seed 1] [--mixed]
   PYTHONPATH=build/tree/python .venv/bin/python scripts/stress_tessellate.py --case 421479233
 """
 
@@ -62,8 +62,9 @@ def tree(rng, depth):
     return a - b
 
 
-def case(seed):
-    """The solid and the mesh settings of one case."""
+def case(seed, mixed=False):
+    """The solid and the mesh settings of one case (mixed: a quarter of the
+    adaptive cases without features, a quarter of the others in plain mode)."""
     rng = random.Random(seed)
     solid = tree(rng, 3)
     cell = rng.choice([0.04, 0.05, 0.07, 0.1])
@@ -73,12 +74,14 @@ def case(seed):
         kw["max_error"] = rng.choice([0.2, 0.5, 1.0]) * cell
     if mode == "adaptive with max_cell":
         kw["max_cell"] = 4 * cell
+    if mixed and rng.random() < 0.25:
+        kw["features"] = False
     return solid, cell, kw
 
 
-def run(seed):
+def run(seed, mixed=False):
     """(mesh or None, report text or error text)."""
-    solid, cell, kw = case(seed)
+    solid, cell, kw = case(seed, mixed)
     try:
         mesh = lg.mesh(solid, cell=cell, bounds=REGION, **kw)
     except Exception as e:  # a failure to report, whatever it is
@@ -91,22 +94,24 @@ def main():
     ap.add_argument("--minutes", type=float, default=5.0)
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--case", type=int, help="rerun one case and print it")
+    ap.add_argument("--mixed", action="store_true", help="some cases without features (see case())")
     args = ap.parse_args()
     if args.case is not None:
-        solid, cell, kw = case(args.case)
+        solid, cell, kw = case(args.case, args.mixed)
         print(f"cell {cell}, {kw}\nfield: {solid.field}")
-        print(run(args.case)[1])
+        print(run(args.case, args.mixed)[1])
         return
     rng = random.Random(args.seed)
     end = time.time() + 60 * args.minutes
     meshed = failed = 0
     while time.time() < end:
         seed = rng.randrange(1 << 30)
-        mesh, report = run(seed)
+        mesh, report = run(seed, args.mixed)
         meshed += 1
         if report != "empty" and VALID not in report:
             failed += 1
-            print(f"FAILED case {seed}: {case(seed)[1:]} {report}", flush=True)
+            print(f"FAILED case {seed}{' (--mixed)' if args.mixed else ''}: {case(seed, args.mixed)[1:]} {report}",
+                  flush=True)
     print(f"{meshed} meshes, {failed} failed")
     raise SystemExit(1 if failed else 0)
 

@@ -27,6 +27,7 @@
 
 #include <geom/core/error.hpp>
 #include <geom/mesh/check.hpp>
+#include <geom/mesh/mesh_ops.hpp>
 #include <geom/mesh/openmesh.hpp>
 
 namespace geom::detail {
@@ -567,7 +568,7 @@ Mesh coarsen_checked(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o
     }
     const MeshReport r = check_mesh(c, co);
     if (r.intersecting_pairs.empty() && r.duplicate_triangles.empty() && r.closed && r.edge_manifold &&
-        r.vertex_manifold)
+        r.vertex_manifold && r.outward)
       return c;
     if (round == 3) break;
     // Lock the fine vertices near every offending triangle (its box grown by
@@ -583,6 +584,19 @@ Mesh coarsen_checked(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o
       add(pr[1]);
     }
     for (index_t t : r.duplicate_triangles) add(t);
+    // Components turned inside out: a piece thinner than max_error can fold
+    // through itself within the error (its two sides trade places, no face
+    // turning far and none crossing another): the box of each.
+    if (!r.inward_components.empty()) {
+      const Components comp = connected_components(c);
+      std::vector<Box3> inward(comp.count);
+      std::vector<char> is_inward(comp.count, 0);
+      for (index_t k : r.inward_components) is_inward[k] = 1;
+      for (std::size_t t = 0; t < c.triangles.size(); ++t)
+        if (is_inward[comp.triangle_component[t]])
+          for (index_t v : c.triangles[t]) inward[comp.triangle_component[t]].expand(c.positions[v]);
+      for (index_t k : r.inward_components) boxes.push_back(inward[k].padded(2.0 * cell));
+    }
     for (std::size_t i = 0; i < mesh.positions.size(); ++i)
       for (const Box3& b : boxes)
         if (b.contains(mesh.positions[i])) {

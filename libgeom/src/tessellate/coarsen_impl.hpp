@@ -44,11 +44,12 @@ struct CoarsenStats {
                            const std::vector<char>* locked = nullptr, const Carried* carried = nullptr);
 
 /// coarsen() with the guarantee kept: the result is checked for
-/// self-intersections and duplicate triangles (CGAL, exact predicates); the
-/// fine vertices around offending triangles are locked and the coarsening
-/// redone (up to 3 times), and `fallback` (default: the input mesh) is
-/// returned if that does not clear them (then *fell_back = true). `cell`
-/// sizes the locked neighbourhoods.
+/// self-intersections and duplicate triangles (CGAL, exact predicates) and
+/// for components turned inside out; the fine vertices around offending
+/// triangles (components) are locked and the coarsening redone (up to 3
+/// times), and `fallback` (default: the input mesh) is returned if that does
+/// not clear them, or if OpenMesh refuses the input (then *fell_back =
+/// true). `cell` sizes the locked neighbourhoods.
 [[nodiscard]] Mesh coarsen_checked(const Mesh& mesh, const Tape& tape, const CoarsenOptions& options,
                                    double cell, ProgressReporter& progress, CoarsenStats* stats = nullptr,
                                    const Mesh* fallback = nullptr, bool* fell_back = nullptr,

@@ -417,8 +417,10 @@ TEST_CASE("adaptive: random CSG trees that once gave non-manifold meshes are val
   // chord doubled a sharp edge), a planar region's diagonal that was already
   // an edge round its boundary, and collapses in two slabs that each joined
   // the same two cut vertices. Each gave an edge of four triangles, and the
-  // coarsening threw. Now every one is a closed, manifold, oriented solid
-  // free of self-intersections, within the error of the fine mesh's volume.
+  // coarsening threw. In the last two a piece thinner than max_error folded
+  // through itself, inside out. Now every one is a closed, manifold solid,
+  // oriented outward, free of self-intersections, within the error of the
+  // fine mesh's volume.
   std::ifstream in(test::test_data("adaptive_regressions.txt"));
   REQUIRE(in);
   std::string line;
@@ -443,5 +445,5 @@ TEST_CASE("adaptive: random CSG trees that once gave non-manifold meshes are val
     CHECK(std::fabs(signed_volume(m) - signed_volume(fine)) <= err * surface_area(fine));
     ++cases;
   }
-  CHECK(cases == 10);
+  CHECK(cases == 12);
 }
