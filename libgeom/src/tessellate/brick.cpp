@@ -53,6 +53,37 @@ bool face_saddle_inside(const Lattice& lat, const std::array<std::int64_t, 3>& c
 }
 }  // namespace
 
+namespace {
+
+// A loop's vertex inside its cell, on the segment from the mean of the
+// loop's inside edge ends to the mean of its outside ends; it starts at the
+// loop centroid's projection (polish moves it).
+EdgeVertex center_vertex(const std::vector<EdgeVertex>& verts, const LoopRecord& rec, const std::uint32_t* vid) {
+  const int len = rec.length;
+  vec3 ci(0.0), co(0.0), centroid(0.0);
+  for (int m = 0; m < len; ++m) {
+    const EdgeVertex& ev = verts[vid[m]];
+    const bool a_in = ev.va < 0.0;
+    ci += a_in ? ev.a : ev.b;
+    co += a_in ? ev.b : ev.a;
+    centroid += ev.a + ev.t * (ev.b - ev.a);
+  }
+  ci /= double(len);
+  co /= double(len);
+  centroid /= double(len);
+  const vec3 d = co - ci;
+  const double dd = glm::dot(d, d);
+  EdgeVertex cv;
+  cv.key = center_key(rec.cell, rec.index);
+  cv.a = ci;
+  cv.b = co;
+  cv.va = cv.vb = std::numeric_limits<double>::quiet_NaN();
+  cv.t = dd > 0.0 ? std::clamp(glm::dot(centroid - ci, d) / dd, 0.0, 1.0) : 0.5;
+  return cv;
+}
+
+}  // namespace
+
 void mesh_block(const Lattice& lat, const std::array<std::int64_t, 3>& base, int cx, int cy,
                 int cz, const double* values, BlockScratch& scratch, BlockMesh& out,
                 PointEvaluator* field) {
@@ -148,32 +179,8 @@ void mesh_block(const Lattice& lat, const std::array<std::int64_t, 3>& base, int
           rec.cell = {base[0] + i, base[1] + j, base[2] + k};
           out.loop_verts.insert(out.loop_verts.end(), vid, vid + len);
           if (rec.apex == kCenterApex) {
-            // A vertex inside the cell, on the segment from the mean of the
-            // loop's inside edge ends to the mean of its outside ends; it
-            // starts at the loop centroid's projection (polish moves it).
-            vec3 ci(0.0), co(0.0), centroid(0.0);
-            for (int m = 0; m < len; ++m) {
-              const EdgeVertex& ev = out.verts[vid[m]];
-              const bool a_in = ev.va < 0.0;
-              ci += a_in ? ev.a : ev.b;
-              co += a_in ? ev.b : ev.a;
-              centroid += ev.a + ev.t * (ev.b - ev.a);
-            }
-            ci /= double(len);
-            co /= double(len);
-            centroid /= double(len);
-            const vec3 d = co - ci;
-            const double dd = glm::dot(d, d);
-            EdgeVertex cv;
-            cv.key = edge_key(static_cast<std::uint64_t>(rec.cell[0]), static_cast<std::uint64_t>(rec.cell[1]),
-                              static_cast<std::uint64_t>(rec.cell[2]), kCenterAxis) |
-                     (static_cast<std::uint64_t>(l) << 62);
-            cv.a = ci;
-            cv.b = co;
-            cv.va = cv.vb = std::numeric_limits<double>::quiet_NaN();
-            cv.t = dd > 0.0 ? std::clamp(glm::dot(centroid - ci, d) / dd, 0.0, 1.0) : 0.5;
             rec.center = static_cast<std::uint32_t>(out.verts.size());
-            out.verts.push_back(cv);
+            out.verts.push_back(center_vertex(out.verts, rec, vid));
           }
           out.loops.push_back(rec);
           pos += len;
@@ -671,28 +678,100 @@ void triangulate_block(BlockMesh& m, const Lattice& lat, const FeatureOptions* f
       for (int i = 0; i < len; ++i) m.tris.push_back({c, vid[i], vid[(i + 1) % len]});
       continue;
     }
-    if (len == 3) {
-      m.tris.push_back({vid[0], vid[1], vid[2]});
-    } else if (r.apex == kCenterApex) {
-      const std::uint32_t c = r.center;
-      for (int i = 0; i < len; ++i) m.tris.push_back({c, vid[i], vid[(i + 1) % len]});
-    } else if (len == 4 && r.apex_ok == 0xF) {
-      // Both diagonals are valid: split along the shorter one.
-      const auto& P = m.positions;
-      const double d02 = glm::length(P[vid[0]] - P[vid[2]]), d13 = glm::length(P[vid[1]] - P[vid[3]]);
-      if (d02 <= d13) {
-        m.tris.push_back({vid[0], vid[1], vid[2]});
-        m.tris.push_back({vid[0], vid[2], vid[3]});
-      } else {
-        m.tris.push_back({vid[1], vid[2], vid[3]});
-        m.tris.push_back({vid[1], vid[3], vid[0]});
-      }
+    plain_loop_triangles(r, vid, m.positions, m.tris);
+  }
+}
+
+namespace {
+
+// Certainly disjoint (up to `margin`): some axis among the two normals, the
+// edge cross products and the in-plane edge normals separates the two
+// triangles' projections by more than the margin (the separating axis
+// theorem). False: they may meet.
+bool triangles_apart(const vec3 (&a)[3], const vec3 (&b)[3], double margin) {
+  const vec3 na = glm::cross(a[1] - a[0], a[2] - a[0]), nb = glm::cross(b[1] - b[0], b[2] - b[0]);
+  const auto separates = [&](const vec3& axis) {
+    const double len = glm::length(axis);
+    if (!(len > 0.0)) return false;
+    double alo = glm::dot(a[0], axis), ahi = alo, blo = glm::dot(b[0], axis), bhi = blo;
+    for (int k = 1; k < 3; ++k) {
+      const double x = glm::dot(a[k], axis), y = glm::dot(b[k], axis);
+      alo = std::min(alo, x), ahi = std::max(ahi, x), blo = std::min(blo, y), bhi = std::max(bhi, y);
+    }
+    return alo > bhi + margin * len || blo > ahi + margin * len;
+  };
+  if (separates(na) || separates(nb)) return true;
+  for (int i = 0; i < 3; ++i) {
+    const vec3 ea = a[(i + 1) % 3] - a[i], eb = b[(i + 1) % 3] - b[i];
+    if (separates(glm::cross(na, ea)) || separates(glm::cross(nb, eb))) return true;
+    for (int j = 0; j < 3; ++j)
+      if (separates(glm::cross(ea, b[(j + 1) % 3] - b[j]))) return true;
+  }
+  return false;
+}
+
+}  // namespace
+
+void plain_loop_triangles(const LoopRecord& r, const std::uint32_t* vid, const std::vector<vec3>& P,
+                          std::vector<Mesh::Triangle>& tris) {
+  const int len = r.length;
+  if (len == 3) {
+    tris.push_back({vid[0], vid[1], vid[2]});
+  } else if (r.apex == kCenterApex) {
+    const std::uint32_t c = r.center;
+    for (int i = 0; i < len; ++i) tris.push_back({c, vid[i], vid[(i + 1) % len]});
+  } else if (len == 4 && r.apex_ok == 0xF) {
+    // Both diagonals are valid: split along the shorter one.
+    const double d02 = glm::length(P[vid[0]] - P[vid[2]]), d13 = glm::length(P[vid[1]] - P[vid[3]]);
+    if (d02 <= d13) {
+      tris.push_back({vid[0], vid[1], vid[2]});
+      tris.push_back({vid[0], vid[2], vid[3]});
     } else {
-      const int apex = r.apex;
-      for (int i = 1; i + 1 < len; ++i)
-        m.tris.push_back({vid[apex], vid[(apex + i) % len], vid[(apex + i + 1) % len]});
+      tris.push_back({vid[1], vid[2], vid[3]});
+      tris.push_back({vid[1], vid[3], vid[0]});
+    }
+  } else {
+    const int apex = r.apex;
+    for (int i = 1; i + 1 < len; ++i) tris.push_back({vid[apex], vid[(apex + i) % len], vid[(apex + i + 1) % len]});
+  }
+}
+
+std::size_t center_crossing_loops(BlockMesh& m, double cell) {
+  std::size_t changed = 0;
+  std::vector<Mesh::Triangle> ta, tb;
+  const double margin = 1e-9 * cell;
+  const auto& P = m.positions;
+  // (A cell's loops are recorded one after the other.)
+  for (std::size_t first = 0, end = 0; first < m.loops.size(); first = end) {
+    end = first + 1;
+    while (end < m.loops.size() && m.loops[end].cell == m.loops[first].cell) ++end;
+    if (end - first < 2) continue;
+    bool crossing = false;
+    for (std::size_t p = first; p < end && !crossing; ++p)
+      for (std::size_t q = p + 1; q < end && !crossing; ++q) {
+        ta.clear();
+        tb.clear();
+        plain_loop_triangles(m.loops[p], m.loop_verts.data() + m.loops[p].first, P, ta);
+        plain_loop_triangles(m.loops[q], m.loop_verts.data() + m.loops[q].first, P, tb);
+        for (const auto& x : ta)
+          for (const auto& y : tb) {
+            const vec3 a[3] = {P[x[0]], P[x[1]], P[x[2]]}, b[3] = {P[y[0]], P[y[1]], P[y[2]]};
+            if (!triangles_apart(a, b, margin)) crossing = true;
+          }
+      }
+    if (!crossing) continue;
+    // Centre vertices for the cell's loops of four or more that have none.
+    for (std::size_t l = first; l < end; ++l) {
+      LoopRecord& r = m.loops[l];
+      if (r.length < 4 || r.apex == kCenterApex) continue;
+      r.apex = kCenterApex;
+      r.center = static_cast<std::uint32_t>(m.verts.size());
+      m.verts.push_back(center_vertex(m.verts, r, m.loop_verts.data() + r.first));
+      m.comp.push_back(m.comp[m.loop_verts[r.first]]);
+      ++changed;
     }
   }
+  return changed;
 }
 
 void flip_feature_edges(Mesh& mesh, const std::vector<std::uint8_t>& feature) {

@@ -231,6 +231,21 @@ void mesh_block(const Lattice& lat, const std::array<std::int64_t, 3>& base, int
 /// polishing only the keys are needed: `keys`).
 void triangulate_block(BlockMesh& m, const Lattice& lat, const FeatureOptions* features);
 
+/// The plain triangles of one loop (`vid`: its vertices): the loop itself
+/// (three vertices), a fan round its centre vertex, a quad split along the
+/// shorter valid diagonal, or a fan from its apex.
+void plain_loop_triangles(const LoopRecord& r, const std::uint32_t* vid, const std::vector<vec3>& positions,
+                          std::vector<Mesh::Triangle>& tris);
+
+/// Cells whose loops' plain triangles may meet (marching cubes' case 13 and
+/// its kin with the crossings placed so: two hexagons interlocked, each fan's
+/// long diagonal under the other's) get centre vertices for their loops of
+/// four or more vertices instead of apex fans. After the first positions
+/// (finish_positions), before triangulate_block; the new centres then need
+/// polishing and the positions again. `cell` scales the test's margin.
+/// Returns the number of loops changed.
+std::size_t center_crossing_loops(BlockMesh& m, double cell);
+
 /// Adaptive mode, before triangulation: true when the block has no centre
 /// vertex and all its crossings lie within `tol` of one plane.
 bool planar_candidate(const BlockMesh& m, double tol);

@@ -114,13 +114,14 @@ struct Worker {
 
 // Safeguarded secant (regula falsi with the Anderson–Björck modification)
 // on every crossing of a block at once: each round evaluates all
-// unconverged vertices in one batch.
-void polish(BlockMesh& m, PointEvaluator& ev, Worker& w) {
+// unconverged vertices in one batch (from: only the vertices from that index
+// on, e.g. centres added later).
+void polish(BlockMesh& m, PointEvaluator& ev, Worker& w, std::size_t from = 0) {
   const std::size_t n = m.verts.size();
   // Centre vertices: evaluate their segment's ends; without a sign change
   // they keep their starting point (the loop centroid's projection).
   w.active.clear();
-  for (std::size_t i = 0; i < n; ++i)
+  for (std::size_t i = from; i < n; ++i)
     if (m.verts[i].is_center()) w.active.push_back(static_cast<std::uint32_t>(i));
   if (!w.active.empty()) {
     w.pts.resize(2 * w.active.size());
@@ -142,7 +143,7 @@ void polish(BlockMesh& m, PointEvaluator& ev, Worker& w) {
   std::vector<double> lo(n, 0.0), hi(n, 1.0), flo(n), fhi(n);
   std::vector<int> side(n, 0);
   w.active.clear();
-  for (std::size_t i = 0; i < n; ++i) {
+  for (std::size_t i = from; i < n; ++i) {
     flo[i] = m.verts[i].va;
     fhi[i] = m.verts[i].vb;
     if (!std::isnan(flo[i])) w.active.push_back(static_cast<std::uint32_t>(i));
@@ -435,6 +436,12 @@ Mesh tessellate(const Solid& solid, const TessellateSettings& s, TessellateStats
           detail::mesh_block(lat, base, dims[0], dims[1], dims[2], w.values.data(), w.scratch, bm, w.point.get());
           if (s.polish) polish(bm, *w.point, w);
           finish_positions(bm);
+          // Loops of one cell whose fans could meet get centre vertices
+          // instead (see center_crossing_loops), polished in turn.
+          if (const std::size_t before = bm.verts.size(); detail::center_crossing_loops(bm, h) > 0) {
+            if (s.polish) polish(bm, *w.point, w, before);
+            finish_positions(bm);
+          }
           // Adaptive mode: a brick whose surface is a plane keeps only the
           // polygon's vertices on its faces (see planar.cpp).
           if (planar_tol > 0.0 && detail::planar_candidate(bm, planar_tol)) {

@@ -174,6 +174,33 @@ TEST_CASE("tessellate: touching spheres and thin walls stay manifold", "[tessell
   CHECK_FALSE(w.has_degenerate);
 }
 
+TEST_CASE("tessellate: two loops of one cell whose fans would cross get centre vertices", "[tessellate]") {
+  // After scripts/stress_tessellate.py --wide found the kind, a search over
+  // gyroid sheets blended into a box found this small one. In one cell the corners alternate in sign (marching cubes'
+  // case 13) and the surface is two hexagons, interlocked: a fan from an
+  // apex on each would run its long diagonal under the other's, and the two
+  // pieces would cross (4 intersecting pairs before). They get centre
+  // vertices instead, polished onto the field. (Polishing makes it: the
+  // crossings on the true field are not those of one trilinear patch; with
+  // linear interpolation, polish=false, this cell's fans stay apart.)
+  const Solid s = smooth_union(box(vec3(0.54, 1.17, 0.7)), gyroid(0.62, 0.14) & sphere(0.94), 0.17);
+  TessellateSettings set;
+  set.cell = 0.1;
+  set.bounds = Box3(vec3(-1.1), vec3(1.1));
+  const MeshReport r = check_mesh(tessellate(s, set));
+  INFO(r.summary());
+  CHECK(r.is_valid_solid());
+  CHECK_FALSE(r.self_intersecting);
+  set.features = true;
+  CHECK(check_mesh(tessellate(s, set)).is_valid_solid());
+  set.features = false;  // (adaptive: the fine mesh crossed, so its check fell back to it)
+  set.max_error = 0.05;
+  TessellateStats st;
+  const Mesh coarse = tessellate(s, set, &st);
+  CHECK(check_mesh(coarse).is_valid_solid());
+  CHECK(coarse.num_triangles() * 3 < st.triangles_before_coarsening * 2);  // coarsened: no fallback
+}
+
 TEST_CASE("tessellate: ambiguous faces follow the true field, not the bilinear guess",
           "[tessellate]") {
   // A bar of radius 0.15 cells along a face diagonal of the lattice, through
