@@ -695,22 +695,65 @@ Box3 BSplineSurface::bounding_box() const {
   return b;
 }
 
+namespace {
+
+// The knot spans of a direction in its domain: (lo, hi, knot index of lo).
+struct Span {
+  double lo, hi;
+  int index;
+};
+std::vector<Span> knot_spans(const std::vector<double>& knots, int degree, int n) {
+  std::vector<Span> out;
+  for (int i = degree; i < n; ++i)
+    if (knots[static_cast<std::size_t>(i)] < knots[static_cast<std::size_t>(i + 1)])
+      out.push_back({knots[static_cast<std::size_t>(i)], knots[static_cast<std::size_t>(i + 1)], i});
+  return out;
+}
+
+}  // namespace
+
 SurfacePoint BSplineSurface::closest_point(const vec3& p) const {
-  const Interval du = domain_u(), dv = domain_v();
-  const int su = std::max(16, 4 * (nu_ - pu_)), sv = std::max(16, 4 * (nv_ - pv_));
-  std::vector<double> us(static_cast<std::size_t>(su + 1)), vs(static_cast<std::size_t>(sv + 1));
-  for (int i = 0; i <= su; ++i) us[static_cast<std::size_t>(i)] = du.lo + du.width() * i / su;
-  for (int j = 0; j <= sv; ++j) vs[static_cast<std::size_t>(j)] = dv.lo + dv.width() * j / sv;
-  std::vector<vec3> g(us.size() * vs.size());
+  // Branch and bound over the knot spans: a grid of samples, k per span
+  // (k >= 4, at least 16 in all), gives an upper bound; the box of the
+  // control points of a pair of spans (the patch lies in their convex hull)
+  // a lower one. Pairs whose box is nearer than the best distance so far,
+  // nearest first, get Newton from their best sample, kept inside the pair's
+  // spans: across a knot the derivatives jump (a crease at a C0 knot), and
+  // an iteration started in the wrong span stalls at the knot.
+  const std::vector<Span> su = knot_spans(ku_, pu_, nu_), sv = knot_spans(kv_, pv_, nv_);
+  const int ku = std::max(4, (16 + static_cast<int>(su.size()) - 1) / static_cast<int>(su.size()));
+  const int kv = std::max(4, (16 + static_cast<int>(sv.size()) - 1) / static_cast<int>(sv.size()));
+  std::vector<double> us, vs;  // span s's samples: s * k .. s * k + k (its end is the next one's start)
+  for (const Span& sp : su)
+    for (int i = 0; i < ku; ++i) us.push_back(sp.lo + (sp.hi - sp.lo) * i / ku);
+  us.push_back(su.back().hi);
+  for (const Span& sp : sv)
+    for (int j = 0; j < kv; ++j) vs.push_back(sp.lo + (sp.hi - sp.lo) * j / kv);
+  vs.push_back(sv.back().hi);
+  const std::size_t nvs = vs.size();
+  std::vector<vec3> g(us.size() * nvs);
   evaluate_grid(us, vs, g, Threads::Single);
-  // Seeds: the best few samples.
-  std::vector<std::pair<double, std::size_t>> d(g.size());
-  for (std::size_t k = 0; k < g.size(); ++k) d[k] = {glm::length(g[k] - p), k};
-  const std::size_t nseeds = std::min<std::size_t>(10, d.size());
-  std::partial_sort(d.begin(), d.begin() + static_cast<std::ptrdiff_t>(nseeds), d.end());
   SurfacePoint best{0, 0, vec3(0.0), std::numeric_limits<double>::infinity()};
-  for (std::size_t s = 0; s < nseeds; ++s) {
-    double u = us[d[s].second / vs.size()], v = vs[d[s].second % vs.size()];
+  for (std::size_t k = 0; k < g.size(); ++k)
+    if (const double d = glm::length(g[k] - p); d < best.distance) best = {us[k / nvs], vs[k % nvs], g[k], d};
+  // Lower bounds per pair of spans.
+  struct Pair {
+    double bound;
+    std::uint32_t a, b;
+  };
+  std::vector<Pair> pairs;
+  pairs.reserve(su.size() * sv.size());
+  for (std::size_t a = 0; a < su.size(); ++a)
+    for (std::size_t b = 0; b < sv.size(); ++b) {
+      Box3 box;
+      for (int i = su[a].index - pu_; i <= su[a].index; ++i)
+        for (int j = sv[b].index - pv_; j <= sv[b].index; ++j) box.expand(grid_[static_cast<std::size_t>(i * nv_ + j)]);
+      const vec3 c = glm::clamp(p, box.min, box.max);
+      pairs.push_back({glm::length(c - p), static_cast<std::uint32_t>(a), static_cast<std::uint32_t>(b)});
+    }
+  std::sort(pairs.begin(), pairs.end(), [](const Pair& x, const Pair& y) { return x.bound < y.bound; });
+  // Newton on the two tangential residuals from (u, v), inside the box.
+  const auto newton = [&](double u, double v, double ulo, double uhi, double vlo, double vhi) {
     for (int it = 0; it < 40; ++it) {
       const auto D = derivatives(u, v, 2);
       const vec3 r = D[0] - p, Su = D[3], Sv = D[1], Suu = D[6], Suv = D[4], Svv = D[2];
@@ -728,23 +771,21 @@ SurfacePoint BSplineSurface::closest_point(const vec3& p) const {
         du_ = -g0 / s2;
         dv_ = -g1 / s2;
       }
-      // Bound constraints: a coordinate that would leave the domain stays on
-      // the boundary and the other one takes its 1D Newton step.
-      if (!periodic_u_ && ((u <= du.lo && du_ < 0) || (u >= du.hi && du_ > 0))) {
+      // Bound constraints: a coordinate that would leave the spans stays on
+      // their boundary and the other one takes its 1D Newton step.
+      if ((u <= ulo && du_ < 0) || (u >= uhi && du_ > 0)) {
         du_ = 0;
         dv_ = h11 > 0 ? -g1 / h11 : dv_;
       }
-      if (!periodic_v_ && ((v <= dv.lo && dv_ < 0) || (v >= dv.hi && dv_ > 0))) {
+      if ((v <= vlo && dv_ < 0) || (v >= vhi && dv_ > 0)) {
         dv_ = 0;
-        du_ = h00 > 0 && !(!periodic_u_ && ((u <= du.lo && -g0 < 0) || (u >= du.hi && -g0 > 0))) ? -g0 / h00 : 0;
+        du_ = h00 > 0 && !((u <= ulo && -g0 < 0) || (u >= uhi && -g0 > 0)) ? -g0 / h00 : 0;
       }
       const double f0 = glm::dot(r, r);
       double step = 1.0, nu2 = u, nv2 = v;
       for (int ls = 0; ls < 20; ++ls, step *= 0.5) {
-        nu2 = u + step * du_;
-        nv2 = v + step * dv_;
-        nu2 = periodic_u_ ? wrap_u(nu2) : std::clamp(nu2, du.lo, du.hi);
-        nv2 = periodic_v_ ? wrap_v(nv2) : std::clamp(nv2, dv.lo, dv.hi);
+        nu2 = std::clamp(u + step * du_, ulo, uhi);
+        nv2 = std::clamp(v + step * dv_, vlo, vhi);
         const vec3 q = evaluate(nu2, nv2) - p;
         if (glm::dot(q, q) <= f0) break;
       }
@@ -754,12 +795,68 @@ SurfacePoint BSplineSurface::closest_point(const vec3& p) const {
       if (done) break;
     }
     const vec3 q = evaluate(u, v);
-    const double dist = glm::length(q - p);
-    if (dist < best.distance) best = {u, v, q, dist};
-    if (d[s].first < best.distance) {
-      const std::size_t k = d[s].second;
-      best = {us[k / vs.size()], vs[k % vs.size()], g[k], d[s].first};
+    if (const double d = glm::length(q - p); d < best.distance) best = {u, v, q, d};
+  };
+  // The pair's box, its upper ends just inside its spans but for the last
+  // (at a knot the derivatives are those of the span that starts there).
+  const auto box_of = [&](std::size_t a, std::size_t b, double (&bx)[4]) {
+    bx[0] = su[a].lo;
+    bx[1] = a + 1 < su.size() ? su[a].hi - 1e-12 * (su[a].hi - su[a].lo) : su[a].hi;
+    bx[2] = sv[b].lo;
+    bx[3] = b + 1 < sv.size() ? sv[b].hi - 1e-12 * (sv[b].hi - sv[b].lo) : sv[b].hi;
+  };
+  // First the ten nearest samples of the coarse grid, each in its pair.
+  {
+    std::vector<std::pair<double, std::size_t>> near(g.size());
+    for (std::size_t k = 0; k < g.size(); ++k) near[k] = {glm::length(g[k] - p), k};
+    const std::size_t m = std::min<std::size_t>(10, near.size());
+    std::partial_sort(near.begin(), near.begin() + static_cast<std::ptrdiff_t>(m), near.end());
+    for (std::size_t q = 0; q < m; ++q) {
+      const std::size_t i = near[q].second / nvs, j = near[q].second % nvs;
+      const std::size_t a = std::min(i / static_cast<std::size_t>(ku), su.size() - 1);
+      const std::size_t b = std::min(j / static_cast<std::size_t>(kv), sv.size() - 1);
+      double bx[4];
+      box_of(a, b, bx);
+      newton(std::min(us[i], bx[1]), std::min(vs[j], bx[3]), bx[0], bx[1], bx[2], bx[3]);
     }
+  }
+  std::vector<std::pair<double, std::size_t>> seeds;
+  std::vector<double> lu, lv, ld;
+  std::vector<vec3> lg;
+  for (const Pair& pr : pairs) {
+    if (!(pr.bound < best.distance)) break;
+    double bx[4];
+    box_of(pr.a, pr.b, bx);
+    const double ulo = bx[0], uhi = bx[1], vlo = bx[2], vhi = bx[3];
+    // Seeds: on a grid of 6 (degree + 1) samples a side over the pair (as
+    // for curves per segment: a twisted patch can hold several basins), the
+    // samples nearer than their eight neighbours.
+    lu.resize(static_cast<std::size_t>(6 * (pu_ + 1) + 1));
+    lv.resize(static_cast<std::size_t>(6 * (pv_ + 1) + 1));
+    // (min: rounding must not step past the end of the domain.)
+    for (std::size_t i = 0; i < lu.size(); ++i)
+      lu[i] = std::min(uhi, ulo + (uhi - ulo) * static_cast<double>(i) / static_cast<double>(lu.size() - 1));
+    for (std::size_t j = 0; j < lv.size(); ++j)
+      lv[j] = std::min(vhi, vlo + (vhi - vlo) * static_cast<double>(j) / static_cast<double>(lv.size() - 1));
+    lg.resize(lu.size() * lv.size());
+    evaluate_grid(lu, lv, lg, Threads::Single);
+    const auto n_u = static_cast<std::ptrdiff_t>(lu.size()), n_v = static_cast<std::ptrdiff_t>(lv.size());
+    ld.resize(lg.size());
+    for (std::size_t k = 0; k < lg.size(); ++k) ld[k] = glm::length(lg[k] - p);
+    seeds.clear();
+    for (std::ptrdiff_t i = 0; i < n_u; ++i)
+      for (std::ptrdiff_t j = 0; j < n_v; ++j) {
+        const double x = ld[static_cast<std::size_t>(i * n_v + j)];
+        bool lowest = true;
+        for (std::ptrdiff_t a = std::max<std::ptrdiff_t>(0, i - 1); a <= std::min(n_u - 1, i + 1) && lowest; ++a)
+          for (std::ptrdiff_t b = std::max<std::ptrdiff_t>(0, j - 1); b <= std::min(n_v - 1, j + 1) && lowest; ++b)
+            lowest = x <= ld[static_cast<std::size_t>(a * n_v + b)];
+        if (lowest) seeds.emplace_back(x, static_cast<std::size_t>(i * n_v + j));
+      }
+    // (The nearest 16 at most.)
+    std::sort(seeds.begin(), seeds.end());
+    if (seeds.size() > 16) seeds.resize(16);
+    for (const auto& [x, k] : seeds) newton(lu[k / lv.size()], lv[k % lv.size()], ulo, uhi, vlo, vhi);
   }
   return best;
 }

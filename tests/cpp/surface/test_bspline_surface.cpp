@@ -177,6 +177,51 @@ TEST_CASE("BSplineSurface: closest point", "[surface]") {
   }
 }
 
+TEST_CASE("BSplineSurface: closest point of points on strongly twisted surfaces", "[surface]") {
+  // Random control grids with random knots (the best-of-a-uniform-grid
+  // seeding missed these: 0.125 and 0.088 away): a bilinear surface whose
+  // point lies in a short knot span next to a C0 crease, and a cubic one
+  // folded close to itself near its end. The point of the surface must be
+  // found (distance 0 to rounding).
+  struct Case {
+    int nu, nv, degree;
+    std::vector<vec3> grid;
+    std::vector<double> ku, kv;
+    double u, v;
+  };
+  const std::vector<Case> cases = {
+      {4, 4, 1,
+       {{-0.769, -0.907, 0.663}, {0.086, 0.947, 0.77}, {-0.32, -0.976, 0.778}, {0.333, -0.277, -0.983},
+        {-0.898, 0.115, 0.592}, {0.808, -0.02, 0.87}, {0.805, -0.932, 0.84}, {-0.879, -0.52, -0.06},
+        {0.757, 0.945, 0.197}, {-0.305, 0.691, 0.044}, {0.307, -0.663, -0.634}, {-0.656, 0.067, -0.296},
+        {-0.324, 0.043, -0.55}, {0.545, -0.22, 0.542}, {0.556, -0.041, 0.713}, {0.18, -0.71, 0.871}},
+       {0, 0, 0.124, 0.366, 1, 1},
+       {0, 0, 0.029, 0.69, 1, 1},
+       0.094,
+       0.232},
+      {5, 4, 3,
+       {{0.158, 0.555, 0.104}, {-0.978, 0.811, -0.344}, {0.153, -0.053, 0.118}, {0.464, 0.407, 0.032},
+        {-0.774, 0.269, -0.173}, {0.774, 0.32, 0.324}, {0.229, -0.521, -0.426}, {0.326, -0.366, 0.622},
+        {0.153, 0.842, 0.301}, {-0.935, 0.153, -0.218}, {0.709, -0.42, 0.62}, {0.019, 0.699, 0.035},
+        {-0.811, -0.392, 0.217}, {0.152, 0.236, -0.034}, {0.99, 0.558, 0.238}, {0.729, -0.952, 0.26},
+        {0.634, -0.044, -0.842}, {0.738, -0.832, 0.573}, {0.156, 0.048, 0.617}, {0.961, 0.522, -0.865}},
+       {0, 0, 0, 0, 0.984, 1, 1, 1, 1},
+       {0, 0, 0, 0, 1, 1, 1, 1},
+       0.996,
+       0.301}};
+  for (const Case& c : cases) {
+    BSplineSurface::Spec spec;
+    spec.degree_u = spec.degree_v = c.degree;
+    spec.knots_u = c.ku;
+    spec.knots_v = c.kv;
+    const BSplineSurface s(c.grid, c.nu, c.nv, spec);
+    const vec3 q = s.evaluate(c.u, c.v);
+    const auto cp = s.closest_point(q);
+    INFO("degree " << c.degree << ": found (" << cp.u << ", " << cp.v << ") at " << cp.distance);
+    CHECK(cp.distance <= 1e-9);
+  }
+}
+
 TEST_CASE("BSplineSurface: invalid input", "[surface]") {
   const auto g = surftest::wavy_grid(4, 4);
   CHECK_GEOM_ERROR(BSplineSurface(g, 4, 3, 2, 2), InvalidArgument,

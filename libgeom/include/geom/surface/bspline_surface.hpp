@@ -98,8 +98,11 @@ class BSplineSurface {
   [[nodiscard]] BSplineSurface transform(const mat4& m) const;
   /// Box of the control points (contains the surface).
   [[nodiscard]] Box3 bounding_box() const;
-  /// Nearest point: the best of a coarse grid of samples per knot span,
-  /// refined by Newton on the two tangential residuals.
+  /// Nearest point: branch and bound over pairs of knot spans (samples, four
+  /// or more per span, bound the distance from above, the boxes of the
+  /// pairs' control points from below); Newton on the two tangential
+  /// residuals, kept inside a pair's spans, from each local minimum of a
+  /// finer sampling of every pair that can still hold a nearer point.
   [[nodiscard]] SurfacePoint closest_point(const vec3& p) const;
 
  private:
