@@ -716,10 +716,11 @@ SurfacePoint BSplineSurface::closest_point(const vec3& p) const {
   // Branch and bound over the knot spans: a grid of samples, k per span
   // (k >= 4, at least 16 in all), gives an upper bound; the box of the
   // control points of a pair of spans (the patch lies in their convex hull)
-  // a lower one. Pairs whose box is nearer than the best distance so far,
-  // nearest first, get Newton from their best sample, kept inside the pair's
-  // spans: across a knot the derivatives jump (a crease at a C0 knot), and
-  // an iteration started in the wrong span stalls at the knot.
+  // a lower one. Newton runs from the ten nearest samples, then, pair by
+  // pair while a pair's box is nearer than the best distance so far, from
+  // the local minima of a finer sampling of the pair; it is kept inside the
+  // pair's spans: across a knot the derivatives jump (a crease at a C0
+  // knot), and an iteration started in the wrong span stalls at the knot.
   const std::vector<Span> su = knot_spans(ku_, pu_, nu_), sv = knot_spans(kv_, pv_, nv_);
   const int ku = std::max(4, (16 + static_cast<int>(su.size()) - 1) / static_cast<int>(su.size()));
   const int kv = std::max(4, (16 + static_cast<int>(sv.size()) - 1) / static_cast<int>(sv.size()));
