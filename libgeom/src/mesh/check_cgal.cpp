@@ -223,10 +223,12 @@ bool intersect(const Mesh& mesh, const std::vector<Point>& pts, index_t ta, inde
 // overlap is passed to visit(i, j, worker) once: in the cell holding the low
 // corner of their overlap, unless skip(i, j) says the pair of boxes i and j
 // is not wanted. The cells are visited in parallel; `worker` (< the number
-// of chunks, see the return value) tells the calls of one task apart, so
+// of chunks, see the return value, at most kMaxGridChunks) tells the calls of one task apart, so
 // visit can keep per-worker results. Returns the number of chunks, or 0
 // (nothing visited) when a box spans more than 8 cells on an axis or the
 // grid would be too large.
+constexpr std::size_t kMaxGridChunks = 64;  ///< grid_pairs visits at most this many chunks
+
 template <class Skip, class Visit>
 std::size_t grid_pairs(const std::vector<Box>& boxes, double g, const Skip& skip, const Visit& visit) {
   if (boxes.empty()) return 1;
@@ -302,7 +304,7 @@ std::size_t grid_pairs(const std::vector<Box>& boxes, double g, const Skip& skip
   }
   // Chunks of whole cells, visited in parallel.
   const std::size_t m = entries.size();
-  const std::size_t chunks = std::max<std::size_t>(1, std::min<std::size_t>(64, m / 2048));
+  const std::size_t chunks = std::max<std::size_t>(1, std::min<std::size_t>(kMaxGridChunks, m / 2048));
   std::vector<std::size_t> cut(chunks + 1, m);
   cut[0] = 0;
   for (std::size_t c = 1; c < chunks; ++c) {
@@ -360,7 +362,7 @@ std::size_t self_intersections(const Mesh& mesh, const std::vector<char>& skip,
   const auto unwanted = [&](std::uint32_t i, std::uint32_t j) {
     return seed && !(*seed)[boxes[i].info()] && !(*seed)[boxes[j].info()];
   };
-  std::vector<std::vector<std::array<index_t, 2>>> per_chunk(64);
+  std::vector<std::vector<std::array<index_t, 2>>> per_chunk(kMaxGridChunks);
   const auto visit = [&](index_t ta, index_t tb, std::size_t chunk) {
     if (intersect(mesh, pts, ta, tb)) per_chunk[chunk].push_back({std::min(ta, tb), std::max(ta, tb)});
   };

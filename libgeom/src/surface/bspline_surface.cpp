@@ -734,9 +734,11 @@ SurfacePoint BSplineSurface::closest_point(const vec3& p) const {
   const std::size_t nvs = vs.size();
   std::vector<vec3> g(us.size() * nvs);
   evaluate_grid(us, vs, g, Threads::Single);
-  SurfacePoint best{0, 0, vec3(0.0), std::numeric_limits<double>::infinity()};
-  for (std::size_t k = 0; k < g.size(); ++k)
-    if (const double d = glm::length(g[k] - p); d < best.distance) best = {us[k / nvs], vs[k % nvs], g[k], d};
+  std::vector<std::pair<double, std::size_t>> near(g.size());  // (distance, sample)
+  for (std::size_t k = 0; k < g.size(); ++k) near[k] = {glm::length(g[k] - p), k};
+  const std::size_t m = std::min<std::size_t>(10, near.size());
+  std::partial_sort(near.begin(), near.begin() + static_cast<std::ptrdiff_t>(m), near.end());
+  SurfacePoint best{us[near[0].second / nvs], vs[near[0].second % nvs], g[near[0].second], near[0].first};
   // Lower bounds per pair of spans.
   struct Pair {
     double bound;
@@ -808,10 +810,6 @@ SurfacePoint BSplineSurface::closest_point(const vec3& p) const {
   };
   // First the ten nearest samples of the coarse grid, each in its pair.
   {
-    std::vector<std::pair<double, std::size_t>> near(g.size());
-    for (std::size_t k = 0; k < g.size(); ++k) near[k] = {glm::length(g[k] - p), k};
-    const std::size_t m = std::min<std::size_t>(10, near.size());
-    std::partial_sort(near.begin(), near.begin() + static_cast<std::ptrdiff_t>(m), near.end());
     for (std::size_t q = 0; q < m; ++q) {
       const std::size_t i = near[q].second / nvs, j = near[q].second % nvs;
       const std::size_t a = std::min(i / static_cast<std::size_t>(ku), su.size() - 1);
