@@ -240,3 +240,42 @@ def test_adaptive_max_error_fewer_triangles_same_error():
     assert st["feature_gap_vertices"] > 0
     with pytest.raises(ValueError, match="max_error must be a number >= 0"):
         lg.mesh(part, cell=0.1, max_error=-1)
+
+
+def _stress_module():
+    """scripts/stress_tessellate.py (the randomized stress), imported from its path."""
+    import importlib.util
+    import pathlib
+
+    path = pathlib.Path(__file__).resolve().parents[2] / "scripts" / "stress_tessellate.py"
+    spec = importlib.util.spec_from_file_location("stress_tessellate", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.mark.parametrize("wide", [False, True], ids=["classic", "wide"])
+def test_stress_slice_every_mesh_is_a_valid_solid(wide):
+    """A fixed slice of the randomized stress (seeds 1-300, plain, feature and
+    adaptive modes of random CSG trees; --mixed, and --wide for the second
+    half): every mesh closed, manifold, outward, free of self-intersections
+    (CGAL), and watertight with consistent winding for trimesh too."""
+    stress = _stress_module()
+    meshed = 0
+    seen = set()
+    for seed in range(1, 301):
+        solid, cell, kw = stress.case(seed, mixed=True, wide=wide)
+        mesh = lg.mesh(solid, cell=cell, bounds=stress.REGION, **kw)
+        if mesh.num_faces == 0:
+            continue
+        meshed += 1
+        seen.add((kw["features"], "max_error" in kw))
+        report = repr(mesh.check())
+        assert stress.VALID in report, f"seed {seed} (wide={wide}): {kw} {report}"
+        tm = trimesh.Trimesh(mesh.vertices, mesh.faces, process=False)
+        assert tm.is_watertight and tm.is_winding_consistent, f"seed {seed} (wide={wide})"
+        assert tm.volume > 0, f"seed {seed} (wide={wide})"
+    # The slice is not vacuous: most trees have a surface in the region, and
+    # all four combinations of features and max_error occur.
+    assert meshed >= 240
+    assert seen == {(True, True), (True, False), (False, True), (False, False)}
