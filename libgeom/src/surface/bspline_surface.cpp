@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <limits>
+#include <queue>
 
 #include <geom/curve/basis.hpp>
 
@@ -819,43 +821,121 @@ SurfacePoint BSplineSurface::closest_point(const vec3& p) const {
       newton(std::min(us[i], bx[1]), std::min(vs[j], bx[3]), bx[0], bx[1], bx[2], bx[3]);
     }
   }
-  std::vector<std::pair<double, std::size_t>> seeds;
-  std::vector<double> lu, lv, ld;
-  std::vector<vec3> lg;
+  // Then branch and bound on Bezier pieces: each pair of spans nearer than
+  // the best distance is converted to its Bezier net (homogeneous, from the
+  // blossoms of its control points), and nets are halved in u and v (de
+  // Casteljau) while their control box is nearer than the best distance;
+  // a net whose box is at most half the best distance across (or after 12
+  // halvings) seeds Newton, kept inside its pair, from its centre. Nearest
+  // boxes first; a basin missed between samples is found once a net small
+  // against the distance to it holds it (a surface folded back to near
+  // itself, whose own point a coarse sampling puts on the other sheet).
+  const int nr = pu_ + 1, nc = pv_ + 1;
+  const auto net_size = static_cast<std::size_t>(nr * nc);
+  std::vector<vec4> pool;  // nets, net_size entries each (row-major, u rows)
+  struct Net {
+    double bound, diag;  // distance to the control box, its diagonal
+    std::size_t at;      // offset in the pool
+    double u0, u1, v0, v1;
+    std::uint32_t pair;
+    int depth;
+    bool operator>(const Net& o) const { return bound > o.bound; }
+  };
+  std::priority_queue<Net, std::vector<Net>, std::greater<>> queue;
+  const auto box_bound = [&](std::size_t at, double& diag) {
+    Box3 box;
+    for (std::size_t k = 0; k < net_size; ++k) box.expand(vec3(pool[at + k]) / pool[at + k].w);
+    diag = glm::length(box.max - box.min);
+    return glm::length(glm::clamp(p, box.min, box.max) - p);
+  };
+  // Blossom of the span with knot index k of a direction (degree d, knots t)
+  // at d arguments, from its d + 1 control points c (overwritten).
+  const auto blossom = [](vec4* c, const double* t, int k, int d, const double* x) {
+    for (int r = 1; r <= d; ++r)
+      for (int i = d; i >= r; --i) {
+        const int gi = k - d + i;  // global index of c[i]
+        const double lo = t[gi], hi = t[gi + d + 1 - r];
+        const double al = hi > lo ? (x[r - 1] - lo) / (hi - lo) : 0.0;
+        c[i] = (1.0 - al) * c[i - 1] + al * c[i];
+      }
+    return c[d];
+  };
+  std::vector<vec4> tmp(static_cast<std::size_t>(std::max(nr, nc))), mid(net_size);
+  std::vector<double> args(static_cast<std::size_t>(std::max(pu_, pv_)) + 1);
+  const auto push_pair = [&](const Pair& pr) {
+    const Span &a = su[pr.a], &b = sv[pr.b];
+    // Rows: each of the pair's u rows of control points to its Bezier row in v.
+    for (int i = 0; i < nr; ++i)
+      for (int j = 0; j < nc; ++j) {
+        for (int q = 0; q < nc; ++q) {
+          const auto idx = static_cast<std::size_t>((a.index - pu_ + i) * nv_ + b.index - pv_ + q);
+          const double w = w_.empty() ? 1.0 : w_[idx];
+          tmp[static_cast<std::size_t>(q)] = vec4(grid_[idx] * w, w);
+        }
+        for (int q = 0; q < pv_; ++q) args[static_cast<std::size_t>(q)] = q < pv_ - j ? b.lo : b.hi;
+        mid[static_cast<std::size_t>(i * nc + j)] = blossom(tmp.data(), kv_.data(), b.index, pv_, args.data());
+      }
+    const std::size_t at = pool.size();
+    pool.resize(at + net_size);
+    for (int j = 0; j < nc; ++j)
+      for (int i = 0; i < nr; ++i) {
+        for (int q = 0; q < nr; ++q) tmp[static_cast<std::size_t>(q)] = mid[static_cast<std::size_t>(q * nc + j)];
+        for (int q = 0; q < pu_; ++q) args[static_cast<std::size_t>(q)] = q < pu_ - i ? a.lo : a.hi;
+        pool[at + static_cast<std::size_t>(i * nc + j)] = blossom(tmp.data(), ku_.data(), a.index, pu_, args.data());
+      }
+    double diag;
+    const double bound = box_bound(at, diag);
+    queue.push({bound, diag, at, a.lo, a.hi, b.lo, b.hi, static_cast<std::uint32_t>(&pr - pairs.data()), 0});
+  };
   for (const Pair& pr : pairs) {
     if (!(pr.bound < best.distance)) break;
-    double bx[4];
-    box_of(pr.a, pr.b, bx);
-    const double ulo = bx[0], uhi = bx[1], vlo = bx[2], vhi = bx[3];
-    // Seeds: on a grid of 6 (degree + 1) samples a side over the pair (as
-    // for curves per segment: a twisted patch can hold several basins), the
-    // samples nearer than their eight neighbours.
-    lu.resize(static_cast<std::size_t>(6 * (pu_ + 1) + 1));
-    lv.resize(static_cast<std::size_t>(6 * (pv_ + 1) + 1));
-    // (min: rounding must not step past the end of the domain.)
-    for (std::size_t i = 0; i < lu.size(); ++i)
-      lu[i] = std::min(uhi, ulo + (uhi - ulo) * static_cast<double>(i) / static_cast<double>(lu.size() - 1));
-    for (std::size_t j = 0; j < lv.size(); ++j)
-      lv[j] = std::min(vhi, vlo + (vhi - vlo) * static_cast<double>(j) / static_cast<double>(lv.size() - 1));
-    lg.resize(lu.size() * lv.size());
-    evaluate_grid(lu, lv, lg, Threads::Single);
-    const auto n_u = static_cast<std::ptrdiff_t>(lu.size()), n_v = static_cast<std::ptrdiff_t>(lv.size());
-    ld.resize(lg.size());
-    for (std::size_t k = 0; k < lg.size(); ++k) ld[k] = glm::length(lg[k] - p);
-    seeds.clear();
-    for (std::ptrdiff_t i = 0; i < n_u; ++i)
-      for (std::ptrdiff_t j = 0; j < n_v; ++j) {
-        const double x = ld[static_cast<std::size_t>(i * n_v + j)];
-        bool lowest = true;
-        for (std::ptrdiff_t a = std::max<std::ptrdiff_t>(0, i - 1); a <= std::min(n_u - 1, i + 1) && lowest; ++a)
-          for (std::ptrdiff_t b = std::max<std::ptrdiff_t>(0, j - 1); b <= std::min(n_v - 1, j + 1) && lowest; ++b)
-            lowest = x <= ld[static_cast<std::size_t>(a * n_v + b)];
-        if (lowest) seeds.emplace_back(x, static_cast<std::size_t>(i * n_v + j));
+    push_pair(pr);
+  }
+  // Halves of a net: in u (each column), then each half in v (each row).
+  std::vector<vec4> halves[2] = {std::vector<vec4>(net_size), std::vector<vec4>(net_size)};
+  const auto split = [&](const vec4* src, std::size_t n, std::size_t stride, vec4* left, vec4* right) {
+    for (std::size_t k = 0; k < n; ++k) tmp[k] = src[k * stride];
+    for (std::size_t r = 0; r < n; ++r) {
+      left[r * stride] = tmp[0];
+      right[(n - 1 - r) * stride] = tmp[n - 1 - r];
+      for (std::size_t k = 0; k + r + 1 < n; ++k) tmp[k] = 0.5 * (tmp[k] + tmp[k + 1]);
+    }
+  };
+  // (At most 1024 nets and 32 Newton runs: a point nearly equidistant from
+  // a whole region, such as the centre of a sphere, would split it ever
+  // further; the nearest nets come first.)
+  std::size_t nets = 1024, runs = 32;
+  while (!queue.empty() && nets-- > 0 && runs > 0) {
+    const Net n = queue.top();
+    queue.pop();
+    if (!(n.bound < best.distance)) break;
+    const Pair& pr = pairs[n.pair];
+    if (n.diag <= 0.5 * best.distance || n.depth >= 12) {
+      --runs;
+      double bx[4];
+      box_of(pr.a, pr.b, bx);
+      newton(std::clamp(0.5 * (n.u0 + n.u1), bx[0], bx[1]), std::clamp(0.5 * (n.v0 + n.v1), bx[2], bx[3]), bx[0], bx[1],
+             bx[2], bx[3]);
+      continue;
+    }
+    for (std::size_t j = 0; j < static_cast<std::size_t>(nc); ++j)
+      split(&pool[n.at + j], static_cast<std::size_t>(nr), static_cast<std::size_t>(nc), &halves[0][j], &halves[1][j]);
+    const double um = 0.5 * (n.u0 + n.u1), vm = 0.5 * (n.v0 + n.v1);
+    for (int hu = 0; hu < 2; ++hu) {
+      const std::size_t at = pool.size();  // its two halves in v, one after the other
+      pool.resize(at + 2 * net_size);
+      for (std::size_t i = 0; i < static_cast<std::size_t>(nr); ++i)
+        split(&halves[hu][i * static_cast<std::size_t>(nc)], static_cast<std::size_t>(nc), 1,
+              &pool[at + i * static_cast<std::size_t>(nc)], &pool[at + net_size + i * static_cast<std::size_t>(nc)]);
+      for (int hv = 0; hv < 2; ++hv) {
+        double cd;
+        const std::size_t child = at + static_cast<std::size_t>(hv) * net_size;
+        const double bound = box_bound(child, cd);
+        if (bound < best.distance)
+          queue.push({bound, cd, child, hu == 0 ? n.u0 : um, hu == 0 ? um : n.u1, hv == 0 ? n.v0 : vm,
+                      hv == 0 ? vm : n.v1, n.pair, n.depth + 1});
       }
-    // (The nearest 16 at most.)
-    std::sort(seeds.begin(), seeds.end());
-    if (seeds.size() > 16) seeds.resize(16);
-    for (const auto& [x, k] : seeds) newton(lu[k / lv.size()], lv[k % lv.size()], ulo, uhi, vlo, vhi);
+    }
   }
   return best;
 }

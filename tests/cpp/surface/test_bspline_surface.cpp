@@ -1,4 +1,5 @@
 #include <algorithm>
+#include <random>
 
 #include <geom/curve/basis.hpp>
 #include <geom/surface/bspline_surface.hpp>
@@ -184,22 +185,23 @@ TEST_CASE("BSplineSurface: closest point of points on strongly twisted surfaces"
   // folded close to itself near its end. The point of the surface must be
   // found (distance 0 to rounding).
   struct Case {
-    int nu, nv, degree;
+    int nu, nv, pu, pv;
     std::vector<vec3> grid;
-    std::vector<double> ku, kv;
+    std::vector<double> ku, kv, weights;
     double u, v;
   };
   const std::vector<Case> cases = {
-      {4, 4, 1,
+      {4, 4, 1, 1,
        {{-0.769, -0.907, 0.663}, {0.086, 0.947, 0.77}, {-0.32, -0.976, 0.778}, {0.333, -0.277, -0.983},
         {-0.898, 0.115, 0.592}, {0.808, -0.02, 0.87}, {0.805, -0.932, 0.84}, {-0.879, -0.52, -0.06},
         {0.757, 0.945, 0.197}, {-0.305, 0.691, 0.044}, {0.307, -0.663, -0.634}, {-0.656, 0.067, -0.296},
         {-0.324, 0.043, -0.55}, {0.545, -0.22, 0.542}, {0.556, -0.041, 0.713}, {0.18, -0.71, 0.871}},
        {0, 0, 0.124, 0.366, 1, 1},
        {0, 0, 0.029, 0.69, 1, 1},
+       {},
        0.094,
        0.232},
-      {5, 4, 3,
+      {5, 4, 3, 3,
        {{0.158, 0.555, 0.104}, {-0.978, 0.811, -0.344}, {0.153, -0.053, 0.118}, {0.464, 0.407, 0.032},
         {-0.774, 0.269, -0.173}, {0.774, 0.32, 0.324}, {0.229, -0.521, -0.426}, {0.326, -0.366, 0.622},
         {0.153, 0.842, 0.301}, {-0.935, 0.153, -0.218}, {0.709, -0.42, 0.62}, {0.019, 0.699, 0.035},
@@ -207,19 +209,138 @@ TEST_CASE("BSplineSurface: closest point of points on strongly twisted surfaces"
         {0.634, -0.044, -0.842}, {0.738, -0.832, 0.573}, {0.156, 0.048, 0.617}, {0.961, 0.522, -0.865}},
        {0, 0, 0, 0, 0.984, 1, 1, 1, 1},
        {0, 0, 0, 0, 1, 1, 1, 1},
+       {},
        0.996,
-       0.301}};
+       0.301},
+      // The pair-by-pair seeding (the local minima of 6 (degree + 1)
+      // samples a side of each pair of spans) missed these by 0.004,
+      // 0.0014, 0.034 and 0.012: random surfaces folded back to near
+      // themselves, two of them rational.
+      {8, 3, 4, 2,
+       {
+        {-0.426, 0.206, 0.231}, {0.217, 0.302, 0.229}, {-0.931, 0.31, 0.168}, {-0.564, -0.161, -0.525},
+        {0.736, -0.442, -0.674}, {0.593, 0.522, 0.704}, {0.355, -0.166, -0.049}, {0.11, 0.192, 0.89},
+        {-0.469, 0.537, -0.966}, {-0.62, 0.889, -0.498}, {0.022, 0.833, 0.309}, {-0.023, 0.404, 0.957},
+        {0.882, -0.637, -0.72}, {-0.424, -0.71, 0.528}, {0.668, -0.719, -0.854}, {-0.353, 0.374, 0.54},
+        {-0.079, 0.278, 0.835}, {0.76, -0.765, 0.426}, {0.553, 0.815, -0.164}, {-0.688, -0.052, -0.26},
+        {-0.213, 0.606, 0.304}, {0.36, 0.305, -0.717}, {-0.883, -0.21, 0.699}, {0.297, 0.583, 0.245}},
+       {0.0, 0.0, 0.0, 0.0, 0.0, 0.713, 0.784, 0.996, 1.0, 1.0, 1.0, 1.0, 1.0},
+       {0.0, 0.0, 0.0, 1.0, 1.0, 1.0},
+       {},
+       0.589,
+       0.293},
+      {5, 2, 2, 1,
+       {
+        {-0.086, -0.146, 0.481}, {-0.49, 0.246, 0.95}, {-0.674, 0.955, -0.481}, {0.625, -0.306, 0.682},
+        {0.503, 0.712, 0.801}, {0.81, -0.025, 0.186}, {-0.57, -0.814, -0.393}, {-0.462, 0.481, 0.712},
+        {0.528, -0.681, -0.164}, {-0.951, -0.257, -0.681}},
+       {0.0, 0.0, 0.0, 0.034, 0.146, 1.0, 1.0, 1.0},
+       {0.0, 0.0, 1.0, 1.0},
+       {2.99, 1.02, 2.7, 2.85, 0.36, 0.92, 2.05, 1.68, 3.0, 0.43},
+       0.15,
+       0.741},
+      {5, 5, 2, 3,
+       {
+        {0.589, 0.002, 0.991}, {-0.761, -0.163, -0.878}, {0.896, -0.955, 0.342}, {-0.85, 0.98, 0.639},
+        {-0.783, 0.059, 0.423}, {0.826, 0.448, -0.381}, {-0.331, 0.348, -0.857}, {-0.973, -0.989, -0.606},
+        {-0.072, 0.522, -0.755}, {0.16, 0.511, -0.638}, {-0.596, 0.891, -0.329}, {0.208, 0.067, -0.4},
+        {0.756, -0.192, 0.822}, {0.553, 0.609, -0.697}, {0.479, 0.521, 0.915}, {0.887, 0.709, 0.6},
+        {-0.246, -0.258, -0.818}, {0.954, -0.877, -0.147}, {-0.979, -0.436, 0.151}, {0.698, -0.906, 0.132},
+        {0.249, -0.046, -0.52}, {-0.394, 0.377, 0.062}, {-0.575, -0.727, 0.193}, {0.862, -0.245, 0.835},
+        {0.259, 0.641, -0.938}},
+       {0.0, 0.0, 0.0, 0.839, 0.975, 1.0, 1.0, 1.0},
+       {0.0, 0.0, 0.0, 0.0, 0.702, 1.0, 1.0, 1.0, 1.0},
+       {},
+       0.819,
+       0.598},
+      {4, 4, 1, 1,
+       {
+        {0.791, -0.788, -0.55}, {0.054, -0.484, -0.717}, {-0.737, 0.663, -0.554}, {-0.385, -0.543, 0.167},
+        {0.481, 0.776, -0.214}, {-0.958, 0.063, -0.494}, {0.755, 0.101, 0.977}, {0.688, 0.198, 0.217},
+        {-0.875, 0.378, -0.649}, {0.523, -0.687, 0.846}, {-0.583, -0.23, 0.545}, {0.057, -0.641, 0.142},
+        {0.181, -0.922, -0.546}, {0.659, 0.89, 0.261}, {-0.969, 0.85, -0.132}, {-0.794, 0.071, 0.365}},
+       {0.0, 0.0, 0.786, 0.973, 1.0, 1.0},
+       {0.0, 0.0, 0.484, 0.528, 1.0, 1.0},
+       {2.86, 1.87, 2.93, 2.86, 2.87, 1.81, 1.22, 2.47, 2.1, 2.15, 0.97, 1.75, 2.66, 1.65, 1.96, 2.35},
+       0.951,
+       0.443}};
   for (const Case& c : cases) {
     BSplineSurface::Spec spec;
-    spec.degree_u = spec.degree_v = c.degree;
+    spec.degree_u = c.pu;
+    spec.degree_v = c.pv;
     spec.knots_u = c.ku;
     spec.knots_v = c.kv;
+    spec.weights = c.weights;
     const BSplineSurface s(c.grid, c.nu, c.nv, spec);
     const vec3 q = s.evaluate(c.u, c.v);
     const auto cp = s.closest_point(q);
-    INFO("degree " << c.degree << ": found (" << cp.u << ", " << cp.v << ") at " << cp.distance);
+    INFO("degrees " << c.pu << ", " << c.pv << ": found (" << cp.u << ", " << cp.v << ") at " << cp.distance);
     CHECK(cp.distance <= 1e-9);
   }
+}
+
+TEST_CASE("BSplineSurface: closest point on random surfaces", "[surface]") {
+  // Property: random control grids in a cube (far more twisted than a
+  // modelled surface), degrees 1-4, random clamped knots or periodic
+  // directions, half of them rational. A point of the surface is its own
+  // closest point (distance 0 to rounding), and a point off it is never
+  // farther than the nearest sample of a 101 x 101 grid. (Before the Bezier
+  // branch and bound, 0.07 % of on-surface points were missed, on surfaces
+  // folded back to near themselves.)
+  std::mt19937_64 gen(424242);
+  const auto uni = [&](double a, double b) { return std::uniform_real_distribution<double>(a, b)(gen); };
+  const auto integer = [&](int a, int b) { return std::uniform_int_distribution<int>(a, b)(gen); };
+  int periodic = 0, rational = 0;
+  for (int it = 0; it < 300; ++it) {
+    BSplineSurface::Spec spec;
+    spec.degree_u = integer(1, 4);
+    spec.degree_v = integer(1, 4);
+    const int nu = integer(spec.degree_u + 1, spec.degree_u + 5), nv = integer(spec.degree_v + 1, spec.degree_v + 5);
+    std::vector<vec3> grid(static_cast<std::size_t>(nu * nv));
+    for (vec3& q : grid) q = {uni(-1, 1), uni(-1, 1), uni(-1, 1)};
+    const auto knots = [&](int n, int p) {
+      std::vector<double> inner(static_cast<std::size_t>(n - p - 1));
+      for (double& k : inner) k = uni(0, 1);
+      std::sort(inner.begin(), inner.end());
+      std::vector<double> k(static_cast<std::size_t>(p + 1), 0.0);
+      k.insert(k.end(), inner.begin(), inner.end());
+      k.insert(k.end(), static_cast<std::size_t>(p + 1), 1.0);
+      return k;
+    };
+    spec.periodic_u = uni(0, 1) < 0.25;
+    spec.periodic_v = uni(0, 1) < 0.25;
+    if (!spec.periodic_u) spec.knots_u = knots(nu, spec.degree_u);
+    if (!spec.periodic_v) spec.knots_v = knots(nv, spec.degree_v);
+    if (uni(0, 1) < 0.5) {
+      spec.weights.resize(grid.size());
+      for (double& w : spec.weights) w = uni(0.3, 3.0);
+    }
+    periodic += spec.periodic_u || spec.periodic_v ? 1 : 0;
+    rational += spec.weights.empty() ? 0 : 1;
+    const BSplineSurface s(grid, nu, nv, spec);
+    const Interval du = s.domain_u(), dv = s.domain_v();
+    INFO("surface " << it << ": degrees " << spec.degree_u << ", " << spec.degree_v << ", " << nu << " x " << nv);
+    for (int k = 0; k < 8; ++k) {
+      const double u = uni(du.lo, du.hi), v = uni(dv.lo, dv.hi);
+      const auto cp = s.closest_point(s.evaluate(u, v));
+      INFO("on the surface at (" << u << ", " << v << "): found (" << cp.u << ", " << cp.v << ") at " << cp.distance);
+      CHECK(cp.distance <= 1e-9);
+    }
+    const auto us = test::linspace(du.lo, du.hi, 101), vs = test::linspace(dv.lo, dv.hi, 101);
+    std::vector<vec3> samples(us.size() * vs.size());
+    s.evaluate_grid(us, vs, samples);
+    for (int k = 0; k < 2; ++k) {
+      const vec3 q(uni(-1.5, 1.5), uni(-1.5, 1.5), uni(-1.5, 1.5));
+      double nearest = 1e300;
+      for (const vec3& x : samples) nearest = std::min(nearest, glm::length(x - q));
+      const auto cp = s.closest_point(q);
+      CHECK(cp.distance <= nearest + 1e-12);
+      CHECK(std::fabs(glm::length(cp.point - q) - cp.distance) <= 1e-12 * (1.0 + cp.distance));
+      test::require_near(cp.point, s.evaluate(cp.u, cp.v), 1e-13);
+    }
+  }
+  CHECK(periodic > 50);
+  CHECK(rational > 100);
 }
 
 TEST_CASE("BSplineSurface: invalid input", "[surface]") {

@@ -100,9 +100,11 @@ class BSplineSurface {
   [[nodiscard]] Box3 bounding_box() const;
   /// Nearest point: branch and bound over pairs of knot spans (samples, four
   /// or more per span, bound the distance from above, the boxes of the
-  /// pairs' control points from below); Newton on the two tangential
-  /// residuals, kept inside a pair's spans, from each local minimum of a
-  /// finer sampling of every pair that can still hold a nearer point.
+  /// pairs' control points from below), then over the Bezier nets of the
+  /// pairs that can still hold a nearer point, halved (de Casteljau) while
+  /// their control box is nearer than the best distance; Newton on the two
+  /// tangential residuals, kept inside a pair's spans, from the nearest
+  /// samples and from each net small against the best distance.
   [[nodiscard]] SurfacePoint closest_point(const vec3& p) const;
 
  private:
