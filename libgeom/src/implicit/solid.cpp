@@ -219,9 +219,14 @@ Solid intersect(std::span<const Solid> solids) {
 
 Expr smooth_min(const Expr& a, const Expr& b, double r) {
   require_positive("smooth_min", "the blend radius", r);
-  // h = clamp(1/2 + (b − a)/(2r), 0, 1); mix(b, a, h) − r h (1 − h).
-  const Expr h = clamp(Expr(0.5) + (b - a) * Expr(0.5 / r), 0.0, 1.0);
-  return mix(b, a, h) - Expr(r) * h * (Expr(1.0) - h);
+  // The polynomial smooth minimum, mix(b, a, h) − r h (1 − h) with
+  // h = clamp(1/2 + (b − a)/(2r), 0, 1), written as
+  // min(a, b) − (r/4) max(1 − |a − b|/r, 0)² (the same function): where
+  // intervals put a and b more than r apart, the max is decided to 0 and the
+  // min to one side, so a simplified tape keeps only that side (the mix form
+  // kept both, multiplied by 0 and 1).
+  const Expr k = max(Expr(1.0) - abs(a - b) * Expr(1.0 / r), Expr(0.0));
+  return min(a, b) - Expr(0.25 * r) * square(k);
 }
 Expr smooth_max(const Expr& a, const Expr& b, double r) { return -smooth_min(-a, -b, r); }
 

@@ -342,6 +342,34 @@ TEST_CASE("simplify: constants chosen by min/max and select branches", "[implici
   CHECK(PointEvaluator(k).eval(vec3(0.5)) == 3.0);
 }
 
+TEST_CASE("simplify: a smooth union far from its blend keeps only the nearer solid", "[implicit]") {
+  // Two spheres 10 apart, blended with r = 0.5: on a box round the first,
+  // the fields differ by more than r, so the blend's max is decided to 0
+  // and its min to the first sphere; the second sphere's instructions go.
+  const Solid a = sphere(1.0), b = sphere(1.0, vec3(10, 0, 0));
+  const Tape t = compile(smooth_union(a, b, 0.5).field());
+  const Box3 box(vec3(-1.5), vec3(1.5));
+  const Tape s = simplify(t, box);
+  const Tape alone = compile(a.field());
+  CHECK(s.size() <= alone.size() + 4);  // the sphere, then min(., .) - (r/4) 0^2 on constants
+  CHECK(s.num_choices() == 0);
+  PointEvaluator full(t), local(s), one(alone);
+  for (const vec3& p : test::box_samples(box, 5, 0)) {
+    CHECK(local.eval(p) == full.eval(p));  // bit for bit (see above)
+    CHECK(local.eval(p) == one.eval(p));   // and the first sphere's own value
+  }
+  // In the blend both stay, and the value is the polynomial smooth minimum
+  // mix(f_b, f_a, h) - r h (1 - h), h = clamp(1/2 + (f_b - f_a) / (2r), 0, 1).
+  const Tape near = simplify(t, Box3(vec3(4.5, -0.5, -0.5), vec3(5.5, 0.5, 0.5)));
+  CHECK(near.size() > alone.size() * 2);
+  PointEvaluator blend(near), fb(compile(b.field()));
+  for (const vec3& p : test::box_samples(Box3(vec3(4.5, -0.5, -0.5), vec3(5.5, 0.5, 0.5)), 4, 0)) {
+    const double va = one.eval(p), vb = fb.eval(p);
+    const double h = std::clamp(0.5 + (vb - va) / (2 * 0.5), 0.0, 1.0);
+    CHECK(blend.eval(p) == Approx(vb + (va - vb) * h - 0.5 * h * (1 - h)).margin(1e-14));
+  }
+}
+
 TEST_CASE("tape and evaluator errors", "[implicit]") {
   const Tape t = compile(sphere(1.0).field());
   const std::vector<Choice> wrong(t.size() + 1, Choice::Both);
