@@ -1,11 +1,13 @@
 // compile(): Expr DAG → SSA instruction list with hash-consing, immediates
 // and liveness-based slot allocation; Tape::simplify(): removal of decided
-// branches.
+// branches, folding of what they leave constant.
 #include <geom/implicit/tape.hpp>
 
 #include <algorithm>
 #include <bit>
+#include <cmath>
 #include <cstring>
+#include <optional>
 #include <string>
 #include <unordered_map>
 #include <vector>
@@ -225,6 +227,82 @@ class Compiler {
 
 Tape compile(const Expr& field) { return Compiler().run(field); }
 
+namespace {
+
+constexpr std::uint32_t kNone = 0xFFFFFFFFu;
+
+// The constant value of SSA id v (alias entries with the kConst bit), if any.
+std::optional<double> constant(std::uint32_t v, const std::vector<std::uint32_t>& alias,
+                               const std::vector<double>& consts, std::uint32_t k_const) {
+  const std::uint32_t a = alias[v];
+  if (!(a & k_const)) return std::nullopt;
+  return consts[a & ~k_const];
+}
+
+// The value of an instruction all of whose operands are constants, computed
+// as the point evaluator computes it (one IEEE operation, or a comparison),
+// when it is finite; nothing for other instructions.
+std::optional<double> fold(const TapeInstruction& ins, const std::vector<std::uint32_t>& alias,
+                           const std::vector<double>& consts, std::uint32_t k_const) {
+  if (ins.op == TapeOp::Const) return ins.imm;
+  const int ar = detail::tape_arity(ins.op);
+  if (ar < 1 || ar > 2) return std::nullopt;
+  const std::optional<double> x = constant(ins.a, alias, consts, k_const);
+  if (!x) return std::nullopt;
+  std::optional<double> y;
+  if (ar == 2 && !(y = constant(ins.b, alias, consts, k_const))) return std::nullopt;
+  const double a = *x, b = y.value_or(0.0), imm = ins.imm;
+  double r = 0.0;
+  switch (ins.op) {
+    case TapeOp::Neg: r = -a; break;
+    case TapeOp::Abs: r = std::fabs(a); break;
+    case TapeOp::Square: r = a * a; break;
+    case TapeOp::Add: r = a + b; break;
+    case TapeOp::Sub: r = a - b; break;
+    case TapeOp::Mul: r = a * b; break;
+    case TapeOp::Div: r = a / b; break;
+    case TapeOp::Min: r = b < a ? b : a; break;
+    case TapeOp::Max: r = a < b ? b : a; break;
+    case TapeOp::AddImm: r = a + imm; break;
+    case TapeOp::MulImm: r = a * imm; break;
+    case TapeOp::ImmSub: r = imm - a; break;
+    case TapeOp::DivImm: r = a / imm; break;
+    case TapeOp::ImmDiv: r = imm / a; break;
+    case TapeOp::MinImm: r = imm < a ? imm : a; break;
+    case TapeOp::MaxImm: r = a < imm ? imm : a; break;
+    default: return std::nullopt;  // (sqrt, exp, sin, ...: the evaluators' own approximations)
+  }
+  if (!std::isfinite(r)) return std::nullopt;
+  return r;
+}
+
+// The operand an instruction equals exactly, whatever its value: x - (+0),
+// x + (-0), -0 + x, x * 1, 1 * x, x / 1 (and the immediate forms); kNone
+// otherwise. (x + (+0) is not: -0 + +0 is +0.)
+std::uint32_t identity(const TapeInstruction& ins, const std::vector<std::uint32_t>& alias,
+                       const std::vector<double>& consts, std::uint32_t k_const) {
+  const auto is = [&](std::uint32_t v, double want) {
+    const std::optional<double> c = constant(v, alias, consts, k_const);
+    return c && *c == want && std::signbit(*c) == std::signbit(want);
+  };
+  switch (ins.op) {
+    case TapeOp::Sub: return is(ins.b, 0.0) ? alias[ins.a] : kNone;
+    case TapeOp::Add:
+      if (is(ins.b, -0.0)) return alias[ins.a];
+      return is(ins.a, -0.0) ? alias[ins.b] : kNone;
+    case TapeOp::Mul:
+      if (is(ins.b, 1.0)) return alias[ins.a];
+      return is(ins.a, 1.0) ? alias[ins.b] : kNone;
+    case TapeOp::Div: return is(ins.b, 1.0) ? alias[ins.a] : kNone;
+    case TapeOp::AddImm: return ins.imm == 0.0 && std::signbit(ins.imm) ? alias[ins.a] : kNone;
+    case TapeOp::MulImm:
+    case TapeOp::DivImm: return ins.imm == 1.0 ? alias[ins.a] : kNone;
+    default: return kNone;
+  }
+}
+
+}  // namespace
+
 Tape Tape::simplify(std::span<const Choice> choices) const {
   if (!data_) return *this;
   const auto& code = data_->code;
@@ -255,6 +333,20 @@ Tape Tape::simplify(std::span<const Choice> choices) const {
       } else {
         alias[id] = alias[ins.b];
       }
+      continue;
+    }
+    // Constants: folded where every operand is one (the operations whose
+    // result is the same correctly rounded one the evaluators compute, so
+    // the tape stays exact), and the identities x - (+0), x + (-0), x * 1,
+    // x / 1 dropped (what a decided smooth minimum leaves: min(a, b) -
+    // (r/4) 0^2).
+    if (const std::optional<double> c = fold(ins, alias, consts, kConst)) {
+      consts.push_back(*c);
+      alias[id] = kConst | static_cast<std::uint32_t>(consts.size() - 1);
+      continue;
+    }
+    if (const std::uint32_t same = identity(ins, alias, consts, kConst); same != kNone) {
+      alias[id] = same;
       continue;
     }
     alias[id] = id;

@@ -340,6 +340,19 @@ TEST_CASE("simplify: constants chosen by min/max and select branches", "[implici
   // A field that simplifies to a constant on the box.
   const Tape k = simplify(compile(max(x(), Expr(3.0))), Box3(vec3(0), vec3(1)));
   CHECK(PointEvaluator(k).eval(vec3(0.5)) == 3.0);
+  // What decided branches leave constant is folded: max(x, 3) + min(y, 2)^2
+  // on x < 3, y > 2 is the one constant 3 + 2^2, and 0.5 (z - 0) * 1 + (-0)
+  // is 0.5 z.
+  const Tape f = simplify(compile(max(x(), Expr(3.0)) + square(min(y(), Expr(2.0)))), Box3(vec3(0, 3, 0), vec3(1, 4, 1)));
+  CHECK(f.size() == 1);
+  CHECK(PointEvaluator(f).eval(vec3(0.5, 3.5, 0.5)) == 7.0);
+  const Expr zero = max(x(), Expr(0.0)) * Expr(0.0), one = max(x(), Expr(1.0));
+  const Tape t2 = compile((z() - zero) * one * Expr(0.5) + (-zero));
+  const Box3 b2(vec3(-2, -1, -1), vec3(-1, 1, 1));
+  const Tape g = simplify(t2, b2);
+  CHECK(g.size() == 1);  // MulImm(z, 0.5)
+  PointEvaluator full2(t2), short2(g);
+  for (const vec3& p : test::box_samples(b2, 4, 0)) CHECK(short2.eval(p) == full2.eval(p));
 }
 
 TEST_CASE("simplify: a smooth union far from its blend keeps only the nearer solid", "[implicit]") {
@@ -351,7 +364,8 @@ TEST_CASE("simplify: a smooth union far from its blend keeps only the nearer sol
   const Box3 box(vec3(-1.5), vec3(1.5));
   const Tape s = simplify(t, box);
   const Tape alone = compile(a.field());
-  CHECK(s.size() <= alone.size() + 4);  // the sphere, then min(., .) - (r/4) 0^2 on constants
+  // The sphere alone: min(., .) - (r/4) 0^2 folds to the first sphere (x - (+0) is x).
+  CHECK(s.size() == alone.size());
   CHECK(s.num_choices() == 0);
   PointEvaluator full(t), local(s), one(alone);
   for (const vec3& p : test::box_samples(box, 5, 0)) {
