@@ -229,28 +229,30 @@ Tape compile(const Expr& field) { return Compiler().run(field); }
 
 namespace {
 
-constexpr std::uint32_t kNone = 0xFFFFFFFFu;
+// Tape::simplify's alias entries: an SSA id, or kConst | an index into its
+// constants; kNone: no alias.
+constexpr std::uint32_t kConst = 0x80000000u, kNone = 0xFFFFFFFFu;
 
-// The constant value of SSA id v (alias entries with the kConst bit), if any.
+// The constant value of SSA id v, if it has one.
 std::optional<double> constant(std::uint32_t v, const std::vector<std::uint32_t>& alias,
-                               const std::vector<double>& consts, std::uint32_t k_const) {
+                               const std::vector<double>& consts) {
   const std::uint32_t a = alias[v];
-  if (!(a & k_const)) return std::nullopt;
-  return consts[a & ~k_const];
+  if (!(a & kConst)) return std::nullopt;
+  return consts[a & ~kConst];
 }
 
 // The value of an instruction all of whose operands are constants, computed
 // as the point evaluator computes it (one IEEE operation, or a comparison),
 // when it is finite; nothing for other instructions.
 std::optional<double> fold(const TapeInstruction& ins, const std::vector<std::uint32_t>& alias,
-                           const std::vector<double>& consts, std::uint32_t k_const) {
+                           const std::vector<double>& consts) {
   if (ins.op == TapeOp::Const) return ins.imm;
   const int ar = detail::tape_arity(ins.op);
   if (ar < 1 || ar > 2) return std::nullopt;
-  const std::optional<double> x = constant(ins.a, alias, consts, k_const);
+  const std::optional<double> x = constant(ins.a, alias, consts);
   if (!x) return std::nullopt;
   std::optional<double> y;
-  if (ar == 2 && !(y = constant(ins.b, alias, consts, k_const))) return std::nullopt;
+  if (ar == 2 && !(y = constant(ins.b, alias, consts))) return std::nullopt;
   const double a = *x, b = y.value_or(0.0), imm = ins.imm;
   double r = 0.0;
   switch (ins.op) {
@@ -280,9 +282,9 @@ std::optional<double> fold(const TapeInstruction& ins, const std::vector<std::ui
 // x + (-0), -0 + x, x * 1, 1 * x, x / 1 (and the immediate forms); kNone
 // otherwise. (x + (+0) is not: -0 + +0 is +0.)
 std::uint32_t identity(const TapeInstruction& ins, const std::vector<std::uint32_t>& alias,
-                       const std::vector<double>& consts, std::uint32_t k_const) {
+                       const std::vector<double>& consts) {
   const auto is = [&](std::uint32_t v, double want) {
-    const std::optional<double> c = constant(v, alias, consts, k_const);
+    const std::optional<double> c = constant(v, alias, consts);
     return c && *c == want && std::signbit(*c) == std::signbit(want);
   };
   switch (ins.op) {
@@ -313,7 +315,6 @@ Tape Tape::simplify(std::span<const Choice> choices) const {
                     " instructions, " + std::to_string(choices.size()) + " choices)");
   // alias[v]: the value that v equals on the box; constants are encoded as
   // kConst | index into `consts`.
-  constexpr std::uint32_t kConst = 0x80000000u;
   std::vector<std::uint32_t> alias(n + 3);
   std::vector<double> consts;
   for (std::uint32_t i = 0; i < 3; ++i) alias[i] = i;
@@ -340,12 +341,12 @@ Tape Tape::simplify(std::span<const Choice> choices) const {
     // the tape stays exact), and the identities x - (+0), x + (-0), x * 1,
     // x / 1 dropped (what a decided smooth minimum leaves: min(a, b) -
     // (r/4) 0^2).
-    if (const std::optional<double> c = fold(ins, alias, consts, kConst)) {
+    if (const std::optional<double> c = fold(ins, alias, consts)) {
       consts.push_back(*c);
       alias[id] = kConst | static_cast<std::uint32_t>(consts.size() - 1);
       continue;
     }
-    if (const std::uint32_t same = identity(ins, alias, consts, kConst); same != kNone) {
+    if (const std::uint32_t same = identity(ins, alias, consts); same != kNone) {
       alias[id] = same;
       continue;
     }
