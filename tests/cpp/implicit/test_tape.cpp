@@ -3,6 +3,7 @@
 // boxes), and simplification on boxes.
 #include <algorithm>
 #include <cmath>
+#include <random>
 #include <set>
 #include <vector>
 
@@ -322,6 +323,69 @@ TEST_CASE("simplify: the shortened tape equals the full tape bit for bit on its 
   const Tape tiny = simplify(full, Box3(parts[0].bounds_hint().center() - vec3(1e-3),
                                         parts[0].bounds_hint().center() + vec3(1e-3)));
   CHECK(tiny.size() * 5 < full.size());
+}
+
+TEST_CASE("simplify: blended CSG folds what its decided blends leave, and stays exact", "[implicit]") {
+  // Smooth unions, differences and intersections of spheres and boxes: on
+  // boxes away from a blend, the blend's max is decided to 0 and what
+  // remains of it, min(a, b) - (r/4) 0^2, folds to one side. Every simplified
+  // tape must give the full tape's values and gradients bit for bit, and
+  // keep no instruction whose operands are all constants.
+  std::mt19937_64 gen(77);
+  const auto uni = [&](double a, double b) { return std::uniform_real_distribution<double>(a, b)(gen); };
+  Solid part = sphere(0.7);
+  for (int i = 0; i < 12; ++i) {
+    const vec3 c(uni(-2, 2), uni(-2, 2), uni(-2, 2));
+    const Solid q = i % 2 ? sphere(uni(0.2, 0.6), c) : box(vec3(uni(0.3, 0.9)), c);
+    const double r = uni(0.05, 0.3);
+    part = i % 3 == 0 ? smooth_union(part, q, r) : i % 3 == 1 ? smooth_difference(part, q, r) : smooth_union(q, part, r);
+  }
+  part = smooth_intersection(part, sphere(2.5), 0.2);
+  const Tape full = compile(part.field());
+  PointEvaluator pf(full), ps(full);
+  GradientEvaluator gf(full), gs(full);
+  const auto foldable = [](TapeOp op) {
+    switch (op) {
+      case TapeOp::Neg: case TapeOp::Abs: case TapeOp::Square: case TapeOp::AddImm: case TapeOp::MulImm:
+      case TapeOp::ImmSub: case TapeOp::DivImm: case TapeOp::ImmDiv: case TapeOp::MinImm: case TapeOp::MaxImm:
+        return 1;
+      case TapeOp::Add: case TapeOp::Sub: case TapeOp::Mul: case TapeOp::Div: case TapeOp::Min: case TapeOp::Max:
+        return 2;
+      default: return 0;
+    }
+  };
+  std::size_t total = 0;
+  for (int i = 0; i < 300; ++i) {
+    const vec3 a(uni(-3, 3), uni(-3, 3), uni(-3, 3));
+    const double w = std::pow(10.0, uni(-2, 0.3));
+    const Box3 b(a, a + vec3(w));
+    const Tape s = simplify(full, b);
+    total += s.size();
+    const auto code = s.code();
+    const auto is_const = [&](std::uint32_t id) { return id >= 3 && code[id - 3].op == TapeOp::Const; };
+    for (const auto& ins : code) {
+      const int ar = foldable(ins.op);
+      INFO("box " << i << ", op " << static_cast<int>(ins.op));
+      CHECK_FALSE((ar >= 1 && is_const(ins.a) && (ar == 1 || is_const(ins.b))));
+    }
+    ps.set_tape(s);
+    gs.set_tape(s);
+    const auto pts = test::box_samples(b, 5, 32);
+    std::vector<double> v1(pts.size()), v2(pts.size());
+    pf.eval(pts, v1);
+    ps.eval(pts, v2);
+    for (std::size_t k = 0; k < pts.size(); ++k) REQUIRE(test::same(v1[k], v2[k]));
+    std::vector<vec3> g1(pts.size()), g2(pts.size());
+    std::vector<double> d1(pts.size()), d2(pts.size());
+    gf.eval(pts, d1, g1);
+    gs.eval(pts, d2, g2);
+    for (std::size_t k = 0; k < pts.size(); ++k) {
+      REQUIRE(test::same(d1[k], d2[k]));
+      REQUIRE(g1[k] == g2[k]);
+    }
+  }
+  // Most boxes see one or two solids of the thirteen: far less than the whole.
+  CHECK(total < 300 * full.size() / 3);
 }
 
 TEST_CASE("simplify: constants chosen by min/max and select branches", "[implicit]") {
