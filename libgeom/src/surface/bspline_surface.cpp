@@ -821,15 +821,16 @@ SurfacePoint BSplineSurface::closest_point(const vec3& p) const {
       newton(std::min(us[i], bx[1]), std::min(vs[j], bx[3]), bx[0], bx[1], bx[2], bx[3]);
     }
   }
-  // Then branch and bound on Bezier pieces: each pair of spans nearer than
-  // the best distance is converted to its Bezier net (homogeneous, from the
-  // blossoms of its control points), and nets are halved in u and v (de
-  // Casteljau) while their control box is nearer than the best distance;
-  // a net whose box is at most half the best distance across (or after 12
-  // halvings) seeds Newton, kept inside its pair, from its centre. Nearest
-  // boxes first; a basin missed between samples is found once a net small
-  // against the distance to it holds it (a surface folded back to near
-  // itself, whose own point a coarse sampling puts on the other sheet).
+  // Then branch and bound on Bezier pieces: a pair of spans nearer than the
+  // best distance and than every net waiting is converted to its Bezier net
+  // (homogeneous, from the blossoms of its control points), and nets are
+  // halved in u and v (de Casteljau) while their control box is nearer than
+  // the best distance; a net whose box is at most half the best distance
+  // across (or after 12 halvings) seeds Newton, kept inside its pair, from
+  // its centre. Nearest boxes first; a basin missed between samples is
+  // found once a net small against the distance to it holds it (a surface
+  // folded back to near itself, whose own point a coarse sampling puts on
+  // the other sheet).
   const int nr = pu_ + 1, nc = pv_ + 1;
   const auto net_size = static_cast<std::size_t>(nr * nc);
   std::vector<vec4> pool;  // nets, net_size entries each (row-major, u rows)
@@ -887,10 +888,6 @@ SurfacePoint BSplineSurface::closest_point(const vec3& p) const {
     const double bound = box_bound(at, diag);
     queue.push({bound, diag, at, a.lo, a.hi, b.lo, b.hi, static_cast<std::uint32_t>(&pr - pairs.data()), 0});
   };
-  for (const Pair& pr : pairs) {
-    if (!(pr.bound < best.distance)) break;
-    push_pair(pr);
-  }
   // Halves of a net: in u (each column), then each half in v (each row).
   std::vector<vec4> halves[2] = {std::vector<vec4>(net_size), std::vector<vec4>(net_size)};
   const auto split = [&](const vec4* src, std::size_t n, std::size_t stride, vec4* left, vec4* right) {
@@ -904,8 +901,15 @@ SurfacePoint BSplineSurface::closest_point(const vec3& p) const {
   // (At most 1024 nets and 32 Newton runs: a point nearly equidistant from
   // a whole region, such as the centre of a sphere, would split it ever
   // further; the nearest nets come first.)
-  std::size_t nets = 1024, runs = 32;
-  while (!queue.empty() && nets-- > 0 && runs > 0) {
+  std::size_t nets = 1024, runs = 32, next_pair = 0;
+  while (nets-- > 0 && runs > 0) {
+    // A pair becomes a net when it is nearer than every net waiting (pairs
+    // are sorted by their bound): those the best distance passes by are
+    // never converted.
+    while (next_pair < pairs.size() && pairs[next_pair].bound < best.distance &&
+           (queue.empty() || !(queue.top().bound < pairs[next_pair].bound)))
+      push_pair(pairs[next_pair++]);
+    if (queue.empty()) break;
     const Net n = queue.top();
     queue.pop();
     if (!(n.bound < best.distance)) break;
