@@ -81,6 +81,14 @@ std::vector<Box3> test_boxes() {
   return boxes;
 }
 
+// The two evaluators' values at pts, bit for bit.
+void require_same_values(PointEvaluator& a, PointEvaluator& b, const std::vector<vec3>& pts) {
+  std::vector<double> va(pts.size()), vb(pts.size());
+  a.eval(pts, va);
+  b.eval(pts, vb);
+  for (std::size_t k = 0; k < pts.size(); ++k) REQUIRE(test::same(va[k], vb[k]));
+}
+
 }  // namespace
 
 TEST_CASE("compile: hash-consing, immediates and slot reuse", "[implicit]") {
@@ -295,21 +303,13 @@ TEST_CASE("simplify: the shortened tape equals the full tape bit for bit on its 
     if (s.size() < full.size()) ++shorter;
     ++cases;
     pe_short.set_tape(s);
-    const auto pts = test::box_samples(b, 5, 64);
-    std::vector<double> v1(pts.size()), v2(pts.size());
-    pe_full.eval(pts, v1);
-    pe_short.eval(pts, v2);
-    for (std::size_t k = 0; k < pts.size(); ++k) REQUIRE(test::same(v1[k], v2[k]));
+    require_same_values(pe_full, pe_short, test::box_samples(b, 5, 64));
     // Nested boxes simplify further and stay exact.
     const Box3 inner(b.min, b.center());
     const Tape s2 = simplify(s, inner);
     CHECK(s2.size() <= s.size());
     pe_short.set_tape(s2);
-    const auto pin = test::box_samples(inner, 4, 16);
-    std::vector<double> w1(pin.size()), w2(pin.size());
-    pe_full.eval(pin, w1);
-    pe_short.eval(pin, w2);
-    for (std::size_t k = 0; k < pin.size(); ++k) REQUIRE(test::same(w1[k], w2[k]));
+    require_same_values(pe_full, pe_short, test::box_samples(inner, 4, 16));
     // The other evaluators run simplified tapes too.
     GradientEvaluator gf(full), gs(s);
     const vec3 p = b.center();
@@ -371,10 +371,7 @@ TEST_CASE("simplify: blended CSG folds what its decided blends leave, and stays 
     ps.set_tape(s);
     gs.set_tape(s);
     const auto pts = test::box_samples(b, 5, 32);
-    std::vector<double> v1(pts.size()), v2(pts.size());
-    pf.eval(pts, v1);
-    ps.eval(pts, v2);
-    for (std::size_t k = 0; k < pts.size(); ++k) REQUIRE(test::same(v1[k], v2[k]));
+    require_same_values(pf, ps, pts);
     std::vector<vec3> g1(pts.size()), g2(pts.size());
     std::vector<double> d1(pts.size()), d2(pts.size());
     gf.eval(pts, d1, g1);
