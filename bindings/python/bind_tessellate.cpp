@@ -52,6 +52,7 @@ py::dict stats_dict(const TessellateStats& s) {
   d["triangles_before_coarsening"] = s.triangles_before_coarsening;
   d["collapses"] = s.collapses;
   d["flat_nodes"] = s.flat_nodes;
+  d["flatten_rounds"] = s.flatten_rounds;
   d["triangles_after_flattening"] = s.triangles_after_flattening;
   d["planar_regions"] = s.planar_regions;
   d["time_coarsen"] = s.time_coarsen;

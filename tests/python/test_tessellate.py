@@ -226,6 +226,8 @@ def test_adaptive_max_error_fewer_triangles_same_error():
     assert err(ad) <= 1.05 * e
     assert st["triangles_before_coarsening"] > ad.num_faces and st["collapses"] > 0
     assert st["flat_nodes"] > 0  # whole flat bricks re-triangulated before the collapses
+    assert st["flatten_rounds"] >= 1
+    assert f"in {st['flatten_rounds']} rounds" in st["summary"]
     # (feature bricks too, patch by patch: most triangles are gone before the collapses)
     assert ad.num_faces < st["triangles_after_flattening"] < st["triangles_before_coarsening"] / 4
     edges = np.linalg.norm(ad.vertices[ad.faces] - ad.vertices[np.roll(ad.faces, 1, axis=1)], axis=2)

@@ -168,6 +168,7 @@ struct Node {
   std::vector<Patch> patches;
   std::vector<index_t> verts;  // every vertex of its triangles
   std::vector<index_t> kept;   // the loop's kept vertices when last triangulated
+  std::vector<index_t> keeps;  // a flat node: the vertices it keeps (incremental rounds)
   // Dropped loop vertices near this node's new triangles (`covered`), and
   // those that are not, which another node using them must cover (`pending`).
   std::vector<index_t> covered, pending;
@@ -695,156 +696,370 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
     return true;
   };
 
+  // The rounds after the first are incremental: their work is proportional
+  // to what changed (a cascade of failures, each making a neighbour keep more
+  // vertices and fail in turn, can take a hundred rounds with one node
+  // failing in each: the drill part at a cell of 0.2 and max_error 0.0492,
+  // 123 rounds, 0.45-0.67 s when every round went over every node). What a round
+  // decides is the same either way: the kept vertices are counted per
+  // vertex and updated from the nodes that changed; only nodes with a loop
+  // vertex whose kept state flipped, and new nodes, are tested (the others
+  // would find their kept loop unchanged); covering nodes of a pending
+  // vertex are among the nodes around it; a repeated directed edge that
+  // fails a node involves a triangle new in this round (otherwise it was
+  // there in the round before and failed the node then). Debug builds check
+  // each against the full computation.
+  std::vector<char> failed;
+  std::vector<index_t> fadj_start, fadj;  // every vertex's triangles (from the second round)
+  std::vector<int> keep_count;            // per vertex: keeping nodes (a Fine node once per use)
+  std::vector<std::uint32_t> vmark, nmark;  // per vertex / node: the last round that saw it
+  std::vector<std::uint32_t> last_failed, test_set, around;
+  std::vector<index_t> touched_v, flipped;
+  std::size_t fresh_from = 0;  // nodes [fresh_from, size) are new since the round before
+  // The distinct current nodes with a fine triangle at v (a node's loop and
+  // new triangles use only vertices of its fine triangles).
+  const auto nodes_around = [&](index_t v, std::vector<std::uint32_t>& out) {
+    out.clear();
+    for (index_t q = fadj_start[v]; q < fadj_start[v + 1]; ++q) {
+      const std::uint32_t m = node_of[fadj[q]];
+      if (std::find(out.begin(), out.end(), m) == out.end()) out.push_back(m);
+    }
+  };
+  // What node n keeps: f(v) for each kept vertex (a Fine node: every vertex
+  // of its triangles, once per triangle).
+  const auto each_kept = [&](const Node& n, auto&& f) {
+    if (n.state == Node::Fine) {
+      for (index_t t : n.tris)
+        for (index_t v : mesh.triangles[t]) f(v);
+    } else if (n.state == Node::Flat && n.patches.empty()) {
+      for (index_t v : n.loop)
+        if (planes(v, n) >= 2) f(v);
+    } else if (n.state == Node::Flat) {
+      // A feature node keeps a loop vertex where the node's structure
+      // needs it, on a node edge, where three or more nodes meet, and
+      // where its loop passes from one neighbour (or the inside of a
+      // chain) to another: between two kept vertices a loop then runs
+      // along one neighbour only, which keeps the same two vertices.
+      for (const auto& P : n.patches) {
+        const std::size_t m = P.loop.size();
+        for (std::size_t i = 0; i < m; ++i) {
+          const index_t v = P.loop[i];
+          const std::size_t ip = (i + m - 1) % m;
+          // (With two users, both of its boundary edges are shared with
+          // the other one.)
+          if (P.must[i] || P.sharp[ip] != P.sharp[i] || (where[v].axis < 3 && planes(v, n) >= 2) ||
+              (!P.sharp[i] && n_users(v) >= 3))
+            f(v);
+        }
+      }
+    }
+  };
+  const auto full_keep = [&](std::vector<char>& out) {
+    std::fill(out.begin(), out.end(), 0);
+    tbb::parallel_for(std::size_t(0), nodes.size(), [&](std::size_t ni) {
+      each_kept(nodes[ni], [&](index_t v) { std::atomic_ref<char>(out[v]).store(1, std::memory_order_relaxed); });
+    });
+  };
+  // Triangulate and test flat node ni with the current kept vertices.
+  const auto test_node = [&](std::size_t ni) {
+    Node& n = nodes[ni];
+    if (n.state != Node::Flat) return;
+    const bool feature = !n.patches.empty();
+    std::vector<index_t> poly, all;
+    if (!feature) {
+      for (index_t v : n.loop)
+        if (kept[v]) all.push_back(v);
+    } else {
+      for (const auto& P : n.patches) {
+        for (index_t v : P.loop)
+          if (kept[v]) all.push_back(v);
+        all.push_back(static_cast<index_t>(-1));
+      }
+    }
+    if (!n.out.empty() && all == n.kept) return;  // unchanged since it passed
+    const auto fail = [&] {
+      failed[ni] = 1;
+      n.out.clear();
+      n.held.clear();
+      n.covered.clear();
+      n.pending.clear();
+    };
+    Scratch& s = scratch.local();
+    s.probes.clear();
+    s.samples.clear();
+    std::vector<Mesh::Triangle> tris;
+    if (!feature) {
+      if (!triangulate_loop(all, n.normal, n, false, s, tris)) return fail();
+    } else {
+      for (const auto& P : n.patches) {
+        poly.clear();
+        for (index_t v : P.loop)
+          if (kept[v]) poly.push_back(v);
+        if (!triangulate_loop(poly, P.normal, n, true, s, tris)) return fail();
+      }
+    }
+    // Surface -> mesh: the dropped fine vertices lie on the surface; each
+    // must be within the limit of some new triangle (the one that was
+    // last found first: neighbouring vertices share it). In a feature
+    // node, a dropped loop vertex is shared with the node across its
+    // run, which replaces the run by the same chord, and where the run
+    // bends round the end of a sharp chain (a box edge leaving the node)
+    // the surface there is under that node's triangles instead: it is
+    // left pending, to be covered by a node that uses it. (Smooth nodes
+    // keep the strict test: their runs bend with the surface, and a
+    // vertex off the chord there is off both nodes' triangles.)
+    if (s.stamp.size() != nv) s.stamp.assign(nv, 0);
+    const std::uint32_t on_loop = ++s.mark;
+    if (!feature) {
+      for (index_t v : n.loop) s.stamp[v] = on_loop;
+    } else {
+      for (const auto& P : n.patches)
+        for (index_t v : P.loop) s.stamp[v] = on_loop;
+    }
+    std::vector<index_t> covered, pending;
+    std::vector<std::pair<std::uint32_t, index_t>> held;
+    std::size_t hit = 0;
+    for (index_t v : n.verts) {
+      if (kept[v]) continue;
+      const vec3& p = mesh.positions[v];
+      bool near = false;
+      for (std::size_t q = 0; q < tris.size() && !near; ++q) {
+        const std::size_t t = (hit + q) % tris.size();
+        if (dist2_point_triangle(p, mesh.positions[tris[t][0]], mesh.positions[tris[t][1]],
+                                 mesh.positions[tris[t][2]]) <= limit * limit) {
+          near = true;
+          hit = t;
+        }
+      }
+      if (near) {
+        // Held for the collapses (see Carried): the vertices on every
+        // other lattice line across the surface, about one per 2 x 2
+        // cells, and all off the lattice edges (feature vertices).
+        const KeyEdge& w = where[v];
+        if (w.axis == 3 || (w.c[(w.axis + 1) % 3] % 2 == 0 && w.c[(w.axis + 2) % 3] % 2 == 0))
+          held.emplace_back(static_cast<std::uint32_t>(hit), v);
+        if (s.stamp[v] == on_loop) covered.push_back(v);
+      } else if (feature && s.stamp[v] == on_loop) {
+        pending.push_back(v);
+      } else {
+        return fail();
+      }
+    }
+    // Mesh -> surface: the field at points of the new triangles, with
+    // the brick's tape when they are all in the brick (a feature node's
+    // triangles may reach into the next one).
+    std::int64_t tape_id = n.brick;
+    if (feature) {
+      const vec3 blo = lat.origin + lat.h * vec3(double(n.lo[0] / B * B), double(n.lo[1] / B * B), double(n.lo[2] / B * B));
+      const Box3 bb(blo, blo + lat.h * double(B));
+      const auto inside = [&](const std::vector<vec3>& pts) {
+        return std::all_of(pts.begin(), pts.end(), [&](const vec3& q) { return bb.contains(q); });
+      };
+      if (!inside(s.probes) || !inside(s.samples)) tape_id = -1;
+    }
+    const bool in_plane = !feature && n.size == B && o.planar &&
+                          std::binary_search(o.planar->begin(), o.planar->end(), n.brick);
+    if (const Tape* tape = in_plane ? nullptr : tape_of(tape_id)) {
+      if (!s.ge) s.ge = std::make_unique<GradientEvaluator>(*tape);
+      else s.ge->set_tape(*tape);
+      for (const auto* set : {&s.probes, &s.samples}) {
+        s.values.resize(set->size());
+        s.grads.resize(set->size());
+        s.ge->eval(*set, s.values, s.grads);
+        for (std::size_t q = 0; q < set->size(); ++q)
+          if (!(std::fabs(s.values[q]) <= limit * glm::length(s.grads[q]))) return fail();
+      }
+    }
+    n.out = std::move(tris);
+    n.held = std::move(held);
+    n.kept = std::move(all);
+    n.covered = std::move(covered);
+    n.pending = std::move(pending);
+  };
+  // Repeated directed edges among the current triangles (flat nodes' new
+  // ones, fine nodes' own): calls fail(node) for every feature node in such
+  // a group. `only` (may be null): just the groups holding one of these
+  // triangles.
+  const auto repeated_edges = [&](const std::vector<Mesh::Triangle>* only, auto&& fail) {
+    if (only) {
+      std::vector<std::uint32_t> group;
+      for (const auto& t : *only) {
+        for (int k = 0; k < 3; ++k) {
+          const index_t x = t[k], y = t[(k + 1) % 3];
+          const auto has = [&](const Mesh::Triangle& u) {
+            for (int j = 0; j < 3; ++j)
+              if (u[j] == x && u[(j + 1) % 3] == y) return true;
+            return false;
+          };
+          group.clear();
+          std::size_t members = 0;
+          nodes_around(x, around);
+          for (const std::uint32_t m : around) {
+            const Node& n = nodes[m];
+            if (n.state == Node::Flat && !failed[m]) {
+              for (const auto& u : n.out)
+                if (has(u)) {
+                  ++members;
+                  if (!n.patches.empty()) group.push_back(m);
+                }
+            } else if (n.state == Node::Fine) {
+              for (index_t q = fadj_start[x]; q < fadj_start[x + 1]; ++q)
+                if (node_of[fadj[q]] == m && has(mesh.triangles[fadj[q]])) ++members;
+            }
+          }
+          if (members > 1)
+            for (const std::uint32_t m : group) fail(m);
+        }
+      }
+      return;
+    }
+    // (Every triangle at a vertex of a feature node's new triangles.)
+    std::fill(touched.begin(), touched.end(), 0);
+    bool any = false;
+    for (std::size_t ni = 0; ni < nodes.size(); ++ni) {
+      const Node& n = nodes[ni];
+      if (n.state != Node::Flat || failed[ni] || n.patches.empty()) continue;
+      any = true;
+      for (const auto& t : n.out)
+        for (index_t v : t) touched[v] = 1;
+    }
+    if (!any) return;
+    std::vector<std::pair<std::uint64_t, std::uint32_t>> edges;  // (directed edge, node)
+    const auto add = [&](const Mesh::Triangle& t, std::size_t ni) {
+      if (!touched[t[0]] && !touched[t[1]] && !touched[t[2]]) return;
+      for (int k = 0; k < 3; ++k)
+        edges.emplace_back((static_cast<std::uint64_t>(t[k]) << 32) | t[(k + 1) % 3], static_cast<std::uint32_t>(ni));
+    };
+    for (std::size_t ni = 0; ni < nodes.size(); ++ni) {
+      const Node& n = nodes[ni];
+      if (n.state == Node::Flat && !failed[ni]) {
+        for (const auto& t : n.out) add(t, ni);
+      } else if (n.state == Node::Fine) {
+        for (index_t t : n.tris) add(mesh.triangles[t], ni);
+      }
+    }
+    std::sort(edges.begin(), edges.end());
+    for (std::size_t i = 0; i + 1 < edges.size(); ++i) {
+      if (edges[i].first != edges[i + 1].first) continue;
+      for (std::size_t j = i; j < edges.size() && edges[j].first == edges[i].first; ++j) {
+        const Node& n = nodes[edges[j].second];
+        if (n.state == Node::Flat && !n.patches.empty() && !failed[edges[j].second]) fail(edges[j].second);
+      }
+    }
+  };
   const auto run_rounds = [&] {
     for (;;) {
       progress.check();
       ++st.rounds;
-      std::fill(kept.begin(), kept.end(), 0);
-      const auto keep = [&](index_t v) { std::atomic_ref<char>(kept[v]).store(1, std::memory_order_relaxed); };
-      tbb::parallel_for(std::size_t(0), nodes.size(), [&](std::size_t ni) {
-        const Node& n = nodes[ni];
-        if (n.state == Node::Fine) {
-          for (index_t t : n.tris)
-            for (index_t v : mesh.triangles[t]) keep(v);
-        } else if (n.state == Node::Flat && n.patches.empty()) {
-          for (index_t v : n.loop)
-            if (planes(v, n) >= 2) keep(v);
-        } else if (n.state == Node::Flat) {
-          // A feature node keeps a loop vertex where the node's structure
-          // needs it, on a node edge, where three or more nodes meet, and
-          // where its loop passes from one neighbour (or the inside of a
-          // chain) to another: between two kept vertices a loop then runs
-          // along one neighbour only, which keeps the same two vertices.
-          for (const auto& P : n.patches) {
-            const std::size_t m = P.loop.size();
-            for (std::size_t i = 0; i < m; ++i) {
-              const index_t v = P.loop[i];
-              const std::size_t ip = (i + m - 1) % m;
-              // (With two users, both of its boundary edges are shared with
-              // the other one.)
-              if (P.must[i] || P.sharp[ip] != P.sharp[i] || (where[v].axis < 3 && planes(v, n) >= 2) ||
-                  (!P.sharp[i] && n_users(v) >= 3))
-                keep(v);
-            }
-          }
-        }
-      });
-      std::vector<char> failed(nodes.size(), 0);
-      tbb::parallel_for(std::size_t(0), nodes.size(), [&](std::size_t ni) {
-        Node& n = nodes[ni];
-        if (n.state != Node::Flat) return;
-        const bool feature = !n.patches.empty();
-        std::vector<index_t> poly, all;
-        if (!feature) {
-          for (index_t v : n.loop)
-            if (kept[v]) all.push_back(v);
+      const bool incremental = st.rounds > 1;
+      const std::uint32_t stamp = static_cast<std::uint32_t>(st.rounds);
+      if (!incremental) {
+        full_keep(kept);
+      } else {
+        flipped.clear();
+        if (st.rounds == 2) {
+          // Counts from scratch (and every flat node's kept vertices, to be
+          // taken back when it changes).
+          triangles_around(mesh, [](index_t) { return true; }, fadj_start, fadj);
+          keep_count.assign(nv, 0);
+          vmark.assign(nv, 0);
+          tbb::parallel_for(std::size_t(0), nodes.size(), [&](std::size_t ni) {
+            Node& n = nodes[ni];
+            n.keeps.clear();
+            each_kept(n, [&](index_t v) {
+              std::atomic_ref<int>(keep_count[v]).fetch_add(1, std::memory_order_relaxed);
+              if (n.state == Node::Flat) n.keeps.push_back(v);
+            });
+          });
+          for (std::size_t v = 0; v < nv; ++v)
+            if ((keep_count[v] > 0) != (kept[v] != 0)) flipped.push_back(static_cast<index_t>(v));
         } else {
+          touched_v.clear();
+          const auto count = [&](index_t v, int d) {
+            keep_count[v] += d;
+            if (vmark[v] != stamp) {
+              vmark[v] = stamp;
+              touched_v.push_back(v);
+            }
+          };
+          const auto take_back = [&](Node& n) {
+            for (index_t v : n.keeps) count(v, -1);
+            n.keeps.clear();
+          };
+          const auto put = [&](Node& n) {
+            each_kept(n, [&](index_t v) {
+              count(v, 1);
+              if (n.state == Node::Flat) n.keeps.push_back(v);
+            });
+          };
+          for (const std::uint32_t ni : last_failed) {
+            take_back(nodes[ni]);
+            if (nodes[ni].state == Node::Fine) put(nodes[ni]);
+          }
+          for (std::size_t ni = fresh_from; ni < nodes.size(); ++ni) put(nodes[ni]);
+          nmark.resize(nodes.size(), 0);
+          // A split moves triangles to new nodes, which changes the number
+          // of nodes using their vertices (n_users): feature nodes there
+          // may keep other vertices now.
+          for (std::size_t ni = fresh_from; ni < nodes.size(); ++ni)
+            for (index_t t : nodes[ni].tris)
+              for (index_t v : mesh.triangles[t])
+                for (index_t q = fadj_start[v]; q < fadj_start[v + 1]; ++q) {
+                  const std::uint32_t m = node_of[fadj[q]];
+                  Node& n = nodes[m];
+                  if (m >= fresh_from || n.state != Node::Flat || n.patches.empty() || nmark[m] == stamp) continue;
+                  nmark[m] = stamp;
+                  take_back(n);
+                  put(n);
+                }
+          for (index_t v : touched_v)
+            if ((keep_count[v] > 0) != (kept[v] != 0)) flipped.push_back(v);
+        }
+        for (index_t v : flipped) kept[v] = keep_count[v] > 0 ? 1 : 0;
+#if !defined(NDEBUG) || defined(LIBGEOM_CHECK_INVARIANTS)
+        std::vector<char> full(nv, 0);
+        full_keep(full);
+        if (full != kept) throw Error(ErrorCode::Internal, "flatten_bricks: incremental kept vertices differ");
+#endif
+        // To test: new flat nodes and those with a flipped loop vertex.
+        nmark.resize(nodes.size(), 0);
+        test_set.clear();
+        const auto want = [&](std::uint32_t m) {
+          if (nodes[m].state != Node::Flat || nmark[m] == stamp + (1u << 31)) return;
+          nmark[m] = stamp + (1u << 31);
+          test_set.push_back(m);
+        };
+        for (std::size_t ni = fresh_from; ni < nodes.size(); ++ni) want(static_cast<std::uint32_t>(ni));
+        for (index_t v : flipped) {
+          nodes_around(v, around);
+          for (const std::uint32_t m : around) want(m);
+        }
+        std::sort(test_set.begin(), test_set.end());
+      }
+      failed.assign(nodes.size(), 0);
+      if (!incremental) {
+        tbb::parallel_for(std::size_t(0), nodes.size(), test_node);
+      } else {
+        tbb::parallel_for(std::size_t(0), test_set.size(), [&](std::size_t i) { test_node(test_set[i]); });
+#if !defined(NDEBUG) || defined(LIBGEOM_CHECK_INVARIANTS)
+        for (std::size_t ni = 0; ni < nodes.size(); ++ni) {
+          const Node& n = nodes[ni];
+          if (n.state != Node::Flat || std::binary_search(test_set.begin(), test_set.end(), ni)) continue;
+          std::vector<index_t> all;
+          if (n.patches.empty()) {
+            for (index_t v : n.loop)
+              if (kept[v]) all.push_back(v);
+          }
           for (const auto& P : n.patches) {
             for (index_t v : P.loop)
               if (kept[v]) all.push_back(v);
             all.push_back(static_cast<index_t>(-1));
           }
+          if (n.out.empty() || all != n.kept)
+            throw Error(ErrorCode::Internal, "flatten_bricks: a node left untested has changed");
         }
-        if (!n.out.empty() && all == n.kept) return;  // unchanged since it passed
-        const auto fail = [&] {
-          failed[ni] = 1;
-          n.out.clear();
-          n.held.clear();
-          n.covered.clear();
-          n.pending.clear();
-        };
-        Scratch& s = scratch.local();
-        s.probes.clear();
-        s.samples.clear();
-        std::vector<Mesh::Triangle> tris;
-        if (!feature) {
-          if (!triangulate_loop(all, n.normal, n, false, s, tris)) return fail();
-        } else {
-          for (const auto& P : n.patches) {
-            poly.clear();
-            for (index_t v : P.loop)
-              if (kept[v]) poly.push_back(v);
-            if (!triangulate_loop(poly, P.normal, n, true, s, tris)) return fail();
-          }
-        }
-        // Surface -> mesh: the dropped fine vertices lie on the surface; each
-        // must be within the limit of some new triangle (the one that was
-        // last found first: neighbouring vertices share it). In a feature
-        // node, a dropped loop vertex is shared with the node across its
-        // run, which replaces the run by the same chord, and where the run
-        // bends round the end of a sharp chain (a box edge leaving the node)
-        // the surface there is under that node's triangles instead: it is
-        // left pending, to be covered by a node that uses it. (Smooth nodes
-        // keep the strict test: their runs bend with the surface, and a
-        // vertex off the chord there is off both nodes' triangles.)
-        if (s.stamp.size() != nv) s.stamp.assign(nv, 0);
-        const std::uint32_t on_loop = ++s.mark;
-        if (!feature) {
-          for (index_t v : n.loop) s.stamp[v] = on_loop;
-        } else {
-          for (const auto& P : n.patches)
-            for (index_t v : P.loop) s.stamp[v] = on_loop;
-        }
-        std::vector<index_t> covered, pending;
-        std::vector<std::pair<std::uint32_t, index_t>> held;
-        std::size_t hit = 0;
-        for (index_t v : n.verts) {
-          if (kept[v]) continue;
-          const vec3& p = mesh.positions[v];
-          bool near = false;
-          for (std::size_t q = 0; q < tris.size() && !near; ++q) {
-            const std::size_t t = (hit + q) % tris.size();
-            if (dist2_point_triangle(p, mesh.positions[tris[t][0]], mesh.positions[tris[t][1]],
-                                     mesh.positions[tris[t][2]]) <= limit * limit) {
-              near = true;
-              hit = t;
-            }
-          }
-          if (near) {
-            // Held for the collapses (see Carried): the vertices on every
-            // other lattice line across the surface, about one per 2 x 2
-            // cells, and all off the lattice edges (feature vertices).
-            const KeyEdge& w = where[v];
-            if (w.axis == 3 || (w.c[(w.axis + 1) % 3] % 2 == 0 && w.c[(w.axis + 2) % 3] % 2 == 0))
-              held.emplace_back(static_cast<std::uint32_t>(hit), v);
-            if (s.stamp[v] == on_loop) covered.push_back(v);
-          } else if (feature && s.stamp[v] == on_loop) {
-            pending.push_back(v);
-          } else {
-            return fail();
-          }
-        }
-        // Mesh -> surface: the field at points of the new triangles, with
-        // the brick's tape when they are all in the brick (a feature node's
-        // triangles may reach into the next one).
-        std::int64_t tape_id = n.brick;
-        if (feature) {
-          const vec3 blo = lat.origin + lat.h * vec3(double(n.lo[0] / B * B), double(n.lo[1] / B * B), double(n.lo[2] / B * B));
-          const Box3 bb(blo, blo + lat.h * double(B));
-          const auto inside = [&](const std::vector<vec3>& pts) {
-            return std::all_of(pts.begin(), pts.end(), [&](const vec3& q) { return bb.contains(q); });
-          };
-          if (!inside(s.probes) || !inside(s.samples)) tape_id = -1;
-        }
-        const bool in_plane = !feature && n.size == B && o.planar &&
-                              std::binary_search(o.planar->begin(), o.planar->end(), n.brick);
-        if (const Tape* tape = in_plane ? nullptr : tape_of(tape_id)) {
-          if (!s.ge) s.ge = std::make_unique<GradientEvaluator>(*tape);
-          else s.ge->set_tape(*tape);
-          for (const auto* set : {&s.probes, &s.samples}) {
-            s.values.resize(set->size());
-            s.grads.resize(set->size());
-            s.ge->eval(*set, s.values, s.grads);
-            for (std::size_t q = 0; q < set->size(); ++q)
-              if (!(std::fabs(s.values[q]) <= limit * glm::length(s.grads[q]))) return fail();
-          }
-        }
-        n.out = std::move(tris);
-        n.held = std::move(held);
-        n.kept = std::move(all);
-        n.covered = std::move(covered);
-        n.pending = std::move(pending);
-      });
+#endif
+      }
       // Pending vertices: a node passes when every one of its pending
       // vertices is covered by some passing node (this round's or an
       // unchanged one); nodes that do not are failed until that holds for
@@ -867,12 +1082,34 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
               std::lower_bound(waiting.begin(), waiting.end(), std::make_pair(v, std::uint32_t(0))) - waiting.begin());
         };
         std::vector<int> coverers(waiting.size(), 0);  // at the first entry of each vertex
-        tbb::parallel_for(std::size_t(0), nodes.size(), [&](std::size_t ni) {
-          const Node& n = nodes[ni];
-          if (n.state != Node::Flat) return;
-          for (index_t v : n.covered)
-            if (is_pending[v]) std::atomic_ref<int>(coverers[slot(v)]).fetch_add(1, std::memory_order_relaxed);
-        });
+        const auto count_all = [&](std::vector<int>& count) {
+          tbb::parallel_for(std::size_t(0), nodes.size(), [&](std::size_t ni) {
+            const Node& n = nodes[ni];
+            if (n.state != Node::Flat) return;
+            for (index_t v : n.covered)
+              if (is_pending[v]) std::atomic_ref<int>(count[slot(v)]).fetch_add(1, std::memory_order_relaxed);
+          });
+        };
+        if (!incremental) {
+          count_all(coverers);
+        } else {
+          // (A node covering v uses it: the nodes around v.)
+          std::vector<std::uint32_t> around;
+          for (std::size_t q = 0; q < waiting.size(); ++q) {
+            if (q > 0 && waiting[q].first == waiting[q - 1].first) continue;
+            const index_t v = waiting[q].first;
+            nodes_around(v, around);
+            for (const std::uint32_t m : around)
+              if (nodes[m].state == Node::Flat &&
+                  std::find(nodes[m].covered.begin(), nodes[m].covered.end(), v) != nodes[m].covered.end())
+                ++coverers[q];
+          }
+#if !defined(NDEBUG) || defined(LIBGEOM_CHECK_INVARIANTS)
+          std::vector<int> full(waiting.size(), 0);
+          count_all(full);
+          if (full != coverers) throw Error(ErrorCode::Internal, "flatten_bricks: incremental covering counts differ");
+#endif
+        }
         const auto has_cover = [&](index_t v) { return coverers[slot(v)] > 0; };
         std::vector<std::uint32_t> work;
         for (const auto& [v, ni] : waiting) work.push_back(ni);
@@ -902,50 +1139,45 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
       // chords are shared, see the top of this file.) Checked on the edges
       // of every triangle at a vertex of a feature node's new triangles.
       {
-        std::fill(touched.begin(), touched.end(), 0);
-        bool any = false;
-        for (std::size_t ni = 0; ni < nodes.size(); ++ni) {
-          const Node& n = nodes[ni];
-          if (n.state != Node::Flat || failed[ni] || n.patches.empty()) continue;
-          any = true;
-          for (const auto& t : n.out)
-            for (index_t v : t) touched[v] = 1;
-        }
-        if (any) {
-          std::vector<std::pair<std::uint64_t, std::uint32_t>> edges;  // (directed edge, node)
-          const auto add = [&](const Mesh::Triangle& t, std::size_t ni) {
-            if (!touched[t[0]] && !touched[t[1]] && !touched[t[2]]) return;
-            for (int k = 0; k < 3; ++k)
-              edges.emplace_back((static_cast<std::uint64_t>(t[k]) << 32) | t[(k + 1) % 3], static_cast<std::uint32_t>(ni));
+        const auto fail = [&](std::uint32_t m) {
+          failed[m] = 1;
+          nodes[m].out.clear();
+          nodes[m].held.clear();
+          nodes[m].covered.clear();
+          nodes[m].pending.clear();
+        };
+        if (!incremental) {
+          repeated_edges(nullptr, fail);
+        } else {
+          // The triangles new in this round: tested nodes that passed, and
+          // nodes that stay fine since the round before.
+          std::vector<Mesh::Triangle> fresh_tris;
+          for (const std::uint32_t m : test_set)
+            if (!failed[m])
+              fresh_tris.insert(fresh_tris.end(), nodes[m].out.begin(), nodes[m].out.end());
+          const auto add_fine = [&](std::uint32_t m) {
+            if (nodes[m].state == Node::Fine)
+              for (index_t t : nodes[m].tris) fresh_tris.push_back(mesh.triangles[t]);
           };
-          for (std::size_t ni = 0; ni < nodes.size(); ++ni) {
-            const Node& n = nodes[ni];
-            if (n.state == Node::Flat && !failed[ni]) {
-              for (const auto& t : n.out) add(t, ni);
-            } else if (n.state == Node::Fine) {
-              for (index_t t : n.tris) add(mesh.triangles[t], ni);
-            }
-          }
-          std::sort(edges.begin(), edges.end());
-          for (std::size_t i = 0; i + 1 < edges.size(); ++i) {
-            if (edges[i].first != edges[i + 1].first) continue;
-            for (std::size_t j = i; j < edges.size() && edges[j].first == edges[i].first; ++j) {
-              Node& n = nodes[edges[j].second];
-              if (n.state != Node::Flat || n.patches.empty() || failed[edges[j].second]) continue;
-              failed[edges[j].second] = 1;
-              n.out.clear();
-              n.held.clear();
-              n.covered.clear();
-              n.pending.clear();
-            }
-          }
+          for (const std::uint32_t m : last_failed) add_fine(m);
+          for (std::size_t m = fresh_from; m < nodes.size(); ++m) add_fine(static_cast<std::uint32_t>(m));
+          std::vector<std::uint32_t> to_fail;
+          repeated_edges(&fresh_tris, [&](std::uint32_t m) { to_fail.push_back(m); });
+          for (const std::uint32_t m : to_fail) fail(m);
+#if !defined(NDEBUG) || defined(LIBGEOM_CHECK_INVARIANTS)
+          bool missed = false;
+          repeated_edges(nullptr, [&](std::uint32_t) { missed = true; });
+          if (missed) throw Error(ErrorCode::Internal, "flatten_bricks: a repeated edge was not found incrementally");
+#endif
         }
       }
       const std::size_t before = nodes.size();
       std::size_t n_failed = 0;
+      last_failed.clear();
       for (std::size_t i = 0; i < before; ++i) {
         if (!failed[i]) continue;
         ++n_failed;
+        last_failed.push_back(static_cast<std::uint32_t>(i));
         if (nodes[i].size > kMinNode) {
           split(i);  // the children are analyzed (and split further) below
         } else {
@@ -954,6 +1186,7 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
       }
       if (n_failed == 0) break;
       settle(before);
+      fresh_from = before;
     }
   };
   run_rounds();

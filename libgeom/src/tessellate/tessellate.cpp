@@ -235,8 +235,9 @@ std::string TessellateStats::summary() const {
   if (fragments_removed > 0) out += "; " + std::to_string(fragments_removed) + " fragments of thin parts removed";
   if (triangles_before_coarsening > 0) {
     std::snprintf(buf, sizeof buf,
-                  "; coarsened %zu triangles (%zu planar bricks, %zu flat nodes re-triangulated, %zu collapses) in %.3f s",
-                  triangles_before_coarsening, planar_bricks, flat_nodes, collapses, time_coarsen);
+                  "; coarsened %zu triangles (%zu planar bricks, %zu flat nodes re-triangulated in %d rounds, %zu collapses) "
+                  "in %.3f s",
+                  triangles_before_coarsening, planar_bricks, flat_nodes, flatten_rounds, collapses, time_coarsen);
     out += buf;
   }
   return out;
@@ -594,6 +595,7 @@ Mesh tessellate(const Solid& solid, const TessellateSettings& s, TessellateStats
       const auto flatten = [&] {
         Mesh f = detail::flatten_bricks(mesh, keys, lat, fo, tape_of, progress, &fs, &carried);
         st.flat_nodes = fs.flat;
+        st.flatten_rounds = fs.rounds;
         f = detail::merge_planar_regions(f, s.max_cell, &st.planar_regions, &carried);
         st.triangles_after_flattening = f.triangles.size();
         return f;

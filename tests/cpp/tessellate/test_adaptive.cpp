@@ -447,3 +447,27 @@ TEST_CASE("adaptive: random CSG trees that once gave non-manifold meshes are val
   }
   CHECK(cases == 12);
 }
+
+TEST_CASE("adaptive: a cascade of failing flat nodes ends in one valid mesh for any number of threads", "[tessellate]") {
+  // The drill part at a cell of 0.28 with max_error 0.0492: a node that
+  // fails makes its neighbours keep the vertices they share with it, and
+  // some of them fail in turn, for dozens of rounds (36 when written). The
+  // rounds after the first only revisit what changed; debug builds check
+  // each of them against the full computation (kept vertices, untested
+  // nodes, covering counts, repeated edges) and throw Internal on a
+  // difference.
+  const Scene scene = Scene::load(std::string(LIBGEOM_SOURCE_DIR) + "/samples/scenes/drill.json");
+  const Solid& drill = *scene.object("drill").solid;
+  TessellateSettings s = settings(0.28, Box3(vec3(-6.5, -6.5, -11.0), vec3(6.5, 6.5, 61.0)), true, 0.0492);
+  TessellateStats st;
+  s.threads = 2;
+  const Mesh two = tessellate(drill, s, &st);
+  CHECK(st.flatten_rounds >= 20);
+  CHECK(st.flat_nodes > 1000);
+  CHECK(two.num_triangles() * 10 < st.triangles_before_coarsening);
+  require_valid(two);
+  s.threads = 1;
+  const Mesh one = tessellate(drill, s);
+  CHECK(one.positions == two.positions);
+  CHECK(one.triangles == two.triangles);
+}

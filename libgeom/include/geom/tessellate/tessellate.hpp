@@ -97,6 +97,7 @@ struct TessellateStats {
   std::size_t fragments_removed = 0;  ///< components removed as pieces of a body thinner than a cell (remove_fragments)
   std::size_t triangles_before_coarsening = 0;  ///< with max_error: the fine mesh's triangles
   std::size_t flat_nodes = 0;       ///< with max_error: bricks (or octants of them) re-triangulated from their boundary
+  int flatten_rounds = 0;           ///< with max_error: rounds of the flat-node test (a failing node changes what its neighbours keep)
   std::size_t planar_regions = 0;   ///< with max_error: regions in one plane re-triangulated whole (after the flat nodes)
   std::size_t triangles_after_flattening = 0;  ///< with max_error: triangles left for the collapses
   std::size_t collapses = 0;        ///< with max_error: edges collapsed
