@@ -18,7 +18,11 @@ ratios.
 (the plain mesh at h/4): the distance from each sample point whose estimate
 exceeds E to the reference's vertices.
 
-Usage: python bench/tessellate/bench_adaptive.py [--quick | --reference]
+--rounds: instead, the drill at one max_error (0.0492, E at a cell of 0.1)
+and cells from 0.1 to 0.4: time, flat-node time and rounds (a failing flat
+node can make its neighbours fail in turn, one round each).
+
+Usage: python bench/tessellate/bench_adaptive.py [--quick | --reference | --rounds]
 """
 
 import argparse
@@ -97,14 +101,30 @@ def timed_together(fns, repeat=1):
     return best, outs
 
 
+def rounds(drill, bounds, max_error=0.0492):
+    print(f"drill, max_error {max_error}: cell, triangles, best time of 5, flat nodes' time, flat-node rounds")
+    for h in [0.1, 0.14, 0.2, 0.28, 0.4]:
+        best = None
+        for _ in range(5):
+            t = time.perf_counter()
+            m, st = lg.mesh(drill, cell=h, bounds=bounds, features=True, max_error=max_error, return_stats=True)
+            row = (time.perf_counter() - t, st["time_flatten"], st["flatten_rounds"], m.num_faces)
+            best = row if best is None or row[0] < best[0] else best
+        print(f"{h:5.2f} {best[3]:6d} {best[0]:7.3f}s {best[1]:7.3f}s {best[2]:4d}")
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--reference", action="store_true")
+    ap.add_argument("--rounds", action="store_true")
     a = ap.parse_args()
     drill = lg.Scene.load("samples/scenes/drill.json").object("drill").solid
     if a.reference:
         reference_check(drill, ([-6.5, -6.5, -11], [6.5, 6.5, 61]))
+        return
+    if a.rounds:
+        rounds(drill, ([-6.5, -6.5, -11], [6.5, 6.5, 61]))
         return
     part = lg.difference(lg.box([2, 2, 2]), lg.sphere(1.2, center=(1, 1, 1))) - lg.cylinder(0.4)
     cases = [("box 2x1.5x1", lg.box([2, 1.5, 1]), ([-1.1] * 3, [1.1] * 3), [1 / 32, 1 / 64]),

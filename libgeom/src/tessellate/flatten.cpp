@@ -696,7 +696,7 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
     return true;
   };
 
-  // The rounds after the first are incremental: their work is proportional
+  // The rounds after the sixth are incremental: their work is proportional
   // to what changed (a cascade of failures, each making a neighbour keep more
   // vertices and fail in turn, can take a hundred rounds with one node
   // failing in each: the drill part at a cell of 0.2 and max_error 0.0492,
@@ -710,12 +710,13 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
   // there in the round before and failed the node then). Debug builds check
   // each against the full computation.
   std::vector<char> failed;
-  std::vector<index_t> fadj_start, fadj;  // every vertex's triangles (from the second round)
+  std::vector<index_t> fadj_start, fadj;  // every vertex's triangles (incremental rounds)
   std::vector<int> keep_count;            // per vertex: keeping nodes (a Fine node once per use)
   std::vector<std::uint32_t> vmark, nmark;  // per vertex / node: the last round that saw it
   std::vector<std::uint32_t> last_failed, test_set, around;
   std::vector<index_t> touched_v, flipped;
   std::size_t fresh_from = 0;  // nodes [fresh_from, size) are new since the round before
+  bool counting = false;       // keep_count is up to date (the incremental rounds have begun)
   // The distinct current nodes with a fine triangle at v (a node's loop and
   // new triangles use only vertices of its fine triangles).
   const auto nodes_around = [&](index_t v, std::vector<std::uint32_t>& out) {
@@ -951,15 +952,19 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
     for (;;) {
       progress.check();
       ++st.rounds;
-      const bool incremental = st.rounds > 1;
+      // (The first six rounds go over everything: most meshes need at most
+      // five, where the incremental set-up, a full count and every vertex's
+      // triangles, would not pay.)
+      const bool incremental = counting || st.rounds > 6;
       const std::uint32_t stamp = static_cast<std::uint32_t>(st.rounds);
       if (!incremental) {
         full_keep(kept);
       } else {
         flipped.clear();
-        if (st.rounds == 2) {
+        if (!counting) {
           // Counts from scratch (and every flat node's kept vertices, to be
           // taken back when it changes).
+          counting = true;
           triangles_around(mesh, [](index_t) { return true; }, fadj_start, fadj);
           keep_count.assign(nv, 0);
           vmark.assign(nv, 0);

@@ -452,7 +452,7 @@ TEST_CASE("adaptive: a cascade of failing flat nodes ends in one valid mesh for 
   // The drill part at a cell of 0.28 with max_error 0.0492: a node that
   // fails makes its neighbours keep the vertices they share with it, and
   // some of them fail in turn, for dozens of rounds (36 when written). The
-  // rounds after the first only revisit what changed; debug builds check
+  // rounds after the sixth only revisit what changed; debug builds check
   // each of them against the full computation (kept vertices, untested
   // nodes, covering counts, repeated edges) and throw Internal on a
   // difference.
