@@ -961,6 +961,7 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
         full_keep(kept);
       } else {
         flipped.clear();
+        nmark.resize(nodes.size(), 0);
         if (!counting) {
           // Counts from scratch (and every flat node's kept vertices, to be
           // taken back when it changes).
@@ -1002,7 +1003,6 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
             if (nodes[ni].state == Node::Fine) put(nodes[ni]);
           }
           for (std::size_t ni = fresh_from; ni < nodes.size(); ++ni) put(nodes[ni]);
-          nmark.resize(nodes.size(), 0);
           // A split moves triangles to new nodes, which changes the number
           // of nodes using their vertices (n_users): feature nodes there
           // may keep other vertices now.
@@ -1027,7 +1027,6 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
         if (full != kept) throw Error(ErrorCode::Internal, "flatten_bricks: incremental kept vertices differ");
 #endif
         // To test: new flat nodes and those with a flipped loop vertex.
-        nmark.resize(nodes.size(), 0);
         test_set.clear();
         const auto want = [&](std::uint32_t m) {
           if (nodes[m].state != Node::Flat || nmark[m] == stamp + (1u << 31)) return;
