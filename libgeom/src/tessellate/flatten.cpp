@@ -761,22 +761,29 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
       each_kept(nodes[ni], [&](index_t v) { std::atomic_ref<char>(out[v]).store(1, std::memory_order_relaxed); });
     });
   };
+  // The kept vertices of a flat node's loop (a feature node: of each
+  // patch's loop, each followed by -1); a node whose list is unchanged since
+  // it passed is not tested again.
+  const auto kept_loops = [&](const Node& n) {
+    std::vector<index_t> all;
+    if (n.patches.empty()) {
+      for (index_t v : n.loop)
+        if (kept[v]) all.push_back(v);
+    }
+    for (const auto& P : n.patches) {
+      for (index_t v : P.loop)
+        if (kept[v]) all.push_back(v);
+      all.push_back(static_cast<index_t>(-1));
+    }
+    return all;
+  };
   // Triangulate and test flat node ni with the current kept vertices.
   const auto test_node = [&](std::size_t ni) {
     Node& n = nodes[ni];
     if (n.state != Node::Flat) return;
     const bool feature = !n.patches.empty();
-    std::vector<index_t> poly, all;
-    if (!feature) {
-      for (index_t v : n.loop)
-        if (kept[v]) all.push_back(v);
-    } else {
-      for (const auto& P : n.patches) {
-        for (index_t v : P.loop)
-          if (kept[v]) all.push_back(v);
-        all.push_back(static_cast<index_t>(-1));
-      }
-    }
+    std::vector<index_t> poly;
+    std::vector<index_t> all = kept_loops(n);
     if (!n.out.empty() && all == n.kept) return;  // unchanged since it passed
     const auto fail = [&] {
       failed[ni] = 1;
@@ -1049,17 +1056,7 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
         for (std::size_t ni = 0; ni < nodes.size(); ++ni) {
           const Node& n = nodes[ni];
           if (n.state != Node::Flat || std::binary_search(test_set.begin(), test_set.end(), ni)) continue;
-          std::vector<index_t> all;
-          if (n.patches.empty()) {
-            for (index_t v : n.loop)
-              if (kept[v]) all.push_back(v);
-          }
-          for (const auto& P : n.patches) {
-            for (index_t v : P.loop)
-              if (kept[v]) all.push_back(v);
-            all.push_back(static_cast<index_t>(-1));
-          }
-          if (n.out.empty() || all != n.kept)
+          if (n.out.empty() || kept_loops(n) != n.kept)
             throw Error(ErrorCode::Internal, "flatten_bricks: a node left untested has changed");
         }
 #endif
@@ -1098,7 +1095,6 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
           count_all(coverers);
         } else {
           // (A node covering v uses it: the nodes around v.)
-          std::vector<std::uint32_t> around;
           for (std::size_t q = 0; q < waiting.size(); ++q) {
             if (q > 0 && waiting[q].first == waiting[q - 1].first) continue;
             const index_t v = waiting[q].first;
