@@ -18,6 +18,7 @@
 
 #include "../mesh/topology_impl.hpp"
 #include "mc_impl.hpp"
+#include "near_triangle.hpp"
 
 namespace geom::detail {
 
@@ -273,29 +274,6 @@ inline std::pair<vec3, vec3> plane_axes(const vec3& nrm) {
 /// it replaced) that it answers for, each within the limit of it (see
 /// coarsen.cpp).
 using Carried = std::vector<std::vector<vec3>>;
-
-/// Squared distance from p to the triangle abc (closest-point regions).
-inline double dist2_point_triangle(const vec3& p, const vec3& a, const vec3& b, const vec3& c) {
-  const auto len2 = [](const vec3& v) { return glm::dot(v, v); };
-  const vec3 ab = b - a, ac = c - a, ap = p - a;
-  const double d1 = glm::dot(ab, ap), d2 = glm::dot(ac, ap);
-  if (d1 <= 0.0 && d2 <= 0.0) return len2(ap);
-  const vec3 bp = p - b;
-  const double d3 = glm::dot(ab, bp), d4 = glm::dot(ac, bp);
-  if (d3 >= 0.0 && d4 <= d3) return len2(bp);
-  const double vc = d1 * d4 - d3 * d2;
-  if (vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0) return len2(p - (a + (d1 / (d1 - d3)) * ab));
-  const vec3 cp = p - c;
-  const double d5 = glm::dot(ab, cp), d6 = glm::dot(ac, cp);
-  if (d6 >= 0.0 && d5 <= d6) return len2(cp);
-  const double vb = d5 * d2 - d1 * d6;
-  if (vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0) return len2(p - (a + (d2 / (d2 - d6)) * ac));
-  const double va = d3 * d6 - d5 * d4;
-  if (va <= 0.0 && d4 - d3 >= 0.0 && d5 - d6 >= 0.0)
-    return len2(p - (b + ((d4 - d3) / ((d4 - d3) + (d5 - d6))) * (c - b)));
-  const double denom = 1.0 / (va + vb + vc);
-  return len2(p - (a + ab * (vb * denom) + ac * (vc * denom)));
-}
 
 /// True when the tape's field has the sign of the affine g . p + c
 /// everywhere on `box` (so its surface there is that plane): it is affine

@@ -162,6 +162,7 @@ Mesh coarsen_serial(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o,
     OpenMesh::FaceHandle f;  // the face (it keeps its handle through the collapse)
   };
   std::vector<Fan> fans;
+  std::vector<NearTriangle> near;  // the fans, for the surface -> mesh test
   std::vector<vec3> moving;          // v0 and the points its faces answer for
   std::vector<std::uint32_t> holder;  // per moving point: the fan that takes it
   std::vector<double> values;
@@ -320,11 +321,13 @@ Mesh coarsen_serial(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o,
       moving.insert(moving.end(), c.begin(), c.end());
     }
     const double limit2 = limit * limit;
+    near.clear();
+    for (const auto& fan : fans) near.emplace_back(p1, fan.a, fan.b);
     std::size_t hit = 0;  // (the fan that took the last point: neighbours share it)
     for (const vec3& q : moving) {
       std::size_t j = hit, k = 0;
       for (; k < fans.size(); ++k, j = j + 1 == fans.size() ? 0 : j + 1)
-        if (dist2_point_triangle(q, p1, fans[j].a, fans[j].b) <= limit2) break;
+        if (near[j].within(q, limit2)) break;
       if (k == fans.size()) {
         ++st.rejected_error;
         return false;
@@ -351,7 +354,8 @@ Mesh coarsen_serial(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o,
     order.clear();
     for (const auto h : m.halfedges()) {
       if (m.status(m.edge_handle(h)).deleted()) continue;  // (no halfedge status in TriMesh)
-      if (!dirty[static_cast<std::size_t>(m.from_vertex_handle(h).idx())]) continue;
+      const auto from = static_cast<std::size_t>(m.from_vertex_handle(h).idx());
+      if (!dirty[from] || kind[from] == Fixed) continue;  // (a fixed vertex never moves)
       const vec3 d = P(m, m.to_vertex_handle(h)) - P(m, m.from_vertex_handle(h));
       order.emplace_back(glm::dot(d, d), h.idx());
     }

@@ -191,6 +191,7 @@ struct Scratch {
   std::vector<vec3> tri_normal;
   std::vector<std::uint64_t> edge_key;  // open-addressing table: directed edge (a, b) -> its local half-edge
   std::vector<index_t> edge_at;
+  std::vector<NearTriangle> near;  // a tested node's new triangles (surface -> mesh)
 };
 
 }  // namespace
@@ -827,14 +828,15 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
     std::vector<index_t> covered, pending;
     std::vector<std::pair<std::uint32_t, index_t>> held;
     std::size_t hit = 0;
+    s.near.clear();
+    for (const auto& t : tris) s.near.emplace_back(mesh.positions[t[0]], mesh.positions[t[1]], mesh.positions[t[2]]);
     for (index_t v : n.verts) {
       if (kept[v]) continue;
       const vec3& p = mesh.positions[v];
       bool near = false;
       for (std::size_t q = 0; q < tris.size() && !near; ++q) {
         const std::size_t t = (hit + q) % tris.size();
-        if (dist2_point_triangle(p, mesh.positions[tris[t][0]], mesh.positions[tris[t][1]],
-                                 mesh.positions[tris[t][2]]) <= limit * limit) {
+        if (s.near[t].within(p, limit * limit)) {
           near = true;
           hit = t;
         }
