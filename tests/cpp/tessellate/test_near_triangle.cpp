@@ -1,12 +1,12 @@
 // The coarsening's surface -> mesh test (detail::NearTriangle, an internal
 // header-only helper): its shortcuts (plane distance, projection inside)
 // must give the answer of the point-triangle distance, on well-shaped
-// triangles and slivers as thin as the coarsening lets through (height 1e-9
-// of the longest side; degenerate ones are rejected before any distance is
-// asked for), for points on either side of the
-// bound: checked against the distance in long double wherever the bound is
-// farther from it than the rounding of either double computation (a relative
-// 1e-9, or the coordinates' rounding where the distance is tiny next to them).
+// triangles and on slivers as thin as the coarsening lets through (height
+// 1e-9 of the longest side; degenerate ones are rejected before any
+// distance is asked for), for points on either side of the bound. Checked
+// against the distance in long double wherever the bound is farther from it
+// than the rounding of either double computation (a relative 1e-9, or the
+// coordinates' rounding where the distance is tiny next to them).
 #include <algorithm>
 #include <cmath>
 #include <random>
@@ -78,7 +78,7 @@ TEST_CASE("adaptive: the quick surface-to-mesh test answers like the exact dista
     const double scale = std::sqrt(std::max({glm::dot(b - a, b - a), glm::dot(c - a, c - a), 1e-30}));
     for (int k = 0; k < 60; ++k) {
       // A point of the triangle (inside, on an edge or a corner) moved off
-      // it, and a bound r at, just above or just below its distance.
+      // it, and bounds just above and below its distance, and far from it.
       double w0 = unit(rng), w1 = unit(rng);
       if (w0 + w1 > 1.0) w0 = 1.0 - w0, w1 = 1.0 - w1;
       if (k % 4 == 1) w1 = 0.0;
