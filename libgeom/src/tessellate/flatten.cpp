@@ -1193,24 +1193,30 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
   };
   run_rounds();
 
-  // The new mesh, nodes in order, vertices compacted in their order.
-  std::vector<Mesh::Triangle> tris;
-  tris.reserve(nt);
-  if (carried) carried->clear();
-  for (const Node& n : nodes) {
-    if (n.state == Node::Flat) {
-      ++st.flat;
-      const std::size_t base = tris.size();
-      tris.insert(tris.end(), n.out.begin(), n.out.end());
-      if (carried) {
-        carried->resize(tris.size());
-        for (const auto& [t, v] : n.held) (*carried)[base + t].push_back(mesh.positions[v]);
-      }
-    } else if (n.state == Node::Fine) {
-      for (index_t t : n.tris) tris.push_back(mesh.triangles[t]);
-      if (carried) carried->resize(tris.size());
-    }
+  // The new mesh, nodes in order, vertices compacted in their order (each
+  // node's triangles and carried points written at its offset, in parallel).
+  std::vector<std::size_t> offset(nodes.size() + 1, 0);
+  for (std::size_t i = 0; i < nodes.size(); ++i) {
+    const Node& n = nodes[i];
+    st.flat += n.state == Node::Flat ? 1 : 0;
+    offset[i + 1] = offset[i] + (n.state == Node::Flat ? n.out.size() : n.state == Node::Fine ? n.tris.size() : 0);
   }
+  std::vector<Mesh::Triangle> tris(offset.back());
+  if (carried) {
+    carried->clear();
+    carried->resize(tris.size());
+  }
+  tbb::parallel_for(std::size_t(0), nodes.size(), [&](std::size_t i) {
+    const Node& n = nodes[i];
+    const std::size_t base = offset[i];
+    if (n.state == Node::Flat) {
+      std::copy(n.out.begin(), n.out.end(), tris.begin() + static_cast<std::ptrdiff_t>(base));
+      if (carried)
+        for (const auto& [t, v] : n.held) (*carried)[base + t].push_back(mesh.positions[v]);
+    } else if (n.state == Node::Fine) {
+      for (std::size_t q = 0; q < n.tris.size(); ++q) tris[base + q] = mesh.triangles[n.tris[q]];
+    }
+  });
 #if !defined(NDEBUG) || defined(LIBGEOM_CHECK_INVARIANTS)
   check_dropped_vertices(mesh, tris, limit, static_cast<double>(B) * lat.h[0]);
 #endif
