@@ -778,21 +778,22 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
     }
     return all;
   };
+  // Node m fails this round: its new triangles and what they answered for go.
+  const auto fail_node = [&](std::size_t m) {
+    failed[m] = 1;
+    nodes[m].out.clear();
+    nodes[m].held.clear();
+    nodes[m].covered.clear();
+    nodes[m].pending.clear();
+  };
   // Triangulate and test flat node ni with the current kept vertices.
   const auto test_node = [&](std::size_t ni) {
     Node& n = nodes[ni];
     if (n.state != Node::Flat) return;
     const bool feature = !n.patches.empty();
-    std::vector<index_t> poly;
     std::vector<index_t> all = kept_loops(n);
     if (!n.out.empty() && all == n.kept) return;  // unchanged since it passed
-    const auto fail = [&] {
-      failed[ni] = 1;
-      n.out.clear();
-      n.held.clear();
-      n.covered.clear();
-      n.pending.clear();
-    };
+    const auto fail = [&] { fail_node(ni); };
     Scratch& s = scratch.local();
     s.probes.clear();
     s.samples.clear();
@@ -800,11 +801,16 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
     if (!feature) {
       if (!triangulate_loop(all, n.normal, n, false, s, tris)) return fail();
     } else {
-      for (const auto& P : n.patches) {
+      // (One kept loop per patch in `all`, each ended by -1.)
+      std::vector<index_t> poly;
+      std::size_t patch = 0;
+      for (index_t v : all) {
+        if (v != static_cast<index_t>(-1)) {
+          poly.push_back(v);
+          continue;
+        }
+        if (!triangulate_loop(poly, n.patches[patch++].normal, n, true, s, tris)) return fail();
         poly.clear();
-        for (index_t v : P.loop)
-          if (kept[v]) poly.push_back(v);
-        if (!triangulate_loop(poly, P.normal, n, true, s, tris)) return fail();
       }
     }
     // Surface -> mesh: the dropped fine vertices lie on the surface; each
@@ -1120,16 +1126,13 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
           work.pop_back();
           Node& n = nodes[ni];
           if (failed[ni] || std::all_of(n.pending.begin(), n.pending.end(), has_cover)) continue;
-          failed[ni] = 1;
           for (index_t v : n.covered) {
             if (!is_pending[v]) continue;
             const std::size_t q = slot(v);
             if (--coverers[q] > 0) continue;
             for (std::size_t r = q; r < waiting.size() && waiting[r].first == v; ++r) work.push_back(waiting[r].second);
           }
-          n.out.clear();
-          n.held.clear();
-          n.covered.clear();
+          fail_node(ni);
         }
         for (const auto& [v, ni] : waiting) is_pending[v] = 0;
       }
@@ -1141,15 +1144,8 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
       // chords are shared, see the top of this file.) Checked on the edges
       // of every triangle at a vertex of a feature node's new triangles.
       {
-        const auto fail = [&](std::uint32_t m) {
-          failed[m] = 1;
-          nodes[m].out.clear();
-          nodes[m].held.clear();
-          nodes[m].covered.clear();
-          nodes[m].pending.clear();
-        };
         if (!incremental) {
-          repeated_edges(nullptr, fail);
+          repeated_edges(nullptr, fail_node);
         } else {
           // The triangles new in this round: tested nodes that passed, and
           // nodes that stay fine since the round before.
@@ -1165,7 +1161,7 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
           for (std::size_t m = fresh_from; m < nodes.size(); ++m) add_fine(static_cast<std::uint32_t>(m));
           std::vector<std::uint32_t> to_fail;
           repeated_edges(&fresh_tris, [&](std::uint32_t m) { to_fail.push_back(m); });
-          for (const std::uint32_t m : to_fail) fail(m);
+          for (const std::uint32_t m : to_fail) fail_node(m);
 #if !defined(NDEBUG) || defined(LIBGEOM_CHECK_INVARIANTS)
           bool missed = false;
           repeated_edges(nullptr, [&](std::uint32_t) { missed = true; });
