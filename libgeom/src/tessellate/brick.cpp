@@ -318,12 +318,15 @@ namespace {
 // The field for the points refine_edge_point evaluates around a loop's
 // cell (within a cell of it: the line's point up to a quarter cell out, a
 // quarter-cell offset, Newton steps of at most half a cell): the block's
-// simplified tape when the cell is not on the block's boundary layer (the
-// same values on the block's closed box, a shorter tape), else the whole one.
+// simplified tape when the cell is not on the block's boundary layer, else
+// the field simplified on the block's box grown by a cell (or the whole
+// tape). Simplified tapes give the same values on their boxes, so the
+// choice changes the cost only.
 const Tape& tape_for(const FeatureOptions& f, const LoopRecord& r) {
   if (!f.local_tape) return *f.tape;
   for (std::size_t k = 0; k < 3; ++k)
-    if (r.cell[k] < f.local_lo[k] + 1 || r.cell[k] + 1 > f.local_hi[k] - 1) return *f.tape;
+    if (r.cell[k] < f.local_lo[k] + 1 || r.cell[k] + 1 > f.local_hi[k] - 1)
+      return f.boundary_tape ? f.boundary_tape() : *f.tape;
   return *f.local_tape;
 }
 

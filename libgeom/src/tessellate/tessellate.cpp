@@ -362,7 +362,10 @@ Mesh tessellate(const Solid& solid, const TessellateSettings& s, TessellateStats
     const auto t_cells = Clock::now();
     std::vector<BlockMesh> blocks(order.size());
     // The feature options of block `li`: its own simplified tape for the
-    // field evaluations well inside it.
+    // field evaluations well inside it, and the field simplified on its box
+    // grown by a cell for those around its boundary layer (made when first
+    // needed; a block is triangulated by one thread at a time).
+    std::vector<Tape> boundary_tapes(s.features ? order.size() : 0);
     const auto block_features = [&](std::size_t li) {
       detail::FeatureOptions f = features;
       f.local_tape = &order[li].tape;
@@ -370,6 +373,16 @@ Mesh tessellate(const Solid& solid, const TessellateSettings& s, TessellateStats
         f.local_lo[k] = order[li].brick[k] * kBrick;
         f.local_hi[k] = std::min(f.local_lo[k] + kBrick, cells[k]);
       }
+      f.boundary_tape = [&, li, lo = f.local_lo, hi = f.local_hi]() -> const Tape& {
+        Tape& t = boundary_tapes[li];
+        if (!t.valid()) {
+          IntervalEvaluator& ev = ievs.local();
+          ev.set_tape(tape);
+          ev.eval(Box3(lat.point(lo[0] - 1, lo[1] - 1, lo[2] - 1), lat.point(hi[0] + 1, hi[1] + 1, hi[2] + 1)));
+          t = ev.simplify();
+        }
+        return t;
+      };
       return f;
     };
     tbb::enumerable_thread_specific<Worker> workers;
