@@ -118,10 +118,10 @@ struct FeatureOptions {
   /// its boundary layer.
   const Tape* local_tape = nullptr;
   std::array<std::int64_t, 3> local_lo{}, local_hi{};
-  /// The field simplified on the block's box grown by one cell (may be
-  /// empty: `tape`), used around the cells of its boundary layer; made on
-  /// first use (the block's own call only: not thread-safe across calls).
-  std::function<const Tape&()> boundary_tape;
+  /// The field simplified around lattice cell `cell`: valid within a cell
+  /// of it (may be empty: `tape`). Used around the cells of a block's
+  /// boundary layer and the gaps' face crossings; thread-safe.
+  std::function<const Tape&(const std::array<std::int64_t, 3>& cell)> tape_near;
 };
 
 /// Key of the vertex inside cell `cell` for its loop number `loop`.

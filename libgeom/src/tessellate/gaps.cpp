@@ -71,9 +71,14 @@ bool three_planes(const vec3& n0, double d0, const vec3& n1, double d1, int axis
 // start from the tangent planes at u and w, then twice take a point of each
 // surface a distance delta from the estimate (delta = h/4, h/16), projected
 // onto the surface within the face plane, and intersect their tangent planes
-// with the face plane.
+// with the face plane. `near` (may be null) is the field near the face,
+// valid up to a cell from [lo, hi]: used while the points to project are
+// within a quarter cell of the face square (their projections move at most
+// h/2), else the answer is "strayed" (false, `strayed` set) and the caller
+// asks again with the whole field.
 bool face_crossing(const vec3& pu, const vec3& nu, const vec3& pw, const vec3& nw, int axis, double plane,
-                   const vec3& lo, const vec3& hi, double h, double cos_angle, GradientEvaluator& ge, vec3& out) {
+                   const vec3& lo, const vec3& hi, double h, double cos_angle, GradientEvaluator& ge, vec3& out,
+                   bool* strayed = nullptr) {
   vec3 x;
   if (!three_planes(nu, glm::dot(nu, pu), nw, glm::dot(nw, pw), axis, plane, x)) return false;
   for (const double delta : {0.25 * h, 0.0625 * h, 0.015625 * h}) {
@@ -85,6 +90,12 @@ bool face_crossing(const vec3& pu, const vec3& nu, const vec3& pw, const vec3& n
       const double dl = glm::length(dir);
       if (!(dl > 1e-12 * h)) return false;
       vec3 q = x + (std::min(delta, dl) / dl) * dir;
+      if (strayed)
+        for (int d = 0; d < 3; ++d)
+          if (!(q[d] >= lo[d] - 0.25 * h && q[d] <= hi[d] + 0.25 * h)) {
+            *strayed = true;
+            return false;
+          }
       if (!project_to_surface(ge, q, h, axis, n[k])) return false;
       if (glm::dot(n[k], sides[k]) < cos_angle) return false;  // jumped to another surface
       s[k] = q;
@@ -164,13 +175,19 @@ std::size_t close_feature_gaps(Mesh& mesh, std::vector<std::uint8_t>& flags, std
   // 2. The crossing points (in parallel; a few field evaluations each).
   std::vector<vec3> X(cands.size());
   std::vector<char> found(cands.size(), 0);
+  // (The field near the face first: the same values there, a shorter tape.)
   tbb::parallel_for(std::size_t(0), cands.size(), [&](std::size_t i) {
-    GradientEvaluator& ge = thread_gradient_evaluator(*f.tape);
     const Cand& c = cands[i];
     vec3 lo = lat.point(c.lo[0], c.lo[1], c.lo[2]), hi = lo;
     for (int d = 0; d < 3; ++d)
       if (d != c.axis) hi[d] = lat.coord(d, c.lo[d] + 1);
-    found[i] = face_crossing(P[c.a], N[c.a], P[c.b], N[c.b], c.axis, lo[c.axis], lo, hi, h, f.cos_angle, ge, X[i]) ? 1 : 0;
+    const auto cross = [&](const Tape& tape, bool* strayed) {
+      return face_crossing(P[c.a], N[c.a], P[c.b], N[c.b], c.axis, lo[c.axis], lo, hi, h, f.cos_angle,
+                           thread_gradient_evaluator(tape), X[i], strayed);
+    };
+    bool strayed = false;
+    const bool ok = f.tape_near ? cross(f.tape_near({c.lo[0], c.lo[1], c.lo[2]}), &strayed) : cross(*f.tape, nullptr);
+    found[i] = (ok || (strayed && cross(*f.tape, nullptr))) ? 1 : 0;
   });
 
   // 3. The triangles on both sides of each edge, and the plain patches: the

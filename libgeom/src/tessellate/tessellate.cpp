@@ -8,6 +8,8 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <memory>
+#include <mutex>
 #include <numeric>
 #include <string>
 
@@ -361,11 +363,38 @@ Mesh tessellate(const Solid& solid, const TessellateSettings& s, TessellateStats
     progress.phase("marching cubes", 0.15, 0.9);
     const auto t_cells = Clock::now();
     std::vector<BlockMesh> blocks(order.size());
+    // Feature mode: the field near a cell, simplified on its brick's box
+    // grown by a cell (made on first use), for the evaluations around the
+    // cells of a brick's boundary layer, which reach out of the brick.
+    const std::size_t n_bricks = static_cast<std::size_t>(bricks[0] * bricks[1] * bricks[2]);
+    std::vector<std::uint32_t> leaf_of(s.features ? n_bricks : 0, 0xffffffffu);  // linear brick -> leaf
+    for (std::size_t li = 0; li < order.size() && s.features; ++li) leaf_of[static_cast<std::size_t>(order[li].order)] = static_cast<std::uint32_t>(li);
+    std::vector<Tape> near_tapes(s.features ? order.size() : 0);
+    std::unique_ptr<std::once_flag[]> near_made(s.features ? new std::once_flag[order.size()] : nullptr);
+    if (s.features)
+      features.tape_near = [&](const std::array<std::int64_t, 3>& cell) -> const Tape& {
+        std::int64_t b[3];
+        for (std::size_t k = 0; k < 3; ++k) {
+          b[k] = cell[k] / kBrick;
+          if (cell[k] < 0 || b[k] >= bricks[k]) return tape;
+        }
+        const std::uint32_t li = leaf_of[static_cast<std::size_t>((b[2] * bricks[1] + b[1]) * bricks[0] + b[0])];
+        if (li == 0xffffffffu) return tape;
+        std::call_once(near_made[li], [&] {
+          std::array<std::int64_t, 3> lo{}, hi{};
+          for (std::size_t k = 0; k < 3; ++k) {
+            lo[k] = b[k] * kBrick - 1;
+            hi[k] = std::min((b[k] + 1) * kBrick, cells[k]) + 1;
+          }
+          IntervalEvaluator& ev = ievs.local();
+          ev.set_tape(tape);
+          (void)ev.eval(Box3(lat.point(lo[0], lo[1], lo[2]), lat.point(hi[0], hi[1], hi[2])));  // (records the choices)
+          near_tapes[li] = ev.simplify();
+        });
+        return near_tapes[li];
+      };
     // The feature options of block `li`: its own simplified tape for the
-    // field evaluations well inside it, and the field simplified on its box
-    // grown by a cell for those around its boundary layer (made when first
-    // needed; a block is triangulated by one thread at a time).
-    std::vector<Tape> boundary_tapes(s.features ? order.size() : 0);
+    // field evaluations well inside it.
     const auto block_features = [&](std::size_t li) {
       detail::FeatureOptions f = features;
       f.local_tape = &order[li].tape;
@@ -373,16 +402,6 @@ Mesh tessellate(const Solid& solid, const TessellateSettings& s, TessellateStats
         f.local_lo[k] = order[li].brick[k] * kBrick;
         f.local_hi[k] = std::min(f.local_lo[k] + kBrick, cells[k]);
       }
-      f.boundary_tape = [&, li, lo = f.local_lo, hi = f.local_hi]() -> const Tape& {
-        Tape& t = boundary_tapes[li];
-        if (!t.valid()) {
-          IntervalEvaluator& ev = ievs.local();
-          ev.set_tape(tape);
-          ev.eval(Box3(lat.point(lo[0] - 1, lo[1] - 1, lo[2] - 1), lat.point(hi[0] + 1, hi[1] + 1, hi[2] + 1)));
-          t = ev.simplify();
-        }
-        return t;
-      };
       return f;
     };
     tbb::enumerable_thread_specific<Worker> workers;
@@ -638,6 +657,7 @@ Mesh tessellate(const Solid& solid, const TessellateSettings& s, TessellateStats
       }
       st.time_coarsen = seconds_since(t_coarsen);
     }
+    features.tape_near = nullptr;  // (it refers to this scope's tapes)
   });
   progress.finish();
   st.time_total = seconds_since(t_start);
