@@ -863,19 +863,29 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
     }
     // Mesh -> surface: the field at points of the new triangles, with
     // the brick's tape when they are all in the brick (a feature node's
-    // triangles may reach into the next one).
+    // triangles may reach into the next one: then the field near the brick
+    // when they are within a cell of it, else the whole one).
     std::int64_t tape_id = n.brick;
+    const Tape* near = nullptr;
     if (feature) {
       const vec3 blo = lat.origin + lat.h * vec3(double(n.lo[0] / B * B), double(n.lo[1] / B * B), double(n.lo[2] / B * B));
       const Box3 bb(blo, blo + lat.h * double(B));
-      const auto inside = [&](const std::vector<vec3>& pts) {
-        return std::all_of(pts.begin(), pts.end(), [&](const vec3& q) { return bb.contains(q); });
+      const auto inside = [&](const Box3& box) {
+        const auto in = [&](const vec3& q) { return box.contains(q); };
+        return std::all_of(s.probes.begin(), s.probes.end(), in) && std::all_of(s.samples.begin(), s.samples.end(), in);
       };
-      if (!inside(s.probes) || !inside(s.samples)) tape_id = -1;
+      if (!inside(bb)) {
+        tape_id = -1;
+        // (The samples lie in the hull of mesh vertices, inside the
+        // lattice: within a cell of the brick, they are in the box of the
+        // field near it, which is the brick's grown by a cell, clipped a
+        // cell beyond the lattice.)
+        if (o.tape_near && inside(bb.padded(0.999 * lat.h.x))) near = &o.tape_near(n.lo);
+      }
     }
     const bool in_plane = !feature && n.size == B && o.planar &&
                           std::binary_search(o.planar->begin(), o.planar->end(), n.brick);
-    if (const Tape* tape = in_plane ? nullptr : tape_of(tape_id)) {
+    if (const Tape* tape = in_plane ? nullptr : near ? near : tape_of(tape_id)) {
       if (!s.ge) s.ge = std::make_unique<GradientEvaluator>(*tape);
       else s.ge->set_tape(*tape);
       for (const auto* set : {&s.probes, &s.samples}) {

@@ -614,6 +614,7 @@ Mesh tessellate(const Solid& solid, const TessellateSettings& s, TessellateStats
       if (s.features) {
         fo.flags = &flags;
         fo.cos_sharp = std::cos(s.feature_angle);
+        fo.tape_near = features.tape_near;
       }
       const auto tape_of = [&](std::int64_t id) -> const Tape* {
         auto it = std::lower_bound(order.begin(), order.end(), id,
