@@ -34,6 +34,7 @@
 #include "flatten_impl.hpp"
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <cmath>
 #include <limits>
@@ -538,31 +539,45 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
     n.normal = nrm;
     n.candidate = true;
   };
-  // Replace node i by its non-empty children (appended, to be analyzed).
-  const auto split = [&](std::size_t i) {
-    const std::int64_t half = nodes[i].size / 2;
-    Node kids[8];
-    for (index_t t : nodes[i].tris) {
-      int c = 0;
-      const vec3 ct = cen(t);
-      for (int d = 0; d < 3; ++d)
-        if (ct[d] >= static_cast<double>(nodes[i].lo[static_cast<std::size_t>(d)] + half)) c |= 1 << d;
-      kids[c].tris.push_back(t);
+  // Replace the nodes `which` by their non-empty children, appended in
+  // that order (to be analyzed). Which child holds a triangle (its centroid)
+  // is found in parallel: that is most of the cost.
+  std::vector<std::array<std::vector<index_t>, 8>> kid_tris;
+  const auto split = [&](const std::vector<std::uint32_t>& which) {
+    kid_tris.resize(std::max(kid_tris.size(), which.size()));
+    tbb::parallel_for(std::size_t(0), which.size(), [&](std::size_t k) {
+      const Node& n = nodes[which[k]];
+      const std::int64_t half = n.size / 2;
+      for (auto& v : kid_tris[k]) v.clear();
+      for (index_t t : n.tris) {
+        int c = 0;
+        const vec3 ct = cen(t);
+        for (int d = 0; d < 3; ++d)
+          if (ct[d] >= static_cast<double>(n.lo[static_cast<std::size_t>(d)] + half)) c |= 1 << d;
+        kid_tris[k][static_cast<std::size_t>(c)].push_back(t);
+      }
+    });
+    for (std::size_t k = 0; k < which.size(); ++k) {
+      const std::size_t i = which[k];
+      const std::int64_t half = nodes[i].size / 2;
+      for (int c = 0; c < 8; ++c) {
+        auto& tris = kid_tris[k][static_cast<std::size_t>(c)];
+        if (tris.empty()) continue;
+        Node kid;
+        for (int d = 0; d < 3; ++d)
+          kid.lo[static_cast<std::size_t>(d)] = nodes[i].lo[static_cast<std::size_t>(d)] + ((c >> d) & 1) * half;
+        kid.size = half;
+        kid.brick = nodes[i].brick;
+        kid.tris.assign(tris.begin(), tris.end());
+        for (index_t t : kid.tris) node_of[t] = static_cast<std::uint32_t>(nodes.size());
+        nodes.push_back(std::move(kid));
+      }
+      nodes[i].state = Node::Split;
+      release(nodes[i].tris);
+      release(nodes[i].out);
+      release(nodes[i].held);
+      release(nodes[i].patches);
     }
-    for (int c = 0; c < 8; ++c) {
-      if (kids[c].tris.empty()) continue;
-      for (int d = 0; d < 3; ++d)
-        kids[c].lo[static_cast<std::size_t>(d)] = nodes[i].lo[static_cast<std::size_t>(d)] + ((c >> d) & 1) * half;
-      kids[c].size = half;
-      kids[c].brick = nodes[i].brick;
-      for (index_t t : kids[c].tris) node_of[t] = static_cast<std::uint32_t>(nodes.size());
-      nodes.push_back(std::move(kids[c]));
-    }
-    nodes[i].state = Node::Split;
-    release(nodes[i].tris);
-    release(nodes[i].out);
-    release(nodes[i].held);
-    release(nodes[i].patches);
   };
   // Analyze nodes [first, end); non-candidates above the smallest size are
   // split into their eight children (appended and analyzed in turn).
@@ -570,15 +585,17 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
     while (first < nodes.size()) {
       const std::size_t end = nodes.size();
       tbb::parallel_for(first, end, [&](std::size_t i) { analyze(i); });
+      std::vector<std::uint32_t> to_split;
       for (std::size_t i = first; i < end; ++i) {
         if (nodes[i].candidate) {
           nodes[i].state = Node::Flat;
         } else if (nodes[i].size > kMinNode) {
-          split(i);
+          to_split.push_back(static_cast<std::uint32_t>(i));
         } else {
           nodes[i].state = Node::Fine;
         }
       }
+      split(to_split);
       first = end;
     }
   };
@@ -1182,16 +1199,18 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
       const std::size_t before = nodes.size();
       std::size_t n_failed = 0;
       last_failed.clear();
+      std::vector<std::uint32_t> to_split;
       for (std::size_t i = 0; i < before; ++i) {
         if (!failed[i]) continue;
         ++n_failed;
         last_failed.push_back(static_cast<std::uint32_t>(i));
         if (nodes[i].size > kMinNode) {
-          split(i);  // the children are analyzed (and split further) below
+          to_split.push_back(static_cast<std::uint32_t>(i));
         } else {
           nodes[i].state = Node::Fine;
         }
       }
+      split(to_split);  // the children are analyzed (and split further) below
       if (n_failed == 0) break;
       settle(before);
       fresh_from = before;
