@@ -44,8 +44,10 @@
 #include <unordered_map>
 #include <utility>
 
+#include <tbb/blocked_range.h>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_sort.h>
 
 #include <geom/core/error.hpp>
 #include <geom/mesh/triangulate.hpp>
@@ -956,32 +958,39 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
       }
       return;
     }
-    // (Every triangle at a vertex of a feature node's new triangles.)
+    // (Every triangle at a vertex of a feature node's new triangles; the
+    // edges gathered in parallel, then sorted: the order is the same.)
     std::fill(touched.begin(), touched.end(), 0);
-    bool any = false;
-    for (std::size_t ni = 0; ni < nodes.size(); ++ni) {
+    std::atomic<bool> any{false};
+    tbb::parallel_for(std::size_t(0), nodes.size(), [&](std::size_t ni) {
       const Node& n = nodes[ni];
-      if (n.state != Node::Flat || failed[ni] || n.patches.empty()) continue;
-      any = true;
+      if (n.state != Node::Flat || failed[ni] || n.patches.empty()) return;
+      any.store(true, std::memory_order_relaxed);
       for (const auto& t : n.out)
-        for (index_t v : t) touched[v] = 1;
-    }
+        for (index_t v : t) std::atomic_ref<char>(touched[v]).store(1, std::memory_order_relaxed);
+    });
     if (!any) return;
-    std::vector<std::pair<std::uint64_t, std::uint32_t>> edges;  // (directed edge, node)
-    const auto add = [&](const Mesh::Triangle& t, std::size_t ni) {
-      if (!touched[t[0]] && !touched[t[1]] && !touched[t[2]]) return;
-      for (int k = 0; k < 3; ++k)
-        edges.emplace_back((static_cast<std::uint64_t>(t[k]) << 32) | t[(k + 1) % 3], static_cast<std::uint32_t>(ni));
-    };
-    for (std::size_t ni = 0; ni < nodes.size(); ++ni) {
-      const Node& n = nodes[ni];
-      if (n.state == Node::Flat && !failed[ni]) {
-        for (const auto& t : n.out) add(t, ni);
-      } else if (n.state == Node::Fine) {
-        for (index_t t : n.tris) add(mesh.triangles[t], ni);
+    using Edge = std::pair<std::uint64_t, std::uint32_t>;  // (directed edge, node)
+    tbb::enumerable_thread_specific<std::vector<Edge>> gathered;
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, nodes.size(), 64), [&](const auto& r) {
+      auto& local = gathered.local();
+      const auto add = [&](const Mesh::Triangle& t, std::size_t ni) {
+        if (!touched[t[0]] && !touched[t[1]] && !touched[t[2]]) return;
+        for (int k = 0; k < 3; ++k)
+          local.emplace_back((static_cast<std::uint64_t>(t[k]) << 32) | t[(k + 1) % 3], static_cast<std::uint32_t>(ni));
+      };
+      for (std::size_t ni = r.begin(); ni < r.end(); ++ni) {
+        const Node& n = nodes[ni];
+        if (n.state == Node::Flat && !failed[ni]) {
+          for (const auto& t : n.out) add(t, ni);
+        } else if (n.state == Node::Fine) {
+          for (index_t t : n.tris) add(mesh.triangles[t], ni);
+        }
       }
-    }
-    std::sort(edges.begin(), edges.end());
+    });
+    std::vector<Edge> edges;
+    for (const auto& g : gathered) edges.insert(edges.end(), g.begin(), g.end());
+    tbb::parallel_sort(edges.begin(), edges.end());
     for (std::size_t i = 0; i + 1 < edges.size(); ++i) {
       if (edges[i].first != edges[i + 1].first) continue;
       for (std::size_t j = i; j < edges.size() && edges[j].first == edges[i].first; ++j) {
