@@ -787,15 +787,20 @@ void flip_feature_edges(Mesh& mesh, const std::vector<std::uint8_t>& feature) {
   const auto key = [](index_t a, index_t b) { return (std::uint64_t(a) << 32) | b; };
   std::unordered_map<std::uint64_t, std::uint32_t, EdgeHash> outer;
   auto& T = mesh.triangles;
-  // The fans, and the triangles with two feature vertices (in order).
-  const std::vector<std::uint32_t> fans = parallel_filter(T.size(), [&](std::size_t t) { return feature[T[t][0]] != 0; });
-  const std::vector<std::uint32_t> pairs = parallel_filter(T.size(), [&](std::size_t t) {
-    return (feature[T[t][0]] ? 1 : 0) + (feature[T[t][1]] ? 1 : 0) + (feature[T[t][2]] ? 1 : 0) >= 2;
-  });
+  // The fans, and the triangles with two feature vertices (in order; both
+  // from one pass over the mesh for the triangles with any).
+  const std::vector<std::uint32_t> with_feature =
+      parallel_filter(T.size(), [&](std::size_t t) { return (feature[T[t][0]] | feature[T[t][1]] | feature[T[t][2]]) != 0; });
+  std::vector<std::uint32_t> fans, pairs;
+  for (const std::uint32_t t : with_feature) {
+    if (feature[T[t][0]]) fans.push_back(t);
+    if ((feature[T[t][0]] ? 1 : 0) + (feature[T[t][1]] ? 1 : 0) + (feature[T[t][2]] ? 1 : 0) >= 2) pairs.push_back(t);
+  }
   outer.reserve(fans.size());
   for (std::uint32_t t : fans) outer.emplace(key(T[t][1], T[t][2]), t);
   std::vector<std::uint8_t> used(T.size(), 0);
   std::unordered_map<std::uint64_t, char, EdgeHash> joined;  // feature pairs already linked
+  joined.reserve(2 * pairs.size());
   // (including by an edge that is already there: a flip must not double it)
   for (std::uint32_t t : pairs)
     for (int k = 0; k < 3; ++k) {
