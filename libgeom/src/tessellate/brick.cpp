@@ -326,7 +326,7 @@ const Tape& tape_for(const FeatureOptions& f, const LoopRecord& r) {
   if (!f.local_tape) return *f.tape;
   for (std::size_t k = 0; k < 3; ++k)
     if (r.cell[k] < f.local_lo[k] + 1 || r.cell[k] + 1 > f.local_hi[k] - 1)
-      return f.tape_near ? f.tape_near(r.cell) : *f.tape;
+      return f.tape_near ? (*f.tape_near)(r.cell) : *f.tape;
   return *f.local_tape;
 }
 

@@ -98,6 +98,11 @@ struct BlockMesh {
   std::size_t fine_triangles = 0;
 };
 
+/// The field simplified around lattice cell `cell`: valid within a cell of
+/// it (tessellate.cpp: its brick's box grown by a cell, made on first use;
+/// thread-safe).
+using TapeNear = std::function<const Tape&(const std::array<std::int64_t, 3>& cell)>;
+
 /// Sharp-feature placement (Kobbelt et al.'s extended marching cubes): a loop
 /// whose vertex normals spread by more than `angle` gets a vertex at the
 /// least-squares intersection of its tangent planes (rank-revealing
@@ -118,10 +123,9 @@ struct FeatureOptions {
   /// its boundary layer.
   const Tape* local_tape = nullptr;
   std::array<std::int64_t, 3> local_lo{}, local_hi{};
-  /// The field simplified around lattice cell `cell`: valid within a cell
-  /// of it (may be empty: `tape`). Used around the cells of a block's
-  /// boundary layer and the gaps' face crossings; thread-safe.
-  std::function<const Tape&(const std::array<std::int64_t, 3>& cell)> tape_near;
+  /// The field near a cell (may be null: `tape`), around the cells of a
+  /// block's boundary layer and for the gaps' face crossings.
+  const TapeNear* tape_near = nullptr;
 };
 
 /// Key of the vertex inside cell `cell` for its loop number `loop`.

@@ -899,7 +899,7 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
         // lattice: within a cell of the brick, they are in the box of the
         // field near it, which is the brick's grown by a cell, clipped a
         // cell beyond the lattice.)
-        if (o.tape_near && inside(bb.padded(0.999 * lat.h.x))) near = &o.tape_near(n.lo);
+        if (o.tape_near && inside(bb.padded(0.999 * lat.h.x))) near = &(*o.tape_near)(n.lo);
       }
     }
     const bool in_plane = !feature && n.size == B && o.planar &&

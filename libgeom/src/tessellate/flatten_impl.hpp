@@ -30,9 +30,9 @@ struct FlattenOptions {
   /// null): their surface is a plane, so their new triangles, in it, need no
   /// field samples.
   const std::vector<std::int64_t>* planar = nullptr;
-  /// The field simplified on the box of `cell`'s brick grown by a cell (may
-  /// be empty): for a feature node's samples that leave its brick.
-  std::function<const Tape&(const std::array<std::int64_t, 3>& cell)> tape_near;
+  /// The field near a cell (may be null): for a feature node's samples that
+  /// leave its brick.
+  const TapeNear* tape_near = nullptr;
 };
 
 struct FlattenStats {

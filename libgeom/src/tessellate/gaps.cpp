@@ -186,7 +186,7 @@ std::size_t close_feature_gaps(Mesh& mesh, std::vector<std::uint8_t>& flags, std
                            thread_gradient_evaluator(tape), X[i], strayed);
     };
     bool strayed = false;
-    const bool ok = f.tape_near ? cross(f.tape_near({c.lo[0], c.lo[1], c.lo[2]}), &strayed) : cross(*f.tape, nullptr);
+    const bool ok = f.tape_near ? cross((*f.tape_near)({c.lo[0], c.lo[1], c.lo[2]}), &strayed) : cross(*f.tape, nullptr);
     found[i] = (ok || (strayed && cross(*f.tape, nullptr))) ? 1 : 0;
   });
 

@@ -368,31 +368,32 @@ Mesh tessellate(const Solid& solid, const TessellateSettings& s, TessellateStats
     // cells of a brick's boundary layer, which reach out of the brick.
     const std::size_t n_bricks = static_cast<std::size_t>(bricks[0] * bricks[1] * bricks[2]);
     std::vector<std::uint32_t> leaf_of(s.features ? n_bricks : 0, 0xffffffffu);  // linear brick -> leaf
-    for (std::size_t li = 0; li < order.size() && s.features; ++li) leaf_of[static_cast<std::size_t>(order[li].order)] = static_cast<std::uint32_t>(li);
+    for (std::size_t li = 0; li < order.size() && s.features; ++li)
+      leaf_of[static_cast<std::size_t>(order[li].order)] = static_cast<std::uint32_t>(li);
     std::vector<Tape> near_tapes(s.features ? order.size() : 0);
     std::unique_ptr<std::once_flag[]> near_made(s.features ? new std::once_flag[order.size()] : nullptr);
-    if (s.features)
-      features.tape_near = [&](const std::array<std::int64_t, 3>& cell) -> const Tape& {
-        std::int64_t b[3];
+    const detail::TapeNear near_tape = [&](const std::array<std::int64_t, 3>& cell) -> const Tape& {
+      std::int64_t b[3];
+      for (std::size_t k = 0; k < 3; ++k) {
+        b[k] = cell[k] / kBrick;
+        if (cell[k] < 0 || b[k] >= bricks[k]) return tape;
+      }
+      const std::uint32_t li = leaf_of[static_cast<std::size_t>((b[2] * bricks[1] + b[1]) * bricks[0] + b[0])];
+      if (li == 0xffffffffu) return tape;
+      std::call_once(near_made[li], [&] {
+        std::array<std::int64_t, 3> lo{}, hi{};
         for (std::size_t k = 0; k < 3; ++k) {
-          b[k] = cell[k] / kBrick;
-          if (cell[k] < 0 || b[k] >= bricks[k]) return tape;
+          lo[k] = b[k] * kBrick - 1;
+          hi[k] = std::min((b[k] + 1) * kBrick, cells[k]) + 1;
         }
-        const std::uint32_t li = leaf_of[static_cast<std::size_t>((b[2] * bricks[1] + b[1]) * bricks[0] + b[0])];
-        if (li == 0xffffffffu) return tape;
-        std::call_once(near_made[li], [&] {
-          std::array<std::int64_t, 3> lo{}, hi{};
-          for (std::size_t k = 0; k < 3; ++k) {
-            lo[k] = b[k] * kBrick - 1;
-            hi[k] = std::min((b[k] + 1) * kBrick, cells[k]) + 1;
-          }
-          IntervalEvaluator& ev = ievs.local();
-          ev.set_tape(tape);
-          (void)ev.eval(Box3(lat.point(lo[0], lo[1], lo[2]), lat.point(hi[0], hi[1], hi[2])));  // (records the choices)
-          near_tapes[li] = ev.simplify();
-        });
-        return near_tapes[li];
-      };
+        IntervalEvaluator& ev = ievs.local();
+        ev.set_tape(tape);
+        (void)ev.eval(Box3(lat.point(lo[0], lo[1], lo[2]), lat.point(hi[0], hi[1], hi[2])));  // (records the choices)
+        near_tapes[li] = ev.simplify();
+      });
+      return near_tapes[li];
+    };
+    if (s.features) features.tape_near = &near_tape;
     // The feature options of block `li`: its own simplified tape for the
     // field evaluations well inside it.
     const auto block_features = [&](std::size_t li) {
@@ -658,7 +659,7 @@ Mesh tessellate(const Solid& solid, const TessellateSettings& s, TessellateStats
       }
       st.time_coarsen = seconds_since(t_coarsen);
     }
-    features.tape_near = nullptr;  // (it refers to this scope's tapes)
+    features.tape_near = nullptr;  // (near_tape is this scope's)
   });
   progress.finish();
   st.time_total = seconds_since(t_start);
