@@ -71,11 +71,12 @@ bool three_planes(const vec3& n0, double d0, const vec3& n1, double d1, int axis
 // start from the tangent planes at u and w, then twice take a point of each
 // surface a distance delta from the estimate (delta = h/4, h/16), projected
 // onto the surface within the face plane, and intersect their tangent planes
-// with the face plane. `near` (may be null) is the field near the face,
-// valid up to a cell from [lo, hi]: used while the points to project are
-// within a quarter cell of the face square (their projections move at most
-// h/2), else the answer is "strayed" (false, `strayed` set) and the caller
-// asks again with the whole field.
+// with the face plane. With `strayed`, `ge` holds the field near the face
+// (valid up to a cell from [lo, hi]): the points to project must stay
+// within a quarter cell of the face square (a projection that would end
+// more than h/2 away is refused, so only the Newton iterates between could
+// leave that box, as inside a brick), else the answer is false with
+// *strayed set, and the caller asks again with the whole field.
 bool face_crossing(const vec3& pu, const vec3& nu, const vec3& pw, const vec3& nw, int axis, double plane,
                    const vec3& lo, const vec3& hi, double h, double cos_angle, GradientEvaluator& ge, vec3& out,
                    bool* strayed = nullptr) {
