@@ -192,8 +192,8 @@ struct Scratch {
   std::vector<index_t> patch_of, root_patch, sharp_degree, on_loops;
   std::vector<std::vector<std::size_t>> loops;  // edge_loops output
   std::vector<vec3> tri_normal;
-  std::vector<std::uint64_t> edge_key;  // open-addressing table: directed edge (a, b) -> its local half-edge
-  std::vector<index_t> edge_at;
+  std::vector<index_t> local;  // per vertex: its index in the analysed node's vertex list (valid where stamped)
+  std::vector<index_t> out_start, out_fill, out_he, he_to;  // a node's half-edges by start vertex, and their ends
   std::vector<NearTriangle> near;  // a tested node's new triangles (surface -> mesh)
 };
 
@@ -310,6 +310,7 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
     s.tri_normal.resize(F);
     s.parent.resize(F);
     s.twin.resize(3 * F);
+    if (s.local.size() != nv) s.local.resize(nv);
     const std::uint32_t mark = ++s.mark;
     n.verts.clear();
     for (std::size_t i = 0; i < F; ++i) {
@@ -319,6 +320,7 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
         if (where[v].axis == 3 && !is_feature(v)) return;  // a marching-cubes centre vertex
         if (s.stamp[v] != mark) {
           s.stamp[v] = mark;
+          s.local[v] = static_cast<index_t>(n.verts.size());
           n.verts.push_back(v);
         }
       }
@@ -327,33 +329,36 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
       s.parent[i] = static_cast<index_t>(i);
     }
     // Half-edge 3i + k runs from corner k to corner k + 1 of triangle i; its
-    // twin, if in the node, from a table of the node's half-edges (the mesh
-    // is a closed 2-manifold: each directed edge is in one triangle).
+    // twin, if in the node, is the half-edge back among those leaving its
+    // end (the mesh is a closed 2-manifold: each directed edge is in one
+    // triangle), found from the node's half-edges listed per start vertex.
     constexpr index_t kNone = static_cast<index_t>(-1);
-    std::size_t cap = 64;
-    while (cap < 6 * F) cap *= 2;
-    constexpr std::uint64_t kEmpty = ~std::uint64_t(0);
-    s.edge_key.assign(cap, kEmpty);
-    s.edge_at.resize(cap);
-    const auto slot = [&](std::uint64_t key) {
-      std::size_t q = static_cast<std::size_t>((key * 0x9E3779B97F4A7C15ull) >> 40) & (cap - 1);
-      while (s.edge_key[q] != kEmpty && s.edge_key[q] != key) q = (q + 1) & (cap - 1);
-      return q;
-    };
-    const auto edge = [](index_t a, index_t b) { return (static_cast<std::uint64_t>(a) << 32) | b; };
+    const std::size_t nl = n.verts.size();
+    s.out_start.assign(nl + 1, 0);
+    s.he_to.resize(3 * F);
     for (std::size_t i = 0; i < F; ++i) {
       const auto& tr = mesh.triangles[n.tris[i]];
       for (int k = 0; k < 3; ++k) {
-        const std::size_t q = slot(edge(tr[k], tr[(k + 1) % 3]));
-        s.edge_key[q] = edge(tr[k], tr[(k + 1) % 3]);
-        s.edge_at[q] = static_cast<index_t>(3 * i + static_cast<std::size_t>(k));
+        ++s.out_start[s.local[tr[k]] + 1];
+        s.he_to[3 * i + static_cast<std::size_t>(k)] = tr[(k + 1) % 3];
       }
+    }
+    for (std::size_t v = 0; v < nl; ++v) s.out_start[v + 1] += s.out_start[v];
+    s.out_fill.assign(s.out_start.begin(), s.out_start.end() - 1);
+    s.out_he.resize(3 * F);
+    for (std::size_t i = 0; i < F; ++i) {
+      const auto& tr = mesh.triangles[n.tris[i]];
+      for (int k = 0; k < 3; ++k)
+        s.out_he[s.out_fill[s.local[tr[k]]]++] = static_cast<index_t>(3 * i + static_cast<std::size_t>(k));
     }
     for (std::size_t i = 0; i < F; ++i) {
       const auto& tr = mesh.triangles[n.tris[i]];
       for (int k = 0; k < 3; ++k) {
-        const std::size_t q = slot(edge(tr[(k + 1) % 3], tr[k]));
-        s.twin[3 * i + static_cast<std::size_t>(k)] = s.edge_key[q] == kEmpty ? kNone : s.edge_at[q];
+        const index_t from = tr[k], l = s.local[tr[(k + 1) % 3]];
+        index_t t = kNone;
+        for (index_t q = s.out_start[l]; q < s.out_start[l + 1]; ++q)
+          if (s.he_to[s.out_he[q]] == from) t = s.out_he[q];
+        s.twin[3 * i + static_cast<std::size_t>(k)] = t;
       }
     }
     const auto head = [&](index_t e) { return mesh.triangles[n.tris[e / 3]][e % 3]; };
