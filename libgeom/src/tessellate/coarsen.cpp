@@ -173,6 +173,8 @@ Mesh coarsen_serial(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o,
   if (start)
     for (std::size_t i = 0; i < nv; ++i) dirty[i] = i < start->size() && (*start)[i] ? 1 : 0;
 
+  const double limit = 0.9 * o.max_error;
+  const double limit2 = limit * limit;
   const auto try_collapse = [&](HalfedgeHandle h) {
     const VertexHandle v0 = m.from_vertex_handle(h), v1 = m.to_vertex_handle(h);
     const auto k0 = kind[static_cast<std::size_t>(v0.idx())];
@@ -210,6 +212,20 @@ Mesh coarsen_serial(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o,
       fans.push_back({q[(i0 + 1) % 3], q[(i0 + 2) % 3], e2, smooth && len >= 0.3 * e2, f});
     }
     if (fans.empty()) return false;
+    // v0 itself (on the surface) must end within the limit of a new face:
+    // the first part of the surface -> mesh test below, and the cheapest
+    // error test, so it comes before the topology and the field samples
+    // (the order of the tests changes no outcome: a collapse is made only
+    // when every one of them passes).
+    near.clear();
+    for (const auto& fan : fans) near.emplace_back(p1, fan.a, fan.b);
+    {
+      const vec3 q = P(m, v0);
+      if (std::none_of(near.begin(), near.end(), [&](const NearTriangle& t) { return t.within(q, limit2); })) {
+        ++st.rejected_error;
+        return false;
+      }
+    }
     if (!m.is_collapse_ok(h)) return false;
     // Keep every vertex at valence >= 3 (a tetrahedron must not fold into a
     // doubled triangle): v1 ends with val(v0) + val(v1) − 4 neighbours, the
@@ -290,7 +306,6 @@ Mesh coarsen_serial(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o,
     // to a cylinder's quadric). A margin of 10 %: the samples bound the
     // error where they are, not between them. The new triangles' centroids
     // first: most collapses that fail, fail there, for a fraction of the cost.
-    const double limit = 0.9 * o.max_error;
     const auto within = [&](const std::vector<vec3>& pts) {
       values.resize(pts.size());
       grads.resize(pts.size());
@@ -320,9 +335,6 @@ Mesh coarsen_serial(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o,
       const auto& c = points[static_cast<std::size_t>(f.idx())];
       moving.insert(moving.end(), c.begin(), c.end());
     }
-    const double limit2 = limit * limit;
-    near.clear();
-    for (const auto& fan : fans) near.emplace_back(p1, fan.a, fan.b);
     std::size_t hit = 0;  // (the fan that took the last point: neighbours share it)
     for (const vec3& q : moving) {
       std::size_t j = hit, k = 0;
