@@ -631,6 +631,10 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
   // a node that fails is split (or stays fine), which keeps more vertices of
   // its neighbours, until nothing changes.
   std::vector<char> kept(nv, 0), is_pending(nv, 0), touched(nv, 0);
+  // Per vertex: its kept state flipped in this round's update (a flat node
+  // none of whose loop vertices flipped has the same kept loop as when it
+  // last passed, and is not tested again).
+  std::vector<char> changed(nv, 0), next_kept;
   const double limit = 0.9 * o.max_error;
   const double cell = lat.h[0];
   const double max_edge2 = o.max_edge > 0.0 ? o.max_edge * o.max_edge : 0.0;
@@ -788,7 +792,8 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
   };
   // The kept vertices of a flat node's loop (a feature node: of each
   // patch's loop, each followed by -1); a node whose list is unchanged since
-  // it passed is not tested again.
+  // it passed (none of its loop vertices flipped: `changed`) is not tested
+  // again.
   const auto kept_loops = [&](const Node& n) {
     std::vector<index_t> all;
     if (n.patches.empty()) {
@@ -815,8 +820,21 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
     Node& n = nodes[ni];
     if (n.state != Node::Flat) return;
     const bool feature = !n.patches.empty();
+    if (!n.out.empty()) {  // passed before: unchanged unless a loop vertex flipped
+      const auto flipped_in = [&](const std::vector<index_t>& loop) {
+        return std::any_of(loop.begin(), loop.end(), [&](index_t v) { return changed[v] != 0; });
+      };
+      bool any = n.patches.empty() && flipped_in(n.loop);
+      for (std::size_t i = 0; i < n.patches.size() && !any; ++i) any = flipped_in(n.patches[i].loop);
+      if (!any) {
+#if !defined(NDEBUG) || defined(LIBGEOM_CHECK_INVARIANTS)
+        if (kept_loops(n) != n.kept)
+          throw Error(ErrorCode::Internal, "flatten_bricks: a node with no flipped loop vertex has changed");
+#endif
+        return;
+      }
+    }
     std::vector<index_t> all = kept_loops(n);
-    if (!n.out.empty() && all == n.kept) return;  // unchanged since it passed
     const auto fail = [&] { fail_node(ni); };
     Scratch& s = scratch.local();
     s.probes.clear();
@@ -1014,7 +1032,12 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
       const bool incremental = counting || st.rounds > 6;
       const std::uint32_t stamp = static_cast<std::uint32_t>(st.rounds);
       if (!incremental) {
-        full_keep(kept);
+        next_kept.resize(nv);
+        full_keep(next_kept);
+        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, nv, 1 << 14), [&](const auto& r) {
+          for (std::size_t v = r.begin(); v < r.end(); ++v) changed[v] = next_kept[v] != kept[v] ? 1 : 0;
+        });
+        kept.swap(next_kept);
       } else {
         flipped.clear();
         nmark.resize(nodes.size(), 0);
@@ -1076,7 +1099,11 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
           for (index_t v : touched_v)
             if ((keep_count[v] > 0) != (kept[v] != 0)) flipped.push_back(v);
         }
-        for (index_t v : flipped) kept[v] = keep_count[v] > 0 ? 1 : 0;
+        std::fill(changed.begin(), changed.end(), 0);
+        for (index_t v : flipped) {
+          kept[v] = keep_count[v] > 0 ? 1 : 0;
+          changed[v] = 1;
+        }
 #if !defined(NDEBUG) || defined(LIBGEOM_CHECK_INVARIANTS)
         std::vector<char> full(nv, 0);
         full_keep(full);
