@@ -21,25 +21,27 @@ namespace geom {
 
 namespace detail {
 
-bool is_choice(TapeOp op) noexcept {
-  return op == TapeOp::Min || op == TapeOp::Max || op == TapeOp::MinImm ||
-         op == TapeOp::MaxImm || op == TapeOp::Select;
+namespace {
+// Per-thread scratch of allocate_slots and Tape::simplify: they run once per
+// brick and per collapse cube, where a few allocations cost as much as the
+// work. (Reached through a call the compiler cannot see into: in a shared
+// library each access to a thread_local is a call, which GCC would repeat
+// at every use rather than keep the address.)
+struct SlotScratch {
+  std::vector<std::uint32_t> last_use, slot_of, free_slots;
+};
+[[gnu::noinline]] SlotScratch* slot_scratch() {
+  thread_local SlotScratch s;
+  return &s;
 }
-
-int tape_arity(TapeOp op) noexcept {
-  switch (op) {
-    case TapeOp::Const: return 0;
-    case TapeOp::Add: case TapeOp::Sub: case TapeOp::Mul: case TapeOp::Div:
-    case TapeOp::Min: case TapeOp::Max: case TapeOp::Atan2: return 2;
-    case TapeOp::Select: case TapeOp::Noise: return 3;
-    default: return 1;
-  }
-}
+}  // namespace
 
 void allocate_slots(TapeData& t) {
   const std::size_t n = t.code.size();
   const std::uint32_t kNever = 0xffffffffu;
-  std::vector<std::uint32_t> last_use(n + 3, kNever);
+  SlotScratch& sc = *slot_scratch();
+  std::vector<std::uint32_t>&last_use = sc.last_use, &slot_of = sc.slot_of, &free_slots = sc.free_slots;
+  last_use.assign(n + 3, kNever);
   for (std::size_t k = 0; k < n; ++k) {
     const auto& ins = t.code[k];
     const int ar = tape_arity(ins.op);
@@ -48,11 +50,11 @@ void allocate_slots(TapeData& t) {
     if (ar >= 3) last_use[ins.c] = static_cast<std::uint32_t>(k);
   }
   last_use[t.result] = kNever - 1;  // the result lives to the end
-  std::vector<std::uint32_t> slot_of(n + 3, 0);
+  slot_of.assign(n + 3, 0);
   slot_of[0] = 0;
   slot_of[1] = 1;
   slot_of[2] = 2;
-  std::vector<std::uint32_t> free_slots;
+  free_slots.clear();
   std::uint32_t num_slots = 3;
   // Inputs that are never read free their slots at once.
   for (std::uint32_t i = 3; i-- > 0;)
@@ -305,6 +307,18 @@ std::uint32_t identity(const TapeInstruction& ins, const std::vector<std::uint32
 
 }  // namespace
 
+namespace {
+struct SimplifyScratch {
+  std::vector<std::uint32_t> alias, new_id, const_id;
+  std::vector<double> consts;
+  std::vector<char> kept, needed;
+};
+[[gnu::noinline]] SimplifyScratch* simplify_scratch() {
+  thread_local SimplifyScratch s;
+  return &s;
+}
+}  // namespace
+
 Tape Tape::simplify(std::span<const Choice> choices) const {
   if (!data_) return *this;
   const auto& code = data_->code;
@@ -315,10 +329,14 @@ Tape Tape::simplify(std::span<const Choice> choices) const {
                     " instructions, " + std::to_string(choices.size()) + " choices)");
   // alias[v]: the value that v equals on the box; constants are encoded as
   // kConst | index into `consts`.
-  std::vector<std::uint32_t> alias(n + 3);
-  std::vector<double> consts;
+  SimplifyScratch& sc = *simplify_scratch();  // (see slot_scratch)
+  std::vector<std::uint32_t>&alias = sc.alias, &new_id = sc.new_id, &const_id = sc.const_id;
+  std::vector<double>& consts = sc.consts;
+  std::vector<char>&kept = sc.kept, &needed = sc.needed;
+  alias.assign(n + 3, 0);
+  consts.clear();
   for (std::uint32_t i = 0; i < 3; ++i) alias[i] = i;
-  std::vector<char> kept(n, 0);
+  kept.assign(n, 0);
   for (std::size_t k = 0; k < n; ++k) {
     const auto& ins = code[k];
     const std::uint32_t id = static_cast<std::uint32_t>(k + 3);
@@ -354,7 +372,7 @@ Tape Tape::simplify(std::span<const Choice> choices) const {
     kept[k] = 1;
   }
   // Liveness from the result backwards.
-  std::vector<char> needed(n + 3, 0);
+  needed.assign(n + 3, 0);
   const std::uint32_t result = alias[data_->result];
   if (!(result & kConst)) needed[result] = 1;
   for (std::size_t k = n; k-- > 0;) {
@@ -368,9 +386,12 @@ Tape Tape::simplify(std::span<const Choice> choices) const {
     }
   }
   detail::TapeData out;
-  std::vector<std::uint32_t> new_id(n + 3, 0);
+  std::size_t live = 0;
+  for (std::size_t k = 0; k < n; ++k) live += kept[k] && needed[k + 3] ? 1 : 0;
+  out.code.reserve(live + consts.size());
+  new_id.assign(n + 3, 0);
   for (std::uint32_t i = 0; i < 3; ++i) new_id[i] = i;
-  std::vector<std::uint32_t> const_id(consts.size(), 0);
+  const_id.assign(consts.size(), 0);
   const auto emit_const = [&](std::uint32_t ci) {
     if (!const_id[ci]) {
       TapeInstruction c;
