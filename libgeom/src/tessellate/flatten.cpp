@@ -635,6 +635,7 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
   // none of whose loop vertices flipped has the same kept loop as when it
   // last passed, and is not tested again).
   std::vector<char> changed(nv, 0), next_kept;
+  bool changed_everywhere = false;  // `changed` written for every vertex (a full round): cleared in full
   const double limit = 0.9 * o.max_error;
   const double cell = lat.h[0];
   const double max_edge2 = o.max_edge > 0.0 ? o.max_edge * o.max_edge : 0.0;
@@ -1038,7 +1039,13 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
           for (std::size_t v = r.begin(); v < r.end(); ++v) changed[v] = next_kept[v] != kept[v] ? 1 : 0;
         });
         kept.swap(next_kept);
+        changed_everywhere = true;
       } else {
+        // (Only the last round's flips to clear, unless it was a full one.)
+        if (changed_everywhere) std::fill(changed.begin(), changed.end(), 0);
+        else
+          for (index_t v : flipped) changed[v] = 0;
+        changed_everywhere = false;
         flipped.clear();
         nmark.resize(nodes.size(), 0);
         if (!counting) {
@@ -1099,7 +1106,6 @@ Mesh flatten_bricks(const Mesh& mesh, const std::vector<std::uint64_t>& keys, co
           for (index_t v : touched_v)
             if ((keep_count[v] > 0) != (kept[v] != 0)) flipped.push_back(v);
         }
-        std::fill(changed.begin(), changed.end(), 0);
         for (index_t v : flipped) {
           kept[v] = keep_count[v] > 0 ? 1 : 0;
           changed[v] = 1;
