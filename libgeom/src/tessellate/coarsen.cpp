@@ -17,12 +17,14 @@
 #include "brick_impl.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <cstdint>
 #include <unordered_map>
 #include <cmath>
 #include <utility>
 #include <vector>
 
+#include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
 #include <geom/core/error.hpp>
@@ -457,7 +459,16 @@ Mesh slab_pass(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o, Prog
   std::vector<Carried> part_carried(n_slabs);
   if (carried.size() != nt) carried.assign(nt, {});
   ProgressReporter quiet(nullptr, progress.token());  // workers report no progress
-  tbb::parallel_for(std::size_t(0), n_slabs, [&](std::size_t k) {
+  // The slabs start in order of their estimated cost, largest first (the
+  // points their triangles carry, each tested at every collapse that moves
+  // it, and their triangles): with equal triangle counts their times still
+  // differ up to 2x, and the last slab started decides when the pass ends.
+  // (Only the order of the work changes: each slab's result is its own.)
+  std::vector<std::size_t> cost(n_slabs, 0), by_cost(n_slabs);
+  for (std::size_t t = 0; t < nt; ++t) cost[slab_of[t]] += 3 + carried[t].size();
+  for (std::size_t k = 0; k < n_slabs; ++k) by_cost[k] = k;
+  std::stable_sort(by_cost.begin(), by_cost.end(), [&](std::size_t a, std::size_t b) { return cost[a] > cost[b]; });
+  const auto run_slab = [&](std::size_t k) {
     std::vector<index_t> local(nv, static_cast<index_t>(-1));
     std::vector<index_t> ids;
     Mesh sub;
@@ -491,7 +502,15 @@ Mesh slab_pass(const Mesh& mesh, const Tape& tape, const CoarsenOptions& o, Prog
                               start ? &sub_start : nullptr, &survivors, &part_carried[k]);
     global[k].resize(survivors.size());
     for (std::size_t i = 0; i < survivors.size(); ++i) global[k][i] = ids[survivors[i]];
-  });
+  };
+  std::atomic<std::size_t> next_slab{0};
+  tbb::parallel_for(
+      tbb::blocked_range<std::size_t>(0, n_slabs, 1),
+      [&](const tbb::blocked_range<std::size_t>& r) {
+        for (std::size_t i = r.begin(); i < r.end(); ++i)
+          run_slab(by_cost[next_slab.fetch_add(1, std::memory_order_relaxed)]);
+      },
+      tbb::simple_partitioner());
   progress.check();
   for (const auto& ps : part_stats) {
     acc.collapses += ps.collapses;

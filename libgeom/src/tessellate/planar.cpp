@@ -76,7 +76,9 @@ bool planar_candidate(const BlockMesh& m, double tol) {
 namespace {
 
 // Reused by the bricks a thread reduces (most of a reduction's cost was its
-// dozen allocations).
+// dozen allocations). (Reached through a call the compiler cannot see into:
+// in a shared library each access to a thread_local is a call, which GCC
+// would repeat at every use rather than keep the address.)
 struct PlanarScratch {
   std::vector<vec3> cross;                      // per triangle: twice its area along its normal
   std::vector<unsigned char> faces;             // per vertex: the block face planes through its lattice edge
@@ -91,7 +93,7 @@ struct PlanarScratch {
   std::vector<double> qual;
 };
 
-PlanarScratch& scratch() {
+[[gnu::noinline]] PlanarScratch& scratch() {
   thread_local PlanarScratch s;
   return s;
 }
