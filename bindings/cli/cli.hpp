@@ -2,6 +2,8 @@
 // Shared pieces of the geom tool: the context every subcommand gets, exit
 // codes, and output helpers (progress bar, summary, JSON report).
 
+#include <cmath>
+#include <cstdlib>
 #include <functional>
 #include <string>
 #include <vector>
@@ -21,5 +23,16 @@ struct Context {
   /// The selected subcommand's action, returning an exit status.
   std::function<int()> action;
 };
+
+/// Rejects a number that is not finite ("nan", "inf"): CLI11's range and
+/// sign checks let NaN through (every comparison with it is false).
+inline const CLI::Validator kFinite(
+    [](std::string& text) -> std::string {
+      char* end = nullptr;
+      const double d = std::strtod(text.c_str(), &end);
+      if (end == text.c_str() || !std::isfinite(d)) return "'" + text + "' is not a finite number";
+      return {};
+    },
+    "FINITE");
 
 }  // namespace cli

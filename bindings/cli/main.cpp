@@ -1,5 +1,6 @@
 // geom: the libgeom command-line tool. Subcommands are registered from
 // cmd_*.cpp (see CMakeLists.txt); this file holds only the common frame.
+#include <csignal>
 #include <cstdio>
 #include <exception>
 #include <iostream>
@@ -15,6 +16,10 @@
 #undef LIBGEOM_CLI_COMMAND
 
 int main(int argc, char** argv) {
+  // A file-size limit (ulimit -f) must fail the write (EFBIG: an error
+  // message, the temporary file removed) rather than kill the process with
+  // the temporary file left behind; Python does the same.
+  std::signal(SIGXFSZ, SIG_IGN);
   CLI::App app{"geom: mesh, check, convert and render geometry with libgeom"};
   app.set_version_flag("--version", [] { return geom::build_info(); },
                        "Print the library version and the versions of its dependencies");

@@ -73,9 +73,22 @@ void bind_tessellate(py::module_& m) {
         TessellateSettings s;
         if (!cell.is_none() && !min_cell.is_none())
           throw py::value_error("mesh: give cell or min_cell (the same setting: the finest cell), not both");
-        if (!cell.is_none()) s.cell = cell.cast<double>();
-        if (!min_cell.is_none()) s.cell = min_cell.cast<double>();
-        if (!resolution.is_none()) s.resolution = resolution.cast<int>();
+        // (0 means "not given" in TessellateSettings: given here, it is an error.)
+        const auto positive = [](const py::object& v, const char* name) {
+          const double d = v.cast<double>();
+          if (!(d > 0.0) || !std::isfinite(d))
+            throw py::value_error(std::string("mesh: ") + name + " must be a positive number, got " +
+                                  pygeom::num(d));
+          return d;
+        };
+        if (!cell.is_none()) s.cell = positive(cell, "cell");
+        if (!min_cell.is_none()) s.cell = positive(min_cell, "min_cell");
+        if (!resolution.is_none()) {
+          const long long r = pygeom::to_integer(resolution, "mesh: resolution");
+          if (r < 4 || r > (1 << 24))
+            throw py::value_error("mesh: resolution must be in [4, 2^24], got " + std::to_string(r));
+          s.resolution = static_cast<int>(r);
+        }
         if (!bounds.is_none()) s.bounds = to_bounds(bounds);
         if (!threads.is_none()) s.threads = threads.cast<int>();
         s.polish = polish;

@@ -1,5 +1,6 @@
 // libgeom._core: the compiled part of the Python package. Module bindings are
 // in bind_<module>.cpp and registered from the generated py_modules.inc.
+#include <cstring>
 #include <string>
 
 #include <geom/core/error.hpp>
@@ -14,6 +15,21 @@ namespace py = pybind11;
 #undef LIBGEOM_PY_MODULE
 
 namespace pygeom {
+
+long long to_integer(const py::handle& obj, const char* name) {
+  // (PyNumber_Index accepts what can stand for an integer exactly: int,
+  // numpy integers, objects with __index__; not floats.)
+  PyObject* index = PyNumber_Index(obj.ptr());
+  if (!index) {
+    PyErr_Clear();
+    throw py::type_error(std::string(name) + " must be an integer, got " + std::string(py::repr(obj)));
+  }
+  int overflow = 0;
+  const long long v = PyLong_AsLongLongAndOverflow(index, &overflow);
+  Py_DECREF(index);
+  if (overflow != 0) throw py::value_error(std::string(name) + " is out of range: " + std::string(py::repr(obj)));
+  return v;
+}
 
 std::string shape_str(const py::array& a) {
   std::string s = "(";
@@ -87,6 +103,14 @@ PYBIND11_MODULE(_core, m) {
   m.attr("GeomError") = py::handle(geom_error);
   m.attr("Cancelled") = py::handle(cancelled);
   py::register_exception_translator([](std::exception_ptr p) {
+    // (A message may quote bytes of a malformed file that are not UTF-8:
+    // they are escaped, PyErr_SetString would raise UnicodeDecodeError.)
+    const auto set = [](PyObject* type, const char* what) {
+      PyObject* text = PyUnicode_DecodeUTF8(what, static_cast<Py_ssize_t>(std::strlen(what)), "backslashreplace");
+      if (!text) return;  // (the decoding error is then the one raised)
+      PyErr_SetObject(type, text);
+      Py_DECREF(text);
+    };
     try {
       if (p) std::rethrow_exception(p);
     } catch (const geom::Error& e) {
@@ -94,16 +118,16 @@ PYBIND11_MODULE(_core, m) {
         case geom::ErrorCode::InvalidArgument:
         case geom::ErrorCode::DomainError:
         case geom::ErrorCode::InvalidTopology:
-          PyErr_SetString(PyExc_ValueError, e.what());
+          set(PyExc_ValueError, e.what());
           break;
         case geom::ErrorCode::Io:
-          PyErr_SetString(PyExc_OSError, e.what());
+          set(PyExc_OSError, e.what());
           break;
         case geom::ErrorCode::Cancelled:
-          PyErr_SetString(cancelled, e.what());
+          set(cancelled, e.what());
           break;
         default:
-          PyErr_SetString(geom_error, e.what());
+          set(geom_error, e.what());
       }
     }
   });

@@ -30,6 +30,11 @@ inline std::string num(double v) {
   return std::string(buf, r.ptr);
 }
 
+/// An integer argument (a Python int or a numpy integer; not a float such
+/// as 2.5 or NaN). @throws TypeError, or ValueError when it does not fit
+/// in 64 bits, naming `name`.
+long long to_integer(const py::handle& obj, const char* name);
+
 /// (n, 3) float64 array → vec3s; (n, 2) is accepted with z = 0 when allow2d.
 /// @throws ValueError naming `name` and the shape received.
 std::vector<geom::vec3> to_points(const py::handle& obj, const char* name,

@@ -491,3 +491,41 @@ def test_sample_meshes_closed_manifold_with_expected_volume(tmp_path, path):
         else:
             assert obj["volume"] > 0
             assert obj["genus"] == (1 if obj["name"] == "torus" else 0)
+
+
+def test_mesh_refuses_nan_options_and_empty_results(tmp_path):
+    scene = scene_with(tmp_path, '{"sphere": {"radius": 1}}')
+    for opt in ("--cell", "--max-memory", "--decimate", "--max-error"):
+        r = geom("mesh", scene, "-o", tmp_path / "a.stl", opt, "nan")
+        assert r.returncode == 2, (opt, r.stderr)
+        assert "'nan' is not a finite number" in r.stderr
+    # Nothing inside the bounds: an error, and no file.
+    r = geom("mesh", scene, "-o", tmp_path / "e.stl", "--bounds", "5,5,5,6,6,6", "--resolution", "10")
+    assert r.returncode == 1
+    assert 'object "a": the mesh is empty' in r.stderr
+    # An empty solid is called empty, not unbounded.
+    empty = scene_with(tmp_path, '{"intersection": [{"sphere": {"radius": 1}}, '
+                                 '{"sphere": {"radius": 1, "center": [5, 0, 0]}}]}')
+    r = geom("mesh", empty, "-o", tmp_path / "e.stl")
+    assert r.returncode == 1
+    assert "the solid is empty" in r.stderr and "unbounded" not in r.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["scene.json"]
+
+
+def test_mesh_under_a_file_size_limit_fails_cleanly(tmp_path):
+    import resource
+
+    scene = scene_with(tmp_path, '{"sphere": {"radius": 1}}')
+    out = tmp_path / "big.stl"
+    out.write_text("precious")
+
+    def limit():
+        resource.setrlimit(resource.RLIMIT_FSIZE, (100_000, 100_000))
+        # (Python ignores SIGXFSZ; the child gets the default back, as a shell gives it.)
+        signal.signal(signal.SIGXFSZ, signal.SIG_DFL)
+
+    r = geom("mesh", scene, "-o", out, "--resolution", "64", preexec_fn=limit)
+    assert r.returncode == 1, r.stderr
+    assert "File too large" in r.stderr
+    assert out.read_text() == "precious"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["big.stl", "scene.json"]

@@ -236,6 +236,19 @@ def test_errors():
         c.intersect_line([0, 0], [1, 0, 0])
     with pytest.raises(ValueError, match=r"find_span: u=7 outside the domain \[0, 1\]"):
         lg.find_span(1, [0, 0, 1, 1], 7.0)
+    # Non-finite queries and requests no double-precision answer can meet.
+    with pytest.raises(ValueError, match="BSplineCurve::closest_point: the point must be finite"):
+        c.closest_point([np.nan, 0, 0])
+    with pytest.raises(ValueError, match="BezierCurve::closest_point: the point must be finite"):
+        lg.BezierCurve(P).closest_point([0, np.inf, 0])
+    with pytest.raises(ValueError, match="tolerance 1e-15 is below what double precision resolves"):
+        c.polyline(1e-15)
+    with pytest.raises(ValueError, match="tolerance 1e-16 is below what double precision resolves"):
+        lg.BezierCurve(P).polyline(1e-16)
+    with pytest.raises(ValueError, match="the degree would be 1000003, more than 1024"):
+        c.elevate_degree(10**6)
+    with pytest.raises(ValueError, match=r"pieces must be at most 1048576 \(pieces=1000000000\)"):
+        lg.BezierCurve(P).split(10**9)
 
 
 def test_sample_figure(tmp_path):

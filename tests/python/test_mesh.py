@@ -299,3 +299,72 @@ def test_save_parts_errors(tmp_path):
     with pytest.raises(TypeError, match="dict"):
         lg.save_parts(str(tmp_path / "x.obj"), [a])
     assert not any(tmp_path.iterdir())
+
+
+def test_bad_paths_and_contents_are_os_errors(tmp_path):
+    # A folder opens on Linux (its size reads as 2^63 - 1): named, not a MemoryError.
+    for ext in ("stl", "obj", "ply", "gltf", "3mf"):
+        folder = tmp_path / f"d.{ext}"
+        folder.mkdir()
+        with pytest.raises(OSError, match="is a directory"):
+            lg.load(str(folder))
+    # Bytes of a malformed file that are not UTF-8 stay in the message (escaped).
+    bad = tmp_path / "bad.gltf"
+    bad.write_bytes(b'{"asset": \xe9}')
+    with pytest.raises(OSError, match="malformed glTF"):
+        lg.load(str(bad))
+
+
+def test_non_finite_normals_and_uvs_are_refused():
+    m = cube_mesh()
+    n = len(m.vertices)
+    with pytest.raises(ValueError, match=r"normals must be finite \(normals\[0\]"):
+        lg.Mesh(m.vertices, m.faces, normals=np.full((n, 3), np.nan))
+    with pytest.raises(ValueError, match=r"uvs must be finite \(uvs\[0\]"):
+        lg.Mesh(m.vertices, m.faces, uvs=np.full((n, 2), np.inf))
+
+
+def test_empty_mesh_in_formats_that_cannot_hold_one(tmp_path):
+    e = lg.Mesh(np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int64))
+    for ext in ("gltf", "glb", "3mf"):
+        with pytest.raises(ValueError, match=f"no triangles, and a {ext} file needs at least one"):
+            e.save(str(tmp_path / f"e.{ext}"))
+    for ext in ("stl", "obj", "ply", "off"):
+        e.save(str(tmp_path / f"e.{ext}"))
+        assert lg.load(str(tmp_path / f"e.{ext}")).num_faces == 0
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["e.obj", "e.off", "e.ply", "e.stl"]
+
+
+def test_volume_and_orientation_far_from_the_origin():
+    s = lg.mesh(lg.sphere(1), resolution=32)
+    ref = s.mass_properties()["volume"]
+    for shift in ([1e6, -7e5, 3e5], [1e8, 1e8, 1e8]):
+        far = lg.Mesh(s.vertices + shift, s.faces)
+        # (The shift itself rounds the vertices by up to ~1e-8 at 1e8.)
+        assert far.volume == pytest.approx(ref, rel=1e-6)
+        r = far.check()
+        assert r.volume == pytest.approx(ref, rel=1e-6)
+        assert r.outward and r.is_valid_solid
+
+
+def test_save_keeps_permissions_and_follows_links(tmp_path):
+    m = cube_mesh()
+    private = tmp_path / "private.stl"
+    private.write_text("old")
+    os.chmod(private, 0o600)
+    m.save(str(private))
+    assert os.stat(private).st_mode & 0o777 == 0o600
+    assert lg.load(str(private)).num_faces == m.num_faces
+    (tmp_path / "real").mkdir()
+    target = tmp_path / "real" / "target.obj"
+    target.write_text("old")
+    link = tmp_path / "link.obj"
+    os.symlink("real/target.obj", link)
+    m.save(str(link))
+    assert link.is_symlink() and os.readlink(link) == "real/target.obj"
+    assert lg.load(str(target)).num_faces == m.num_faces
+    # A dangling link: the file it names is created.
+    dangling = tmp_path / "dangling.ply"
+    os.symlink("real/new.ply", dangling)
+    m.save(str(dangling))
+    assert dangling.is_symlink() and (tmp_path / "real" / "new.ply").is_file()

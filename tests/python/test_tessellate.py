@@ -174,6 +174,23 @@ def test_errors():
         lg.marching_cubes(np.zeros((4, 4)))
     with pytest.raises(ValueError, match="NaN"):
         lg.marching_cubes(np.full((4, 4, 4), np.nan))
+    # Given but unusable: an error, not "not given" (the default bounds, 128 cells).
+    s = lg.sphere(1)
+    with pytest.raises(ValueError, match=r"lo <= hi on every axis and no NaN, got \(1, 1, 1\) - \(0, 0, 0\)"):
+        lg.mesh(s, bounds=([1, 1, 1], [0, 0, 0]))
+    with pytest.raises(ValueError, match=r"no NaN, got \(nan, 0, 0\)"):
+        lg.mesh(s, bounds=([np.nan, 0, 0], [1, 1, 1]))
+    with pytest.raises(ValueError, match="cell must be a positive number, got 0"):
+        lg.mesh(s, cell=0)
+    with pytest.raises(ValueError, match="min_cell must be a positive number, got nan"):
+        lg.mesh(s, min_cell=float("nan"))
+    with pytest.raises(ValueError, match=r"resolution must be in \[4, 2\^24\], got 0"):
+        lg.mesh(s, resolution=0)
+    with pytest.raises(TypeError, match="resolution must be an integer, got 2.5"):
+        lg.mesh(s, resolution=2.5)
+    with pytest.raises(ValueError, match="resolution is out of range"):
+        lg.mesh(s, resolution=10**20)
+    assert lg.mesh(s, resolution=np.int64(8)).num_faces == lg.mesh(s, resolution=8).num_faces
 
 
 def test_marching_cubes_matches_numpy_axes():

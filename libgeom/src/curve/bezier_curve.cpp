@@ -1,4 +1,5 @@
 #include <geom/curve/bezier_curve.hpp>
+#include <geom/core/error.hpp>
 
 #include <algorithm>
 #include <array>
@@ -257,6 +258,9 @@ BezierCurve BezierCurve::segment(double a, double b) const {
 
 std::vector<BezierCurve> BezierCurve::split(int pieces) const {
   if (pieces < 1) fail(ErrorCode::InvalidArgument, "BezierCurve::split: pieces must be >= 1 (pieces={})", pieces);
+  if (pieces > detail::kMaxPieces)
+    fail(ErrorCode::InvalidArgument, "BezierCurve::split: pieces must be at most {} (pieces={})", detail::kMaxPieces,
+         pieces);
   std::vector<BezierCurve> out;
   BezierCurve rest = *this;
   for (int i = 0; i < pieces - 1; ++i) {
@@ -282,6 +286,9 @@ BezierCurve BezierCurve::derivative_curve() const {
 
 BezierCurve BezierCurve::elevate_degree(int times) const {
   if (times < 0) fail(ErrorCode::InvalidArgument, "BezierCurve::elevate_degree: times must be >= 0 (times={})", times);
+  if (times > detail::kMaxElevatedDegree - degree())
+    fail(ErrorCode::InvalidArgument, "BezierCurve::elevate_degree: the degree would be {}, more than {}",
+         static_cast<long long>(degree()) + times, detail::kMaxElevatedDegree);
   auto h = homogeneous(points_, weights_);
   for (int k = 0; k < times; ++k) {
     const std::size_t n = h.size() - 1;  // degree
@@ -368,6 +375,8 @@ std::vector<CurveHit> BezierCurve::intersect_line(const vec2& origin, const vec2
 }
 
 CurvePoint BezierCurve::closest_point(const vec3& p) const {
+  if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
+    throw Error(ErrorCode::InvalidArgument, "BezierCurve::closest_point: the point must be finite");
   // Seeds: local minima of the distance over a sampling fine enough for the
   // degree (and the ends), each polished by Newton.
   const int samples = 8 * (degree() + 1);
@@ -434,6 +443,16 @@ void flatten(const BezierCurve& c, double a, double b, double tol, int depth, Po
 }  // namespace
 
 namespace detail {
+void check_polyline_tolerance(const Box3& box, double tolerance, const char* who) {
+  // Below ~1e-12 of the curve's size the chord errors are rounding, and the
+  // flattening would run to its depth limit (2^40 points) instead.
+  const double size = box.is_empty() ? 0.0 : glm::length(box.max - box.min);
+  if (tolerance < kMinRelativeTolerance * size)
+    fail(ErrorCode::InvalidArgument,
+         "{}: tolerance {} is below what double precision resolves on a curve of size {} (at least {} of it)", who,
+         tolerance, size, kMinRelativeTolerance);
+}
+
 // Appends the flattening of c over [a, b] (without its first point).
 void append_polyline(const BezierCurve& c, double a, double b, double tol, Polyline& out) {
   flatten(c, a, b, tol, 0, out);
@@ -443,6 +462,7 @@ void append_polyline(const BezierCurve& c, double a, double b, double tol, Polyl
 Polyline BezierCurve::polyline(double tolerance) const {
   if (!(tolerance > 0.0))
     fail(ErrorCode::InvalidArgument, "BezierCurve::polyline: tolerance must be > 0 (tolerance={})", tolerance);
+  detail::check_polyline_tolerance(bounding_box(), tolerance, "BezierCurve::polyline");
   Polyline out;
   out.points.push_back(points_.front());
   out.params.push_back(0.0);

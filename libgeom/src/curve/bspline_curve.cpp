@@ -1,4 +1,5 @@
 #include <geom/curve/bspline_curve.hpp>
+#include <geom/core/error.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -791,6 +792,9 @@ std::vector<BezierCurve> BSplineCurve::to_bezier() const {
 
 BSplineCurve BSplineCurve::elevate_degree(int times) const {
   if (times < 0) fail(ErrorCode::InvalidArgument, "BSplineCurve::elevate_degree: times must be >= 0 (times={})", times);
+  if (times > detail::kMaxElevatedDegree - degree_)
+    fail(ErrorCode::InvalidArgument, "BSplineCurve::elevate_degree: the degree would be {}, more than {}",
+         static_cast<long long>(degree_) + times, detail::kMaxElevatedDegree);
   if (times == 0) return *this;
   const BSplineCurve c = clamped();
   const int p = degree_, q = p + times;
@@ -930,6 +934,8 @@ double BSplineCurve::length(double a, double b, double tol) const {
 }
 
 CurvePoint BSplineCurve::closest_point(const vec3& p) const {
+  if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
+    throw Error(ErrorCode::InvalidArgument, "BSplineCurve::closest_point: the point must be finite");
   const auto segs = to_bezier();
   const auto sp = spans(knots_, domain());
   CurvePoint best{0.0, vec3(0.0), std::numeric_limits<double>::infinity()};
@@ -957,6 +963,7 @@ Box3 BSplineCurve::bounding_box() const {
 Polyline BSplineCurve::polyline(double tolerance) const {
   if (!(tolerance > 0.0))
     fail(ErrorCode::InvalidArgument, "BSplineCurve::polyline: tolerance must be > 0 (tolerance={})", tolerance);
+  detail::check_polyline_tolerance(bounding_box(), tolerance, "BSplineCurve::polyline");
   const auto segs = to_bezier();
   const auto sp = spans(knots_, domain());
   Polyline out;

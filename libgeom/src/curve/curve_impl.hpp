@@ -13,6 +13,7 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
+#include <geom/core/box.hpp>
 #include <geom/core/error.hpp>
 #include <geom/core/types.hpp>
 
@@ -64,6 +65,16 @@ namespace detail {
 /// Appends the flattening of c (parameters mapped onto [a, b]) to out,
 /// without its first point.
 void append_polyline(const BezierCurve& c, double a, double b, double tol, Polyline& out);
+/// Guard rails against requests no double-precision result can meet (they
+/// would run for minutes or exhaust memory): the finest polyline tolerance
+/// relative to the curve's size, the highest elevated degree, the most
+/// pieces of a split.
+inline constexpr double kMinRelativeTolerance = 1e-12;
+inline constexpr int kMaxElevatedDegree = 1024;
+inline constexpr int kMaxPieces = 1 << 20;
+/// @throws Error(InvalidArgument) when tolerance < kMinRelativeTolerance ×
+/// the diagonal of `box` (the curve's).
+void check_polyline_tolerance(const Box3& box, double tolerance, const char* who);
 }  // namespace detail
 }  // namespace geom
 

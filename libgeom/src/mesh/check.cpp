@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 #include <geom/core/error.hpp>
@@ -178,10 +179,15 @@ MeshReport check_mesh(const Mesh& mesh, const CheckOptions& options) {
     r.euler_characteristic += ci.euler_characteristic;
     r.genus += ci.genus;
   }
+  // (Signed volumes about each component's first vertex: about the origin,
+  // the tetrahedra of a part far from it cancel and rounding decides the sign.)
   std::vector<double> comp_volume(comp.count, 0.0);
+  std::vector<vec3> comp_origin(comp.count, vec3(std::numeric_limits<double>::quiet_NaN()));
   for (std::size_t t = 0; t < m; ++t) {
     const auto& f = T[t];
-    comp_volume[comp.triangle_component[t]] += glm::dot(P[f[0]], glm::cross(P[f[1]], P[f[2]]));
+    vec3& o = comp_origin[comp.triangle_component[t]];
+    if (std::isnan(o.x)) o = P[f[0]];
+    comp_volume[comp.triangle_component[t]] += glm::dot(P[f[0]] - o, glm::cross(P[f[1]] - o, P[f[2]] - o));
   }
   // Orientation against nesting: a component inside an odd number of other
   // components bounds a cavity and must face inward (negative volume); the

@@ -1,5 +1,6 @@
 #include <geom/mesh/io.hpp>
 
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -15,6 +16,7 @@
 #include <geom/mesh/triangulate.hpp>
 
 #include "io_impl.hpp"
+#include "core/output_target_impl.hpp"
 
 namespace geom {
 
@@ -33,6 +35,12 @@ void io_fail(std::string_view reader, const std::string& path, const std::string
 std::string read_file(const std::string& path, std::string_view reader) {
   std::FILE* f = std::fopen(path.c_str(), "rb");
   if (!f) io_fail(reader, path, "", std::string("cannot open: ") + std::strerror(errno));
+  // (A folder opens on Linux; its size reads as 2^63 - 1.)
+  if (struct stat st {}; ::fstat(::fileno(f), &st) == 0 && !S_ISREG(st.st_mode) && !S_ISFIFO(st.st_mode) &&
+                         !S_ISCHR(st.st_mode)) {
+    std::fclose(f);
+    io_fail(reader, path, "", S_ISDIR(st.st_mode) ? "is a directory, not a file" : "not a regular file");
+  }
   std::string data;
   char buf[1 << 16];
   std::size_t got;
@@ -71,8 +79,8 @@ std::atomic<unsigned> temp_counter{0};
 }
 
 AtomicWriter::AtomicWriter(const std::string& path, std::string_view writer)
-    : path_(path), writer_(writer), buf_(std::size_t{1} << 20) {
-  const std::filesystem::path p(path);
+    : path_(output_target(path)), writer_(writer), buf_(std::size_t{1} << 20) {
+  const std::filesystem::path p(path_);
   if (p.filename().empty())
     throw Error(ErrorCode::Io, writer_ + ": " + path + ": not a file name");
   const std::filesystem::path dir = p.parent_path();
@@ -131,6 +139,7 @@ void AtomicWriter::commit() {
   flush();
   if (std::fflush(file_) != 0) fail("write failed");
   if (::fsync(::fileno(file_)) != 0 && errno != EINVAL) fail("sync failed");
+  if (!keep_mode(::fileno(file_), path_)) fail("cannot keep the replaced file's permissions");
   const int rc = std::fclose(file_);
   file_ = nullptr;
   if (rc != 0) fail("close failed");
@@ -256,6 +265,14 @@ MeshFormat mesh_format_from_path(const std::string& path) {
                   ext + "' (known: .stl, .obj, .ply, .off, .3mf, .gltf, .glb)");
 }
 
+namespace {
+// glTF accessors must have at least one element and lib3mf refuses a mesh
+// object without triangles: those formats cannot hold an empty mesh.
+bool needs_triangles(MeshFormat f) {
+  return f == MeshFormat::ThreeMF || f == MeshFormat::Gltf || f == MeshFormat::Glb;
+}
+}  // namespace
+
 void save_mesh(const Mesh& mesh, const std::string& path, MeshFormat format) {
   SaveOptions o;
   o.format = format;
@@ -270,6 +287,10 @@ void save_mesh(const Mesh& mesh, const std::string& path, const SaveOptions& opt
   const MeshFormat f =
       options.format == MeshFormat::Auto ? mesh_format_from_path(path) : options.format;
   const std::string who = "save_mesh (" + std::string(to_string(f)) + ")";
+  if (mesh.triangles.empty() && needs_triangles(f))
+    throw Error(ErrorCode::InvalidArgument,
+                who + ": the mesh has no triangles, and a " + std::string(to_string(f)) +
+                    " file needs at least one (stl, obj, ply and off can hold an empty mesh)");
   detail::AtomicWriter out(path, who);
   switch (f) {
     case MeshFormat::StlBinary: detail::write_stl(mesh, out, true, options); break;
@@ -316,6 +337,11 @@ void save_mesh_parts(std::span<const MeshPart> parts, const std::string& path, c
                 "save_mesh_parts: the " + std::string(to_string(f)) +
                     " format holds one mesh per file (formats with parts: obj, stl_ascii, 3mf, gltf, glb)");
   const std::string who = "save_mesh_parts (" + std::string(to_string(f)) + ")";
+  if (needs_triangles(f))
+    for (const MeshPart& p : parts)
+      if (p.mesh->triangles.empty())
+        throw Error(ErrorCode::InvalidArgument, who + ": part '" + p.name + "' has no triangles, and a " +
+                                                    std::string(to_string(f)) + " file needs at least one per part");
   detail::AtomicWriter out(path, who);
   switch (f) {
     case MeshFormat::Obj: detail::write_obj_parts(parts, out, options); break;

@@ -33,6 +33,14 @@ void Mesh::validate() const {
     throw Error(ErrorCode::InvalidArgument,
                 "Mesh: uvs must have one entry per vertex (" + std::to_string(uvs.size()) +
                     " uvs, " + std::to_string(n) + " vertices)");
+  // (The writers would put them in files that no reader takes back.)
+  for (std::size_t i = 0; i < normals.size(); ++i)
+    if (!std::isfinite(normals[i].x) || !std::isfinite(normals[i].y) || !std::isfinite(normals[i].z))
+      throw Error(ErrorCode::InvalidArgument,
+                  "Mesh: normals must be finite (normals[" + std::to_string(i) + "] is not)");
+  for (std::size_t i = 0; i < uvs.size(); ++i)
+    if (!std::isfinite(uvs[i].x) || !std::isfinite(uvs[i].y))
+      throw Error(ErrorCode::InvalidArgument, "Mesh: uvs must be finite (uvs[" + std::to_string(i) + "] is not)");
 }
 
 }  // namespace geom

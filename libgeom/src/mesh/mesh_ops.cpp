@@ -48,10 +48,15 @@ double surface_area(const Mesh& mesh) noexcept {
 
 double signed_volume(const Mesh& mesh) noexcept {
   const auto& P = mesh.positions;
+  // Tetrahedra to the bounding-box centre (as mass_properties): to a far
+  // origin they are huge and cancel, and the rounding swamps the volume (a
+  // unit cube at 1e8 came out as -5e7).
+  const Box3 box = bounds(mesh);
+  const vec3 o = box.is_empty() ? vec3(0.0) : box.center();
   double v = 0.0;
   for (const auto& t : mesh.triangles) {
     if (t[0] >= P.size() || t[1] >= P.size() || t[2] >= P.size()) continue;
-    v += glm::dot(P[t[0]], glm::cross(P[t[1]], P[t[2]]));
+    v += glm::dot(P[t[0]] - o, glm::cross(P[t[1]] - o, P[t[2]] - o));
   }
   return v / 6.0;
 }

@@ -1,4 +1,5 @@
 #include "render/atomic_file_impl.hpp"
+#include "core/output_target_impl.hpp"
 
 #include <atomic>
 #include <cerrno>
@@ -24,11 +25,12 @@ namespace {
 
 }  // namespace
 
-void write_file_atomic(const std::string& path, std::span<const std::uint8_t> bytes,
+void write_file_atomic(const std::string& given, std::span<const std::uint8_t> bytes,
                        const char* who) {
-  if (path.empty())
+  if (given.empty())
     throw Error(ErrorCode::Io, std::string(who) + ": cannot write '' (empty path)");
   namespace fs = std::filesystem;
+  const std::string path = output_target(given);  // (a link: the file it names)
   const fs::path target(path);
   std::error_code ec;
   if (fs::is_directory(target, ec)) fail(who, path, "target is a directory", EISDIR);
@@ -50,6 +52,12 @@ void write_file_atomic(const std::string& path, std::span<const std::uint8_t> by
       fail(who, path, "write failed", err);
     }
     done += static_cast<std::size_t>(n);
+  }
+  if (!keep_mode(fd, path)) {
+    const int err = errno;
+    ::close(fd);
+    ::unlink(tmp.c_str());
+    fail(who, path, "cannot keep the replaced file's permissions", err);
   }
   if (::close(fd) != 0) {
     const int err = errno;

@@ -217,15 +217,16 @@ SceneLattice solid_lattice(const SceneObject& object, const SceneMeshOptions& op
     l.bounds = object.mesh.bounds;
   } else {
     const SolidBounds b = solid_bounds(*object.solid);
-    if (!b.bounded || !b.box.is_finite())
-      throw Error(ErrorCode::InvalidArgument,
-                  fmt::format("{}: object \"{}\": the solid is unbounded (e.g. a half-space, an infinite cylinder or a "
-                              "lattice not intersected with a part); give \"mesh\": {{\"bounds\": [x0, y0, z0, x1, y1, "
-                              "z1]}} in the scene or --bounds",
-                              object.location, object.name));
-    if (b.box.is_empty())
+    // (Empty first: an empty box is not finite either.)
+    if (b.bounded && b.box.is_empty())
       throw Error(ErrorCode::InvalidArgument,
                   fmt::format("{}: object \"{}\": the solid is empty (interval arithmetic proves no point is inside)",
+                              object.location, object.name));
+    if (!b.bounded || !b.box.is_finite())
+      throw Error(ErrorCode::InvalidArgument,
+                  fmt::format("{}: object \"{}\": the solid is unbounded or reaches beyond 1e6 (e.g. a half-space, an "
+                              "infinite cylinder or a lattice not intersected with a part); give \"mesh\": "
+                              "{{\"bounds\": [x0, y0, z0, x1, y1, z1]}} in the scene or --bounds",
                               object.location, object.name));
     l.bounds = b.box;
     pad = true;

@@ -1,4 +1,5 @@
 #include <geom/surface/bspline_surface.hpp>
+#include <geom/core/error.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -715,6 +716,8 @@ std::vector<Span> knot_spans(const std::vector<double>& knots, int degree, int n
 }  // namespace
 
 SurfacePoint BSplineSurface::closest_point(const vec3& p) const {
+  if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
+    throw Error(ErrorCode::InvalidArgument, "BSplineSurface::closest_point: the point must be finite");
   // Branch and bound over the knot spans: a grid of samples, k per span
   // (k >= 4, at least 16 in all), gives an upper bound; the box of the
   // control points of a pair of spans (the patch lies in their convex hull)

@@ -268,7 +268,16 @@ Mesh tessellate(const Solid& solid, const TessellateSettings& s, TessellateStats
   const int resolution = s.cell > 0 ? 0 : (s.resolution > 0 ? s.resolution : 128);
   Box3 region = s.bounds;
   double h = s.cell;
-  if (region.is_empty()) {
+  // Not given: the default (empty) box; any other empty box (lo above hi on
+  // some axis, or NaN) is a mistake, not a request for the solid's bounds.
+  const Box3 unset;
+  const bool given = !(region.min == unset.min && region.max == unset.max);
+  if (given && region.is_empty())
+    throw Error(ErrorCode::InvalidArgument,
+                "tessellate: bounds must have lo <= hi on every axis and no NaN, got (" + num(region.min.x) +
+                    ", " + num(region.min.y) + ", " + num(region.min.z) + ") - (" + num(region.max.x) + ", " +
+                    num(region.max.y) + ", " + num(region.max.z) + ")");
+  if (!given) {
     const SolidBounds sb = solid_bounds(solid);
     if (!sb.bounded)
       throw Error(ErrorCode::InvalidArgument,
