@@ -49,6 +49,7 @@ int run(const CheckArgs& a, const cli::Context& ctx) {
   const std::vector<cli::NamedMesh> meshes = cli::read_meshes(a.input, in);
   geom::CheckOptions co;
   co.self_intersections = !a.no_self_intersections;
+  co.cancel = interrupt.token();
   nlohmann::json j;
   j["file"] = a.input;
   j["objects"] = nlohmann::json::array();

@@ -168,6 +168,7 @@ int run(const MeshArgs& a, const cli::Context& ctx) {
     if (bar.enabled()) bar.draw(o.name + ": check", 1.0);
     geom::CheckOptions co;
     co.self_intersections = a.check;
+    co.cancel = interrupt.token();
     r.report = geom::check_mesh(r.mesh, co);
     r.seconds = cli::seconds_since(t0);
     results.push_back(std::move(r));
@@ -181,12 +182,14 @@ int run(const MeshArgs& a, const cli::Context& ctx) {
     for (const auto& r : results) parts.push_back({r.name, &r.mesh});
     geom::SaveOptions so;
     so.format = format;
+    so.units = scene.units();  // (3MF: written in millimetres)
     geom::save_mesh_parts(parts, a.output, so);
   } else {
     for (const auto& r : results) {
       geom::SaveOptions so;
       so.format = format;
       so.name = r.name;
+      so.units = scene.units();
       geom::save_mesh(r.mesh, r.path, so);
     }
   }

@@ -261,18 +261,21 @@ void bind_mesh(py::module_& m) {
            "Closed, manifold, oriented, outward, degenerate, self-intersection checks.")
       .def("save",
            [](const Mesh& me, const std::string& path, py::object format, int precision,
-              const std::string& name) {
+              const std::string& name, const std::string& units) {
              SaveOptions o;
              o.format = format_arg(format);
              o.precision = precision;
              o.name = name;
+             o.units = units;
              py::gil_scoped_release release;
              save_mesh(me, path, o);
            },
            py::arg("path"), py::arg("format") = py::none(), py::arg("precision") = 17,
-           py::arg("name") = "libgeom",
+           py::arg("name") = "libgeom", py::arg("units") = "mm",
            "Write atomically; format from the extension or one of 'stl', 'stl_ascii', 'obj', "
-           "'ply', 'ply_ascii', 'ply_be', 'off', '3mf', 'gltf', 'glb'.")
+           "'ply', 'ply_ascii', 'ply_be', 'off', '3mf', 'gltf', 'glb'. units: the mesh's length unit "
+           "('mm', 'cm', 'm', 'um', 'in', 'ft', 'unitless'); 3MF files are written in millimetres, "
+           "scaled from it.")
       .def("weld",
            [](const Mesh& me, double tolerance) {
              py::gil_scoped_release release;
@@ -387,7 +390,8 @@ void bind_mesh(py::module_& m) {
       });
 
   m.def("save_parts",
-        [](const std::string& path, const py::object& parts, py::object format, int precision) {
+        [](const std::string& path, const py::object& parts, py::object format, int precision,
+           const std::string& units) {
           // A dict {name: Mesh} (in insertion order) or a sequence of (name, Mesh).
           std::vector<std::pair<std::string, Mesh>> owned;
           const py::object items = py::isinstance<py::dict>(parts) ? parts.attr("items")() : parts;
@@ -402,10 +406,12 @@ void bind_mesh(py::module_& m) {
           SaveOptions o;
           o.format = format_arg(format);
           o.precision = precision;
+          o.units = units;
           py::gil_scoped_release release;
           save_mesh_parts(refs, path, o);
         },
         py::arg("path"), py::arg("parts"), py::arg("format") = py::none(), py::arg("precision") = 17,
+        py::arg("units") = "mm",
         "Write several named meshes as the parts of one file, atomically: parts is a dict "
         "{name: Mesh} or a sequence of (name, Mesh); formats with parts: obj, stl_ascii, 3mf, "
         "gltf, glb. Loading the file gives the union of the parts.");

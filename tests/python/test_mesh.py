@@ -368,3 +368,21 @@ def test_save_keeps_permissions_and_follows_links(tmp_path):
     os.symlink("real/new.ply", dangling)
     m.save(str(dangling))
     assert dangling.is_symlink() and (tmp_path / "real" / "new.ply").is_file()
+
+
+def test_3mf_is_written_in_millimetres(tmp_path):
+    # A 0.2 mm sphere modelled in metres: scaled into millimetres (lib3mf's six
+    # decimals would otherwise round it to micrometres and break it).
+    s = lg.mesh(lg.sphere(0.0002), resolution=40)
+    s.save(str(tmp_path / "s.3mf"), units="m")
+    back = lg.load(str(tmp_path / "s.3mf"))
+    np.testing.assert_allclose(back.vertices, 1000 * s.vertices, atol=2e-6)
+    assert back.check().is_valid_solid
+    text = __import__("zipfile").ZipFile(tmp_path / "s.3mf").read("3D/3dmodel.model").decode()
+    assert 'unit="millimeter"' in text
+    cube = cube_mesh()
+    cube.save(str(tmp_path / "c.3mf"), units="in")
+    assert lg.load(str(tmp_path / "c.3mf")).volume == pytest.approx(25.4**3, rel=1e-6)
+    with pytest.raises(ValueError, match="units must be mm, cm, m, um, in, ft or unitless, got 'furlong'"):
+        cube.save(str(tmp_path / "x.3mf"), units="furlong")
+    assert not (tmp_path / "x.3mf").exists()

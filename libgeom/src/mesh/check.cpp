@@ -80,8 +80,13 @@ MeshReport check_mesh(const Mesh& mesh, const CheckOptions& options) {
     }
   }
 
+  // (Cancellation between the phases, each linear and at most seconds long
+  // on tens of millions of triangles, and inside the self-intersection test.)
+  const auto check_cancel = [&] { options.cancel.throw_if_cancelled("check_mesh"); };
+  check_cancel();
   // Edges: boundary, non-manifold, orientation, duplicates.
   const detail::EdgeTable et = detail::build_edges(mesh);
+  check_cancel();
   r.num_edges = et.size();
   std::vector<char> dup(m, 0);
   const auto sorted_tri = [&](index_t t) {
@@ -170,9 +175,11 @@ MeshReport check_mesh(const Mesh& mesh, const CheckOptions& options) {
   }
 
   // Measures and topology per component.
+  check_cancel();
   r.area = surface_area(mesh);
   r.volume = signed_volume(mesh);
   const Components comp = connected_components(mesh);
+  check_cancel();
   r.components = comp.count;
   const auto info = detail::component_info(mesh, comp, et);
   for (const auto& ci : info) {
@@ -244,10 +251,12 @@ MeshReport check_mesh(const Mesh& mesh, const CheckOptions& options) {
       r.inward_components.push_back(static_cast<index_t>(c));
   }
   r.outward = r.closed && r.oriented && r.edge_manifold && r.inward_components.empty();
+  check_cancel();
 
   if (options.self_intersections) {
     r.self_intersections_checked = true;
-    r.num_intersecting_pairs = detail::self_intersections(mesh, degenerate, cap, r.intersecting_pairs);
+    r.num_intersecting_pairs =
+        detail::self_intersections(mesh, degenerate, cap, r.intersecting_pairs, nullptr, 0.0, &options.cancel);
     r.self_intersecting = r.num_intersecting_pairs > 0;
   }
   return r;

@@ -342,7 +342,10 @@ std::size_t grid_pairs(const std::vector<Box>& boxes, double g, const Skip& skip
 std::size_t self_intersections(const Mesh& mesh, const std::vector<char>& skip,
                                std::size_t max_reported,
                                std::vector<std::array<index_t, 2>>& pairs,
-                               const std::vector<char>* seed, double grid_cell) {
+                               const std::vector<char>* seed, double grid_cell, const CancelToken* cancel) {
+  const auto check_cancel = [cancel] {
+    if (cancel) cancel->throw_if_cancelled("check_mesh (self-intersections)");
+  };
   std::vector<Point> pts;
   pts.reserve(mesh.positions.size());
   for (const auto& p : mesh.positions) pts.emplace_back(p.x, p.y, p.z);
@@ -364,6 +367,7 @@ std::size_t self_intersections(const Mesh& mesh, const std::vector<char>& skip,
   };
   std::vector<std::vector<std::array<index_t, 2>>> per_chunk(kMaxGridChunks);
   const auto visit = [&](index_t ta, index_t tb, std::size_t chunk) {
+    check_cancel();  // (a relaxed load: cheap beside the exact test)
     if (intersect(mesh, pts, ta, tb)) per_chunk[chunk].push_back({std::min(ta, tb), std::max(ta, tb)});
   };
   if (grid_cell > 0.0 && grid_pairs(boxes, grid_cell, unwanted, visit) > 0) {
@@ -375,6 +379,7 @@ std::size_t self_intersections(const Mesh& mesh, const std::vector<char>& skip,
     constexpr std::size_t kBatch = 1 << 18;
     const auto decide = [&] {
       tbb::parallel_for(tbb::blocked_range<std::size_t>(0, batch.size(), 1024), [&](const auto& r) {
+        check_cancel();
         std::vector<std::array<index_t, 2>> local;
         for (std::size_t i = r.begin(); i < r.end(); ++i)
           if (intersect(mesh, pts, batch[i][0], batch[i][1])) local.push_back(batch[i]);
@@ -387,6 +392,7 @@ std::size_t self_intersections(const Mesh& mesh, const std::vector<char>& skip,
     CGAL::box_self_intersection_d<CGAL::Sequential_tag>(boxes.begin(), boxes.end(), [&](const Box& a, const Box& b) {
       const auto ta = static_cast<index_t>(a.info()), tb = static_cast<index_t>(b.info());
       if (!wanted(ta, tb)) return;
+      if ((batch.size() & 4095) == 0) check_cancel();
       batch.push_back({std::min(ta, tb), std::max(ta, tb)});
       if (batch.size() == kBatch) decide();
     });

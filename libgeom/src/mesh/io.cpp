@@ -287,6 +287,7 @@ void save_mesh(const Mesh& mesh, const std::string& path, const SaveOptions& opt
   const MeshFormat f =
       options.format == MeshFormat::Auto ? mesh_format_from_path(path) : options.format;
   const std::string who = "save_mesh (" + std::string(to_string(f)) + ")";
+  (void)detail::millimetres_per_unit(options.units);  // (validated before the target is touched)
   if (mesh.triangles.empty() && needs_triangles(f))
     throw Error(ErrorCode::InvalidArgument,
                 who + ": the mesh has no triangles, and a " + std::string(to_string(f)) +
@@ -337,6 +338,7 @@ void save_mesh_parts(std::span<const MeshPart> parts, const std::string& path, c
                 "save_mesh_parts: the " + std::string(to_string(f)) +
                     " format holds one mesh per file (formats with parts: obj, stl_ascii, 3mf, gltf, glb)");
   const std::string who = "save_mesh_parts (" + std::string(to_string(f)) + ")";
+  (void)detail::millimetres_per_unit(options.units);
   if (needs_triangles(f))
     for (const MeshPart& p : parts)
       if (p.mesh->triangles.empty())
@@ -352,7 +354,7 @@ void save_mesh_parts(std::span<const MeshPart> parts, const std::string& path, c
         detail::write_stl(*p.mesh, out, false, o);
       }
       break;
-    case MeshFormat::ThreeMF: detail::write_3mf_parts(parts, out); break;
+    case MeshFormat::ThreeMF: detail::write_3mf_parts(parts, out, options); break;
     case MeshFormat::Gltf: detail::write_gltf_parts(parts, out, false, options); break;
     case MeshFormat::Glb: detail::write_gltf_parts(parts, out, true, options); break;
     default: break;

@@ -139,13 +139,26 @@ Mesh read_3mf(const std::string& path, const std::string& data) {
   return concatenate(parts);
 }
 
-void write_3mf_parts(std::span<const MeshPart> parts, AtomicWriter& out) {
+double millimetres_per_unit(const std::string& units) {
+  if (units.empty() || units == "mm" || units == "unitless") return 1.0;
+  if (units == "cm") return 10.0;
+  if (units == "m") return 1000.0;
+  if (units == "um") return 1e-3;
+  if (units == "in") return 25.4;
+  if (units == "ft") return 304.8;
+  throw Error(ErrorCode::InvalidArgument,
+              "save_mesh: units must be mm, cm, m, um, in, ft or unitless, got '" + units + "'");
+}
+
+void write_3mf_parts(std::span<const MeshPart> parts, AtomicWriter& out, const SaveOptions& options) {
   const auto fail = [](void* inst) {
     throw Error(ErrorCode::Io, "save_mesh (3mf): " + last_error(inst));
   };
+  const double scale = millimetres_per_unit(options.units);
   PLib3MFModel* model_p = nullptr;
   if (lib3mf_createmodel(&model_p) != LIB3MF_OK) fail(nullptr);
   Handle model(model_p);
+  // (A new lib3mf model's unit is the millimetre: the file says so.)
   for (const MeshPart& part : parts) {
     const Mesh& mesh = *part.mesh;
     if (mesh.positions.size() > std::numeric_limits<DWORD>::max() ||
@@ -157,7 +170,7 @@ void write_3mf_parts(std::span<const MeshPart> parts, AtomicWriter& out) {
     lib3mf_object_setnameutf8(obj_p, part.name.c_str());
     std::vector<MODELMESHVERTEX> v(mesh.positions.size());
     for (std::size_t i = 0; i < v.size(); ++i)
-      for (int k = 0; k < 3; ++k) v[i].m_fPosition[k] = static_cast<float>(mesh.positions[i][k]);
+      for (int k = 0; k < 3; ++k) v[i].m_fPosition[k] = static_cast<float>(scale * mesh.positions[i][k]);
     std::vector<MODELMESHTRIANGLE> t(mesh.triangles.size());
     for (std::size_t i = 0; i < t.size(); ++i)
       for (std::size_t k = 0; k < 3; ++k) t[i].m_nIndices[k] = mesh.triangles[i][k];
@@ -180,7 +193,7 @@ void write_3mf_parts(std::span<const MeshPart> parts, AtomicWriter& out) {
 
 void write_3mf(const Mesh& mesh, AtomicWriter& out, const SaveOptions& options) {
   const MeshPart part{options.name, &mesh};
-  write_3mf_parts(std::span<const MeshPart>(&part, 1), out);
+  write_3mf_parts(std::span<const MeshPart>(&part, 1), out, options);
 }
 
 }  // namespace geom::detail

@@ -171,7 +171,10 @@ void write_off(const PolygonMesh& mesh, AtomicWriter& out, const SaveOptions& op
 void write_off(const Mesh& mesh, AtomicWriter& out, const SaveOptions& options);
 Mesh read_3mf(const std::string& path, const std::string& data);
 void write_3mf(const Mesh& mesh, AtomicWriter& out, const SaveOptions& options);
-void write_3mf_parts(std::span<const MeshPart> parts, AtomicWriter& out);
+void write_3mf_parts(std::span<const MeshPart> parts, AtomicWriter& out, const SaveOptions& options);
+/// Millimetres per unit of SaveOptions::units. @throws Error(InvalidArgument)
+/// for an unknown unit.
+double millimetres_per_unit(const std::string& units);
 Mesh read_gltf(const std::string& path, const std::string& data, bool binary);
 void write_gltf(const Mesh& mesh, AtomicWriter& out, bool binary, const SaveOptions& options);
 void write_gltf_parts(std::span<const MeshPart> parts, AtomicWriter& out, bool binary,

@@ -8,6 +8,7 @@
 #include <numeric>
 #include <vector>
 
+#include <geom/core/progress.hpp>
 #include <geom/mesh/mesh.hpp>
 #include <geom/mesh/mesh_ops.hpp>
 
@@ -153,9 +154,11 @@ std::vector<ComponentInfo> component_info(const Mesh& mesh, const Components& co
 /// CGAL's box sweep (small triangles; the sweep is used when a triangle spans
 /// more than 8 cells). Returns the number of pairs; at most max_reported are
 /// stored in `pairs` (sorted).
+/// `cancel` (may be null): checked while the pairs are decided.
 std::size_t self_intersections(const Mesh& mesh, const std::vector<char>& skip,
                                std::size_t max_reported,
                                std::vector<std::array<index_t, 2>>& pairs,
-                               const std::vector<char>* seed = nullptr, double grid_cell = 0.0);
+                               const std::vector<char>* seed = nullptr, double grid_cell = 0.0,
+                               const CancelToken* cancel = nullptr);
 
 }  // namespace geom::detail

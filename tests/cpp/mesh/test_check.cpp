@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <random>
+#include <thread>
 #include <chrono>
 
 #include "mesh/mesh_fixtures.hpp"
@@ -219,6 +220,33 @@ TEST_CASE("check_mesh: triangles sharing a vertex or an edge", "[mesh]") {
   CHECK(two.self_intersecting);
   CHECK(two.num_intersecting_pairs > 0);
   CHECK(two.components == 2);
+}
+
+TEST_CASE("check_mesh: a cancelled token stops it", "[mesh]") {
+  const Mesh s = fixture::sphere(1, 200, 400);  // 160k triangles
+  CheckOptions o;
+  o.cancel.cancel();
+  CHECK_GEOM_ERROR(check_mesh(s, o), Cancelled, "check_mesh: cancelled");
+  // Cancelled from another thread while the self-intersection test runs.
+  const Mesh big = fixture::sphere(1, 600, 1200);  // 1.4M triangles: about a second
+  CheckOptions later;
+  std::thread stopper([token = later.cancel] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    token.cancel();
+  });
+  // (It stops at the next phase or inside the pair test; one that looked
+  // only at the start would return a report here.)
+  CHECK_GEOM_ERROR(check_mesh(big, later), Cancelled, "cancelled");
+  stopper.join();
+  CHECK(check_mesh(s).is_valid_solid());
+  // Far from the origin the volume and the orientation stay right (the
+  // tetrahedra are taken about a point of the part, not the origin).
+  Mesh far = fixture::cube();
+  for (auto& p : far.positions) p += vec3(1e8, -3e7, 2e8);
+  const MeshReport r = check_mesh(far);
+  CHECK(r.outward);
+  CHECK(r.volume == Approx(1.0).epsilon(1e-6));
+  CHECK(signed_volume(far) == Approx(1.0).epsilon(1e-6));
 }
 
 TEST_CASE("check_mesh: degenerate and duplicate triangles", "[mesh]") {

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include <geom/core/progress.hpp>
 #include <geom/mesh/mesh.hpp>
 
 namespace geom {
@@ -24,6 +25,9 @@ struct CheckOptions {
   /// Stop collecting offending elements of one kind after this many (the
   /// booleans and counts stay exact).
   std::size_t max_reported = 1000;
+  /// cancel() from another thread stops the self-intersection test (the long
+  /// part) within a fraction of a second: Error(Cancelled).
+  CancelToken cancel;
 };
 
 /// The result of check_mesh. A mesh with defects is a result, not an error.

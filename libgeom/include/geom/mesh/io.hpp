@@ -58,6 +58,12 @@ struct SaveOptions {
   int precision = 17;
   /// Solid name (STL) / object name (3MF, glTF).
   std::string name = "libgeom";
+  /// The mesh's length unit, as a scene's "units": "mm" (also when empty),
+  /// "cm", "m", "um", "in", "ft" or "unitless" (taken as mm). 3MF files
+  /// are written in millimetres (their default unit, and lib3mf's six
+  /// decimals are then a nanometre), the coordinates scaled from this unit;
+  /// the other formats carry no unit and write the coordinates as they are.
+  std::string units;
 };
 
 /// Write a mesh. @throws Error(InvalidArgument) if the mesh fails validate()
