@@ -118,10 +118,24 @@ void register_render(CLI::App& app, cli::Context& ctx) {
         const std::string ext = cli::lower_extension(path);
         return ext == "png" || ext == "ppm" ? std::string() : "must end in .png or .ppm, got '" + path + "'";
       });
+  // (Checked while parsing: a bad name is a usage error, status 2.)
+  const auto parses = [](auto parse) {
+    return [parse](const std::string& text) -> std::string {
+      try {
+        (void)parse(text);
+        return {};
+      } catch (const std::exception& e) {
+        return e.what();
+      }
+    };
+  };
   sub->add_option("--view", args->view,
                   "front, back, left, right (side), top, bottom, iso or three-quarter")
-      ->capture_default_str();
-  sub->add_option("--projection", args->projection, "perspective or orthographic")->capture_default_str();
+      ->capture_default_str()
+      ->check(parses([](const std::string& t) { return geom::parse_view(t); }));
+  sub->add_option("--projection", args->projection, "perspective or orthographic")
+      ->capture_default_str()
+      ->check(parses([](const std::string& t) { return geom::parse_projection(t); }));
   sub->add_option("--size", args->size, "Picture size WIDTHxHEIGHT in pixels")
       ->capture_default_str()
       ->check([](const std::string& t) {
@@ -132,7 +146,8 @@ void register_render(CLI::App& app, cli::Context& ctx) {
       ->capture_default_str()
       ->check(CLI::Range(1, 16));
   sub->add_option("--filter", args->filter, "Reconstruction filter: box, tent, catmull-rom, mitchell, lanczos3")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(parses([](const std::string& t) { return geom::parse_filter(t); }));
   sub->add_flag("--jitter", args->jitter, "Jittered (stratified random) instead of regular samples");
   sub->add_flag("--wireframe", args->wireframe, "Draw the triangle edges over the shading");
   sub->add_flag("--ground-shadow", args->ground_shadow, "Shadow of the key light on the plane below the object");

@@ -529,3 +529,22 @@ def test_mesh_under_a_file_size_limit_fails_cleanly(tmp_path):
     assert "File too large" in r.stderr
     assert out.read_text() == "precious"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["big.stl", "scene.json"]
+
+
+def test_usage_errors_and_thread_counts(tmp_path):
+    scene = scene_with(tmp_path, '{"sphere": {"radius": 1}}')
+    # More threads than cores: the same result, and no TBB warning on stderr.
+    r = geom("mesh", scene, "-o", tmp_path / "a.stl", "--threads", "64", "--resolution", "16", "-q")
+    assert r.returncode == 0 and r.stderr == "", r.stderr
+    r1 = geom("mesh", scene, "-o", tmp_path / "b.stl", "--threads", "1", "--resolution", "16", "-q")
+    assert r1.returncode == 0
+    assert (tmp_path / "a.stl").read_bytes() == (tmp_path / "b.stl").read_bytes()
+    # --max-cell limits the adaptive mode only: alone it is an error, not ignored.
+    r = geom("mesh", scene, "-o", tmp_path / "c.stl", "--max-cell", "0.5")
+    assert r.returncode == 1 and "needs max_error > 0" in r.stderr
+    if shutil.which("geom") and "render" in geom("--help").stdout:
+        for opt, bad in (("--view", "nope"), ("--projection", "nope"), ("--filter", "nope")):
+            r = geom("render", tmp_path / "a.stl", "-o", tmp_path / "p.png", opt, bad)
+            assert r.returncode == 2, (opt, r.returncode, r.stderr)
+            assert "nope" in r.stderr
+        assert not (tmp_path / "p.png").exists()

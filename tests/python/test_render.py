@@ -290,7 +290,7 @@ def test_cli_render(tmp_path, ball):
                           capture_output=True).returncode == 2
     bad = subprocess.run(["geom", "render", str(stl), "-o", str(out), "--view", "sideways"],
                          capture_output=True, text=True)
-    assert bad.returncode == 1 and "unknown view 'sideways'" in bad.stderr
+    assert bad.returncode == 2 and "unknown view 'sideways'" in bad.stderr  # (a usage error)
     missing = subprocess.run(["geom", "render", str(tmp_path / "none.stl"), "-o", str(out)],
                              capture_output=True, text=True)
     assert missing.returncode == 1

@@ -9,6 +9,7 @@
 #include <tbb/task_arena.h>
 
 #include <geom/core/error.hpp>
+#include "core/threads_impl.hpp"
 
 namespace geom {
 
@@ -40,7 +41,7 @@ void run_chunks(std::size_t n, int threads, F&& body) {
   if (threads == 0 || threads >= tbb::this_task_arena::max_concurrency()) {
     loop();
   } else {
-    tbb::task_arena arena(threads);
+    tbb::task_arena arena(detail::arena_threads(threads));
     arena.execute(loop);
   }
 }

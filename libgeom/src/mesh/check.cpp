@@ -20,7 +20,9 @@ std::string MeshReport::summary() const {
   flag(closed, "closed", "open");
   flag(edge_manifold && vertex_manifold, "manifold", "non-manifold");
   flag(oriented, "oriented", "not oriented");
-  if (closed && oriented) flag(outward, "outward", "inward");
+  // (Only a closed, oriented, edge-manifold mesh has an inside: "inward" for
+  // a non-manifold one would contradict its positive volume.)
+  if (closed && oriented && edge_manifold) flag(outward, "outward", "inward");
   if (has_degenerate) s << degenerate_triangles.size() << " degenerate, ";
   if (has_duplicates) s << duplicate_triangles.size() << " duplicate, ";
   if (self_intersections_checked)

@@ -12,6 +12,7 @@
 
 #include "render/render_impl.hpp"
 #include "core/format_impl.hpp"
+#include "core/threads_impl.hpp"
 
 namespace geom {
 
@@ -123,7 +124,7 @@ ShadeContext make_shade_context(const RenderSettings& s, const Camera& camera, c
 
 Image in_arena(int threads, const std::function<Image()>& fn) {
   if (threads <= 0) return fn();
-  tbb::task_arena arena(threads);
+  tbb::task_arena arena(detail::arena_threads(threads));
   Image result;
   arena.execute([&] { result = fn(); });
   return result;

@@ -27,6 +27,7 @@
 #include "coarsen_impl.hpp"
 #include "flatten_impl.hpp"
 #include "core/format_impl.hpp"
+#include "core/threads_impl.hpp"
 
 namespace geom {
 
@@ -329,6 +330,11 @@ Mesh tessellate(const Solid& solid, const TessellateSettings& s, TessellateStats
   if (!(s.max_cell >= 0.0) || !std::isfinite(s.max_cell))
     throw Error(ErrorCode::InvalidArgument,
                 "tessellate: max_cell must be a number >= 0 (0: unlimited), got " + num(s.max_cell));
+  if (s.max_cell > 0.0 && !(s.max_error > 0.0))
+    throw Error(ErrorCode::InvalidArgument,
+                "tessellate: max_cell (" + num(s.max_cell) +
+                    ") limits the adaptive mode's triangles: it needs max_error > 0 (without it every edge is "
+                    "within a cell anyway)");
   if (s.max_cell > 0.0 && s.max_cell < h)
     throw Error(ErrorCode::InvalidArgument, "tessellate: max_cell (" + num(s.max_cell) +
                                                 ") must not be smaller than the cell (" + num(h) + ")");
@@ -341,7 +347,7 @@ Mesh tessellate(const Solid& solid, const TessellateSettings& s, TessellateStats
   st.tape_length = tape.size();
   features.tape = &tape;
 
-  tbb::task_arena arena(s.threads > 0 ? s.threads : tbb::task_arena::automatic);
+  tbb::task_arena arena(detail::arena_threads(s.threads));
   Mesh mesh;
   arena.execute([&] {
     // 1. Octree culling.

@@ -249,6 +249,17 @@ TEST_CASE("check_mesh: a cancelled token stops it", "[mesh]") {
   CHECK(signed_volume(far) == Approx(1.0).epsilon(1e-6));
 }
 
+TEST_CASE("check_mesh: a non-manifold mesh is not called inward", "[mesh]") {
+  Mesh m = fixture::cube();
+  m.triangles.push_back(m.triangles[0]);  // a duplicate: its edges have three triangles
+  const MeshReport r = check_mesh(m);
+  CHECK_FALSE(r.edge_manifold);
+  CHECK_FALSE(r.outward);  // (undefined without a manifold surface)
+  CHECK(r.volume > 0.0);
+  CHECK(r.summary().find("inward") == std::string::npos);
+  CHECK(r.summary().find("outward") == std::string::npos);
+}
+
 TEST_CASE("check_mesh: degenerate and duplicate triangles", "[mesh]") {
   Mesh m = fixture::cube();
   m.positions.push_back(vec3(2, 0, 0));

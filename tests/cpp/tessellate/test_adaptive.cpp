@@ -408,6 +408,9 @@ TEST_CASE("adaptive: settings are validated", "[tessellate]") {
   CHECK_GEOM_ERROR(tessellate(b, s), InvalidArgument, "max_cell (0.05) must not be smaller than the cell (0.1)");
   s.max_cell = NAN;
   CHECK_GEOM_ERROR(tessellate(b, s), InvalidArgument, "max_cell must be a number >= 0");
+  s.max_error = 0.0;  // (max_cell alone would be ignored)
+  s.max_cell = 0.5;
+  CHECK_GEOM_ERROR(tessellate(b, s), InvalidArgument, "max_cell (0.5) limits the adaptive mode's triangles: it needs max_error > 0");
 }
 
 TEST_CASE("adaptive: random CSG trees that once gave non-manifold meshes are valid solids", "[tessellate]") {
