@@ -276,7 +276,35 @@ Image reconstruct(std::span<const float> samples, int width, int height,
   Image result(width, height, channels);
   std::span<float> dst = result.data();
   const double radius = filter_radius(filter);
+  // Each sample is weighed for every pixel within the radius (lanczos3 with
+  // k = 4: 625 per pixel): the windowed sinc from a table (linear
+  // interpolation, 16384 steps over [0, 3]: within 1e-7 of it; the weights
+  // are normalised by their sum, so a constant still stays constant), the
+  // others (polynomials and steps) exactly.
+  constexpr int kSteps = 16384;
+  std::vector<double> table;
+  if (filter == FilterKind::Lanczos3) {
+    table.resize(kSteps + 2);
+    for (int i = 0; i <= kSteps + 1; ++i) table[static_cast<std::size_t>(i)] = filter_weight(filter, 3.0 * i / kSteps);
+  }
+  const auto weight = [&](double x) {
+    if (table.empty()) return filter_weight(filter, x);
+    const double u = std::fabs(x) * (kSteps / 3.0);
+    if (!(u < kSteps)) return 0.0;
+    const auto i = static_cast<std::size_t>(u);
+    const double f = u - static_cast<double>(i);
+    return table[i] + f * (table[i + 1] - table[i]);
+  };
   tbb::parallel_for(tbb::blocked_range<int>(0, height, 4), [&](const tbb::blocked_range<int>& r) {
+    // The sample positions of the rows this block reads, computed once (each
+    // is read for about (2 radius)^2 pixels).
+    const long long by0 = std::max(0LL, static_cast<long long>(std::floor((r.begin() + 0.5 - radius) * k)));
+    const long long by1 =
+        std::min(static_cast<long long>(sh) - 1, static_cast<long long>(std::ceil((r.end() - 0.5 + radius) * k)));
+    std::vector<vec2> pos(static_cast<std::size_t>(by1 - by0 + 1) * sw);
+    for (long long sy = by0; sy <= by1; ++sy)
+      for (std::size_t sx = 0; sx < sw; ++sx)
+        pos[static_cast<std::size_t>(sy - by0) * sw + sx] = pattern.position(static_cast<long long>(sx), sy);
     for (int y = r.begin(); y < r.end(); ++y)
       for (int x = 0; x < width; ++x) {
         const double cx = x + 0.5, cy = y + 0.5;
@@ -290,8 +318,10 @@ Image reconstruct(std::span<const float> samples, int width, int height,
         double wsum = 0.0;
         for (long long sy = y0; sy <= y1; ++sy)
           for (long long sx = x0; sx <= x1; ++sx) {
-            const vec2 p = pattern.position(sx, sy);
-            const double w = filter_weight(filter, p.x - cx) * filter_weight(filter, p.y - cy);
+            const vec2 p = pos[static_cast<std::size_t>(sy - by0) * sw + static_cast<std::size_t>(sx)];
+            const double wy = weight(p.y - cy);
+            if (wy == 0.0) continue;
+            const double w = weight(p.x - cx) * wy;
             if (w == 0.0) continue;
             const float* s = samples.data() + (static_cast<std::size_t>(sy) * sw + static_cast<std::size_t>(sx)) * 4;
             for (int c = 0; c < 4; ++c) acc[c] += w * s[c];
