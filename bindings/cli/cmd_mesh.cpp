@@ -124,6 +124,18 @@ int run(const MeshArgs& a, const cli::Context& ctx) {
   std::vector<double> estimates(objects.size(), 0.0);
   for (std::size_t i = 0; i < objects.size(); ++i) {
     const auto& o = *objects[i];
+    if (o.kind == geom::SceneObjectKind::Subdivision && o.subdivision) {
+      estimates[i] = static_cast<double>(o.subdivision->refined_face_count(o.subdivision_levels)) *
+                     cli::kBytesPerSubdivFace;
+      if (limit > 0.0 && estimates[i] > limit)
+        throw geom::Error(geom::ErrorCode::InvalidArgument,
+                          fmt::format("object \"{}\": {} levels of subdivision make {} faces and need an estimated {} "
+                                      "of memory, more than the {} {}; use fewer levels, or pass --max-memory GIB",
+                                      o.name, o.subdivision_levels, o.subdivision->refined_face_count(o.subdivision_levels),
+                                      cli::human_bytes(estimates[i]), cli::human_bytes(limit),
+                                      a.max_memory_gib > 0.0 ? "given by --max-memory" : "of this machine"));
+      continue;
+    }
     if (o.kind != geom::SceneObjectKind::Solid) continue;
     const geom::SceneLattice l = geom::solid_lattice(o, options);
     const double cells = static_cast<double>(l.nx) * l.ny * l.nz;

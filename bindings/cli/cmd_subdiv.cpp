@@ -2,6 +2,7 @@
 // bilinear subdivision and write the result; --limit projects the refined
 // vertices onto the limit surface, --tessellate samples the limit surface.
 #include "cli.hpp"
+#include "support.hpp"
 
 #ifdef LIBGEOM_HAS_subdiv
 
@@ -13,6 +14,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include <geom/core/error.hpp>
 #include <geom/mesh/check.hpp>
 #include <geom/mesh/io.hpp>
 #include <geom/subdiv/cage_io.hpp>
@@ -58,6 +60,14 @@ int run(const SubdivArgs& a, const cli::Context& ctx) {
     faces = triangles.num_triangles();
     geom::save_mesh(triangles, a.output);
   } else {
+    // Guard rail: refuse a refinement whose estimated memory exceeds the machine's.
+    const double need = static_cast<double>(surface.refined_face_count(a.levels)) * cli::kBytesPerSubdivFace;
+    if (const double have = static_cast<double>(cli::physical_memory()); have > 0.0 && need > have)
+      throw geom::Error(geom::ErrorCode::InvalidArgument,
+                        fmt::format("{} levels make {} faces and need an estimated {} of memory, more than the {} of "
+                                    "this machine; use fewer --levels",
+                                    a.levels, surface.refined_face_count(a.levels), cli::human_bytes(need),
+                                    cli::human_bytes(have)));
     // OBJ keeps the quads (or Loop triangles); other formats get triangles.
     geom::PolygonMesh poly = surface.refine_polygons(a.levels, {.limit = a.limit, .uvs = true});
     faces = poly.num_faces();

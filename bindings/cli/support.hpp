@@ -59,6 +59,11 @@ class InterruptScope {
 /// @throws geom::Error(Io) naming the path and the problem.
 void check_output_path(const std::string& path);
 
+/// Peak bytes per refined face of a subdivision job (OpenSubdiv's levels,
+/// the polygons, their triangles and the check; measured: a cube cage at
+/// level 9, 1.6 M faces, peaked at ~0.6 GB).
+inline constexpr double kBytesPerSubdivFace = 400.0;
+
 /// Bytes of physical memory of the machine (0 if unknown).
 [[nodiscard]] std::uint64_t physical_memory();
 

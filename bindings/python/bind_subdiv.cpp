@@ -300,6 +300,8 @@ void bind_subdiv(py::module_& m) {
       .def_property_readonly("num_edges", &SubdivisionSurface::num_edges)
       .def("is_native_face", &SubdivisionSurface::is_native_face, py::arg("face"),
            "Whether the face is a single (u, v) patch (a quad, or a triangle under Loop).")
+      .def("refined_face_count", &SubdivisionSurface::refined_face_count, py::arg("level"),
+           "Faces after `level` uniform refinements (for sizing a job before running it).")
       .def(
           "refine",
           [](const SubdivisionSurface& s, int level, bool limit, bool uvs) {

@@ -329,6 +329,65 @@ def test_cli_subdiv(tmp_path):
     assert r.returncode == 2
 
 
+def grid_cage(n):
+    """An n x n grid of unit quads in the plane z = 0 (an open cage)."""
+    v = np.array([[i, j, 0.0] for j in range(n + 1) for i in range(n + 1)])
+    f = [
+        [j * (n + 1) + i, j * (n + 1) + i + 1, (j + 1) * (n + 1) + i + 1, (j + 1) * (n + 1) + i]
+        for j in range(n)
+        for i in range(n)
+    ]
+    return v, f
+
+
+def test_refined_face_count_matches_refinement():
+    # Mixed cage: a square pyramid (one quad, four triangles) under Catmull-Clark.
+    pyramid = lg.SubdivisionSurface(
+        [[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [0.5, 0.5, 1]],
+        [[0, 3, 2, 1], [0, 1, 4], [1, 2, 4], [2, 3, 4], [3, 0, 4]],
+    )
+    v, t = icosahedron()
+    cases = [
+        lg.SubdivisionSurface(CUBE_V, CUBE_F),
+        pyramid,
+        lg.SubdivisionSurface(v, t, scheme="loop"),
+        lg.SubdivisionSurface(*grid_cage(3), scheme="bilinear"),
+    ]
+    for s in cases:
+        for level in range(4):
+            _, sizes, _ = s.refine_polygons(level)
+            assert s.refined_face_count(level) == len(sizes), (s.scheme, level)
+    # Closed forms: 6 * 4^L quads of a cube, 20 * 4^L triangles of an icosahedron.
+    assert cases[0].refined_face_count(10) == 6 * 4**10
+    assert cases[2].refined_face_count(10) == 20 * 4**10
+    with pytest.raises(ValueError, match=r"refined_face_count: level must be in \[0, 10\] \(got 11\)"):
+        cases[0].refined_face_count(11)
+
+
+def test_refinement_too_big_is_refused(tmp_path):
+    # 17 x 17 quads make 1156 * 4^9 = 303 M faces at level 10: more than 2^28.
+    s = lg.SubdivisionSurface(*grid_cage(17))
+    assert s.refined_face_count(10) == 1156 * 4**9
+    with pytest.raises(ValueError, match=r"level 10 would make 303038464 faces, more than 268435456 \(2\^28\)"):
+        s.refine(10)
+    # The CLI refuses it before refining, from the memory it would need.
+    v, f = grid_cage(17)
+    cage = tmp_path / "grid.obj"
+    cage.write_text(
+        "".join(f"v {x} {y} {z}\n" for x, y, z in v) + "".join(f"f {' '.join(str(i + 1) for i in q)}\n" for q in f)
+    )
+    out = tmp_path / "grid.stl"
+    r = subprocess.run(
+        ["geom", "subdiv", str(cage), "-o", str(out), "--levels", "10"],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert r.returncode == 1, r.stderr
+    assert "10 levels make 303038464 faces and need an estimated" in r.stderr and "use fewer --levels" in r.stderr
+    assert not out.exists()
+
+
 def test_levels_picture_sample(tmp_path):
     out = tmp_path / "levels.svg"
     script = SAMPLES / "levels_svg.py"

@@ -222,8 +222,22 @@ struct Refined {
   std::vector<detail::OsdUv> uvs;        // last level (face-varying values)
 };
 
+// Faces after `level` uniform refinements (see refined_face_count).
+std::uint64_t face_count(const SubdivisionSurface::Impl& impl, int level) {
+  const auto& sizes = impl.cage.face_sizes;
+  if (level == 0) return sizes.size();
+  if (impl.options.scheme == SubdivScheme::Loop) return static_cast<std::uint64_t>(sizes.size()) << (2 * level);
+  std::uint64_t corners = 0;
+  for (index_t n : sizes) corners += n;
+  return corners << (2 * (level - 1));
+}
+
 // Refines to `level`; uvs are interpolated up to uv_level only (<= level).
 Refined refine_uniform(const SubdivisionSurface::Impl& impl, int level, bool full_topology, int uv_level) {
+  if (const std::uint64_t faces = face_count(impl, level); faces > SubdivisionSurface::kMaxRefinedFaces)
+    fail(ErrorCode::InvalidArgument,
+         fmt::format("refinement to level {} would make {} faces, more than {} (2^28); use fewer levels", level,
+                     faces, SubdivisionSurface::kMaxRefinedFaces));
   Refined r;
   {
     detail::OsdErrorScope scope;
@@ -414,6 +428,11 @@ bool SubdivisionSurface::is_native_face(index_t face) const {
     fail(ErrorCode::DomainError,
          fmt::format("is_native_face: face {} is out of range ({} faces)", face, num_faces()));
   return impl_->native[face] != 0;
+}
+
+std::uint64_t SubdivisionSurface::refined_face_count(int level) const {
+  check_level(level, "refined_face_count");
+  return face_count(*impl_, level);
 }
 
 SubdivCage SubdivisionSurface::refine_cage(int level) const {

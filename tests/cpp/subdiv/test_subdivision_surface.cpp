@@ -96,6 +96,8 @@ TEST_CASE("SubdivisionSurface: Catmull-Clark counts on the cube follow V+E+F", "
     CHECK(std::all_of(c.face_sizes.begin(), c.face_sizes.end(), [](index_t n) { return n == 4; }));
     v = v2, e = e2, f = f2, sum_valence = 4 * f2;
   }
+  for (int level = 0; level <= 10; ++level) CHECK(s.refined_face_count(level) == (std::uint64_t{6} << (2 * level)));
+  CHECK_GEOM_ERROR((void)s.refined_face_count(-1), DomainError, "refined_face_count: level must be in [0, 10]");
   const SubdivCage l2 = s.refine_cage(2);
   CHECK(l2.num_vertices() == 98);
   CHECK(l2.num_faces() == 96);
@@ -431,6 +433,9 @@ TEST_CASE("SubdivisionSurface: open cages, boundaries and holes", "[subdiv]") {
     CHECK(s.refine(1).num_triangles() == 8 * 4 * 2);
     CHECK(s.tessellate(2).num_triangles() == 8 * 8);
     CHECK(s.refine_cage(1).holes.size() == 4);
+    // refined_face_count counts the hole's sub-faces too (the refined cage has them).
+    CHECK(s.refined_face_count(1) == 9 * 4);
+    CHECK(s.refine_cage(1).num_faces() == 9 * 4);
     CHECK_GEOM_ERROR((void)s.evaluate_limit(4, 0.5, 0.5), DomainError, "face 4 (point 0) has no limit surface");
   }
 }

@@ -4,6 +4,7 @@
 /// polygon control cage with creases and corners (OpenSubdiv inside): uniform
 /// refinement, limit-surface evaluation and crack-free limit tessellation.
 
+#include <cstdint>
 #include <cstddef>
 #include <memory>
 #include <span>
@@ -197,6 +198,17 @@ class SubdivisionSurface {
   /// Whether face `face` is native to the scheme (a single (u, v) patch).
   /// @throws Error(DomainError) if face >= num_faces().
   [[nodiscard]] bool is_native_face(index_t face) const;
+
+  /// Faces after `level` uniform refinements (hole faces included): Loop
+  /// splits each triangle into 4 per level, Catmull-Clark and bilinear an
+  /// n-gon into n quads at the first level and each quad into 4 after. For
+  /// sizing a job before running it. @throws Error(DomainError) if level is
+  /// outside [0, 10].
+  [[nodiscard]] std::uint64_t refined_face_count(int level) const;
+  /// The most faces a refinement may make (2^28: OpenSubdiv's indices are
+  /// ints, and the refined levels take ~100 bytes per face): more is
+  /// Error(InvalidArgument) rather than an exhausted memory.
+  static constexpr std::uint64_t kMaxRefinedFaces = std::uint64_t{1} << 28;
 
   /// The cage after `level` uniform refinements, with the creases and corners
   /// of that level (their sharpness decayed), so that the refined cage has
