@@ -58,7 +58,7 @@ int run(const CheckArgs& a, const cli::Context& ctx) {
   for (const auto& m : meshes) {
     if (bar.enabled()) bar.draw(m.name + ": check", 1.0);
     const geom::MeshReport r = geom::check_mesh(m.mesh, co);
-    const bool ok = r.is_valid_solid();
+    const bool ok = r.is_valid_solid() && m.collapsed_facets.empty();
     defects = defects || !ok;
     nlohmann::json o = cli::mesh_json(m.mesh, r);
     o["name"] = m.name;
@@ -71,9 +71,14 @@ int run(const CheckArgs& a, const cli::Context& ctx) {
                       {"degenerate_triangles", first(r.degenerate_triangles, n)},
                       {"duplicate_triangles", first(r.duplicate_triangles, n)},
                       {"inward_components", first(r.inward_components, n)},
-                      {"intersecting_pairs", first(r.intersecting_pairs, n)}};
+                      {"intersecting_pairs", first(r.intersecting_pairs, n)},
+                      {"collapsed_facets", first(m.collapsed_facets, n)}};
+    o["collapsed_facets"] = m.collapsed_facets.size();
     j["objects"].push_back(o);
     text += fmt::format("{}: {}: {}\n", m.name, ok ? "ok" : "DEFECTS", r.summary());
+    text += listing("collapsed facets of the file (two equal corners; dropped when welding)",
+                    m.collapsed_facets.size(), m.collapsed_facets, n,
+                    [](std::size_t f) { return fmt::format("{}", f); });
     text += listing("boundary edges", r.num_boundary_edges, r.boundary_edges, n, edge_text);
     text += listing("non-manifold edges", r.num_non_manifold_edges, r.non_manifold_edges, n, edge_text);
     text += listing("non-manifold vertices", r.non_manifold_vertices.size(), r.non_manifold_vertices, n, index_text);

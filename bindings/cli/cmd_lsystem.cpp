@@ -154,6 +154,13 @@ int run(const LSystemArgs& a, const cli::Context& ctx) {
     for (const auto& tri : l.triangles) mesh.triangles.push_back({tri[0] + base, tri[1] + base, tri[2] + base});
     mesh.normals.clear();
   }
+  // A word that draws nothing (no F, or an empty axiom) writes nothing: an
+  // empty file is never what was asked for.
+  if (mesh.triangles.empty())
+    throw geom::Error(geom::ErrorCode::InvalidArgument,
+                      fmt::format("geom lsystem: the word of {} symbols draws nothing (no segment{}); nothing was "
+                                  "written to {}",
+                                  word.size(), a.leaves > 0.0 ? " and no leaf" : "", a.output));
   geom::CheckOptions co;
   co.self_intersections = false;
   const geom::MeshReport report = geom::check_mesh(mesh, co);

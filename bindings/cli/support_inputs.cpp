@@ -4,6 +4,7 @@
 
 #include <geom/core/error.hpp>
 #include <geom/mesh/io.hpp>
+#include <geom/mesh/mesh_ops.hpp>
 
 #include "support_inputs.hpp"
 
@@ -30,6 +31,14 @@ void add_input_options(CLI::App* sub, InputArgs& a) {
                   ->check(CLI::Range(1, 100000));
   cell->excludes(res);
   sub->add_option("--threads", a.threads, "Worker threads (0 = all cores)")->check(CLI::Range(0, 1024));
+  // The scene options on a mesh file are a usage error (status 2), not
+  // silently ignored.
+  sub->parse_complete_callback([sub, &a] {
+    if (is_scene_path(a.input)) return;
+    for (const char* name : {"--object", "--cell", "--resolution"})
+      if (sub->count(name) > 0)
+        throw CLI::ValidationError(name, "applies to scene files (.json) only; " + a.input + " is a mesh file");
+  });
 }
 
 std::vector<NamedMesh> read_meshes(const std::string& path, const InputOptions& options) {
@@ -38,7 +47,18 @@ std::vector<NamedMesh> read_meshes(const std::string& path, const InputOptions& 
     NamedMesh m;
     m.name = path;
     m.kind = "mesh";
-    m.mesh = geom::load_mesh(path);
+    if (lower_extension(path) == "stl") {
+      // Welded here rather than by the reader, to see the facets it drops.
+      geom::Mesh raw = geom::load_mesh(path, {.weld_stl = false});
+      const auto& P = raw.positions;
+      for (std::size_t f = 0; f < raw.triangles.size(); ++f) {
+        const auto& t = raw.triangles[f];
+        if (P[t[0]] == P[t[1]] || P[t[1]] == P[t[2]] || P[t[2]] == P[t[0]]) m.collapsed_facets.push_back(f);
+      }
+      m.mesh = geom::weld_vertices(raw);
+    } else {
+      m.mesh = geom::load_mesh(path);
+    }
     out.push_back(std::move(m));
     return out;
   }

@@ -14,6 +14,9 @@ struct NamedMesh {
   std::string name;  ///< the file for a mesh file, the object for a scene
   std::string kind;  ///< "mesh", or the scene object's kind
   geom::Mesh mesh;
+  /// STL files: the facets (0-based, in file order) with two equal corners,
+  /// which welding drops from `mesh`; a defect of the file all the same.
+  std::vector<std::size_t> collapsed_facets;
 };
 
 struct InputOptions {

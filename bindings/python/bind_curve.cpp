@@ -77,7 +77,8 @@ py::object evaluate_any(const C& c, const py::object& t, bool parallel) {
 
 template <class C>
 py::object derivatives_any(const C& c, const py::object& t, int order, bool parallel) {
-  if (order < 0) throw py::value_error("order: must be >= 0, got " + std::to_string(order));
+  // Checked before the (n, order + 1, 3) output is allocated; the library's bound (kMaxDerivativeOrder).
+  if (order < 0 || order > 1024) throw py::value_error("order: must be in [0, 1024], got " + std::to_string(order));
   auto a = f64array::ensure(t);
   if (!a) throw py::value_error("t: expected a number or an array of numbers");
   const auto n = static_cast<std::size_t>(a.size());

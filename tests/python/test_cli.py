@@ -254,6 +254,12 @@ def test_info_mesh_and_scene(tmp_path):
     assert o["volume"] == pytest.approx(4 / 3 * np.pi * 8, rel=1e-2)
     assert o["components"] == 1 and o["genus"] == 0 and o["closed"] and o["manifold"]
     np.testing.assert_allclose(o["bounds"], np.concatenate(m.bounds), rtol=0, atol=1e-5)
+    # The scene options on a mesh file are usage errors, not ignored.
+    for extra in (["--object", "x"], ["--cell", "0.1"], ["--resolution", "20"]):
+        for command in ("info", "check"):
+            r = geom(command, out, *extra)
+            assert r.returncode == 2, (command, extra, r.stderr)
+            assert f"{extra[0]}: applies to scene files (.json) only; {out} is a mesh file" in r.stderr
     js = json.loads(geom("info", SCENES / "cage.json", "--json").stdout)
     assert js["type"] == "scene"
     assert [x["name"] for x in js["objects"]] == ["torus", "creased_cube"]
@@ -285,6 +291,33 @@ def test_check_exit_status_and_offending_elements(tmp_path):
     edges = {tuple(e) for e in j["objects"][0]["offending"]["boundary_edges"]}
     assert edges == {(4, 5), (5, 6), (6, 7), (4, 7)}
     r = geom("check", SCENES / "molecule.json", "--resolution", 40)
+    assert r.returncode == 0, r.stdout
+
+
+def test_check_reports_collapsed_stl_facets(tmp_path):
+    # A closed tetrahedron plus, as facet 2, a facet with two equal corners: welding drops it and the
+    # rest is a valid solid, but the file has a defect.
+    v = [(0, 0, 0), (1, 0, 0), (0, 1, 0), (0, 0, 1)]
+    tetra = [(0, 2, 1), (0, 1, 3), (0, 3, 2), (1, 2, 3)]
+
+    def stl(path, facets):
+        text = "solid t\n"
+        for f in facets:
+            text += " facet normal 0 0 0\n  outer loop\n"
+            text += "".join(f"   vertex {v[i][0]} {v[i][1]} {v[i][2]}\n" for i in f)
+            text += "  endloop\n endfacet\n"
+        return write(path, text + "endsolid t\n")
+
+    bad = stl(tmp_path / "t.stl", tetra[:2] + [(1, 1, 2)] + tetra[2:])
+    info = json.loads(geom("info", bad, "--json").stdout)["objects"][0]
+    assert info["triangles"] == 4 and info["closed"]
+    r = geom("check", bad)
+    assert r.returncode == 3, r.stdout + r.stderr
+    assert "DEFECTS" in r.stdout
+    assert "collapsed facets of the file (two equal corners; dropped when welding) (1): 2" in r.stdout
+    j = json.loads(geom("check", bad, "--json").stdout)["objects"][0]
+    assert j["collapsed_facets"] == 1 and j["offending"]["collapsed_facets"] == [2] and not j["valid"]
+    r = geom("check", stl(tmp_path / "g.stl", tetra))
     assert r.returncode == 0, r.stdout
 
 

@@ -214,8 +214,10 @@ def test_errors():
         c.evaluate(np.array([0.5, 1.5]))
     with pytest.raises(ValueError, match=r"t=-1 outside the domain"):
         c.evaluate(-1.0)
-    with pytest.raises(ValueError, match="order: must be >= 0, got -1"):
+    with pytest.raises(ValueError, match=r"order: must be in \[0, 1024\], got -1"):
         c.derivatives(0.5, -1)
+    with pytest.raises(ValueError, match=r"order: must be in \[0, 1024\], got 1000000000"):
+        c.derivatives(np.zeros(1000), 10**9)
     with pytest.raises(ValueError, match=r"matrix: expected shape \(4, 4\), got \(3, 3\)"):
         c.transform(np.eye(3))
     with pytest.raises(ValueError, match=r"point: expected 3 numbers"):

@@ -215,6 +215,12 @@ def test_cli_word_and_errors(tmp_path):
     assert r.returncode == 2 and "--tropism: At least 3 required but received 2" in r.stderr
     r = geom("lsystem", "--axiom", "F", "-o", str(tmp_path / "x.xyz"))
     assert r.returncode == 1 and "xyz" in r.stderr
+    # A word that draws nothing writes nothing (an empty axiom, or no F).
+    for axiom, length in (("", 0), ("A+B", 3)):
+        r = geom("lsystem", "--axiom", axiom, "-o", str(tmp_path / "x.stl"))
+        assert r.returncode == 1, r.stderr
+        assert f"the word of {length} symbols draws nothing (no segment); nothing was written" in r.stderr
+        assert not (tmp_path / "x.stl").exists()
 
 
 @needs_geom

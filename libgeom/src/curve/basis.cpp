@@ -138,9 +138,7 @@ std::vector<std::vector<double>> basis_function_derivatives(int degree,
                                                             std::span<const double> knots,
                                                             double u, int order) {
   check_basis_args("basis_function_derivatives", degree, knots, u);
-  if (order < 0)
-    detail::fail(ErrorCode::InvalidArgument,
-                 "basis_function_derivatives: order must be >= 0 (order={})", order);
+  detail::check_derivative_order(order, "basis_function_derivatives");
   const int n = static_cast<int>(knots.size()) - degree - 1;
   const int span = detail::find_span_unchecked(n, degree, knots.data(), u);
   const auto w = static_cast<std::size_t>(degree + 1);

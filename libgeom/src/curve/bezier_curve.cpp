@@ -163,7 +163,7 @@ void rational_derivs(const std::vector<vec4>& A, std::vector<vec3>& C) {
 
 std::vector<vec3> BezierCurve::derivatives(double t, int k) const {
   check_t(t, "BezierCurve::derivatives");
-  if (k < 0) fail(ErrorCode::InvalidArgument, "BezierCurve::derivatives: order must be >= 0 (order={})", k);
+  detail::check_derivative_order(k, "BezierCurve::derivatives");
   std::vector<vec4> A, diff, buf;
   hom_derivs(homogeneous(points_, weights_), t, k, A, diff, buf);
   std::vector<vec3> C;
@@ -173,7 +173,7 @@ std::vector<vec3> BezierCurve::derivatives(double t, int k) const {
 
 void BezierCurve::derivatives(std::span<const double> ts, int k, std::span<vec3> out,
                               Threads threads) const {
-  if (k < 0) fail(ErrorCode::InvalidArgument, "BezierCurve::derivatives: order must be >= 0 (order={})", k);
+  detail::check_derivative_order(k, "BezierCurve::derivatives");
   const std::size_t w = static_cast<std::size_t>(k) + 1;
   if (out.size() != ts.size() * w)
     fail(ErrorCode::InvalidArgument,
@@ -451,6 +451,11 @@ void check_polyline_tolerance(const Box3& box, double tolerance, const char* who
     fail(ErrorCode::InvalidArgument,
          "{}: tolerance {} is below what double precision resolves on a curve of size {} (at least {} of it)", who,
          tolerance, size, kMinRelativeTolerance);
+}
+
+void check_derivative_order(int order, const char* who) {
+  if (order < 0 || order > kMaxDerivativeOrder)
+    fail(ErrorCode::InvalidArgument, "{}: order must be in [0, {}] (order={})", who, kMaxDerivativeOrder, order);
 }
 
 // Appends the flattening of c over [a, b] (without its first point).

@@ -542,7 +542,7 @@ void BSplineCurve::evaluate(std::span<const double> ts, std::span<vec3> out, Thr
 }
 
 std::vector<vec3> BSplineCurve::derivatives(double t, int k) const {
-  if (k < 0) fail(ErrorCode::InvalidArgument, "BSplineCurve::derivatives: order must be >= 0 (order={})", k);
+  detail::check_derivative_order(k, "BSplineCurve::derivatives");
   const double ts[1] = {t};
   std::vector<vec3> out(static_cast<std::size_t>(k + 1));
   derivatives(ts, k, out, Threads::Single);
@@ -551,7 +551,7 @@ std::vector<vec3> BSplineCurve::derivatives(double t, int k) const {
 
 void BSplineCurve::derivatives(std::span<const double> ts, int k, std::span<vec3> out,
                                Threads threads) const {
-  if (k < 0) fail(ErrorCode::InvalidArgument, "BSplineCurve::derivatives: order must be >= 0 (order={})", k);
+  detail::check_derivative_order(k, "BSplineCurve::derivatives");
   const std::size_t w = static_cast<std::size_t>(k) + 1;
   if (out.size() != ts.size() * w)
     fail(ErrorCode::InvalidArgument,
@@ -577,8 +577,7 @@ void BSplineCurve::derivatives(std::span<const double> ts, int k, std::span<vec3
 
 void BSplineCurve::evaluate_derivative(std::span<const double> ts, int k, std::span<vec3> out,
                                        Threads threads) const {
-  if (k < 0)
-    fail(ErrorCode::InvalidArgument, "BSplineCurve::evaluate_derivative: order must be >= 0 (order={})", k);
+  detail::check_derivative_order(k, "BSplineCurve::evaluate_derivative");
   if (ts.size() != out.size())
     fail(ErrorCode::InvalidArgument,
          "BSplineCurve::evaluate_derivative: out.size() must equal ts.size() (ts={}, out={})", ts.size(),

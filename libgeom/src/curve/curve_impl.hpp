@@ -72,6 +72,10 @@ void append_polyline(const BezierCurve& c, double a, double b, double tol, Polyl
 inline constexpr double kMinRelativeTolerance = 1e-12;
 inline constexpr int kMaxElevatedDegree = 1024;
 inline constexpr int kMaxPieces = 1 << 20;
+/// The highest derivative order (rational derivatives cost O(order^2) a point).
+inline constexpr int kMaxDerivativeOrder = 1024;
+/// @throws Error(InvalidArgument) unless 0 <= order <= kMaxDerivativeOrder.
+void check_derivative_order(int order, const char* who);
 /// @throws Error(InvalidArgument) when tolerance < kMinRelativeTolerance ×
 /// the diagonal of `box` (the curve's).
 void check_polyline_tolerance(const Box3& box, double tolerance, const char* who);

@@ -1,5 +1,6 @@
 // The scene loader: JSON document -> Scene objects, with every value checked
 // and every error located (file:line:column: /json/pointer: what was expected).
+#include <cctype>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -1191,6 +1192,25 @@ void load_scene(std::string_view text, const std::string& source, const std::str
     const auto colon = what.find(": ", what.find("column"));
     if (colon != std::string::npos) what = what.substr(colon + 2);
     throw Error(ErrorCode::Io, fmt::format("{}:{}:{}: malformed JSON: {}", source, pos.line, pos.column, what));
+  } catch (const json::out_of_range& e) {
+    // nlohmann: "[json.exception.out_of_range.406] number overflow parsing '1e400'" has no position: find the
+    // number in the text (the first occurrence that is a whole token).
+    std::string what = e.what();
+    if (const auto q = what.find("parsing '"); q != std::string::npos) {
+      const auto q2 = what.find('\'', q + 9);
+      const std::string number = what.substr(q + 9, q2 == std::string::npos ? std::string::npos : q2 - q - 9);
+      const auto token_char = [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '.' || c == '-' || c == '+'; };
+      for (std::size_t at = number.empty() ? std::string_view::npos : text.find(number); at != std::string_view::npos;
+           at = text.find(number, at + 1)) {
+        const std::size_t end = at + number.size();
+        if ((at > 0 && token_char(text[at - 1])) || (end < text.size() && token_char(text[end]))) continue;
+        const TextPosition pos = position_of(text, at);
+        throw Error(ErrorCode::Io, fmt::format("{}:{}:{}: malformed JSON: number {} is out of range (a double holds "
+                                               "magnitudes up to 1.8e308)",
+                                               source, pos.line, pos.column, number));
+      }
+    }
+    throw Error(ErrorCode::Io, fmt::format("{}: malformed JSON: {}", source, what));
   } catch (const json::exception& e) {
     throw Error(ErrorCode::Io, fmt::format("{}: malformed JSON: {}", source, e.what()));
   }

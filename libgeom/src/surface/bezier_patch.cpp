@@ -103,7 +103,7 @@ BSplineSurface BezierPatch::to_bspline() const { return BSplineSurface(grid_, nu
 
 std::vector<vec3> BezierPatch::derivatives(double u, double v, int order) const {
   check_uv(u, v, "BezierPatch::derivatives");
-  if (order < 0) fail(ErrorCode::InvalidArgument, "BezierPatch::derivatives: order must be >= 0 (order={})", order);
+  detail::check_derivative_order(order, "BezierPatch::derivatives");
   return to_bspline().derivatives(u, v, order);
 }
 

@@ -397,7 +397,7 @@ void BSplineSurface::evaluate_grid(std::span<const double> us, std::span<const d
 }
 
 std::vector<vec3> BSplineSurface::derivatives(double u, double v, int order) const {
-  if (order < 0) fail(ErrorCode::InvalidArgument, "BSplineSurface::derivatives: order must be >= 0 (order={})", order);
+  detail::check_derivative_order(order, "BSplineSurface::derivatives");
   u = wrap_param(u, domain_u(), periodic_u_, "BSplineSurface::derivatives", "u");
   v = wrap_param(v, domain_v(), periodic_v_, "BSplineSurface::derivatives", "v");
   const int d = order;

@@ -73,5 +73,5 @@ TEST_CASE("basis: invalid input", "[curve]") {
                    "knots must be non-decreasing (knots[3]=1 > knots[4]=0.5)");
   const std::vector<double> nan = {0, 0, 0, NAN, 2, 2};
   CHECK_GEOM_ERROR(basis_functions(2, nan, 0.5), InvalidArgument, "knots must be finite (knots[3]=nan)");
-  CHECK_GEOM_ERROR(basis_function_derivatives(2, U, 0.5, -1), InvalidArgument, "order must be >= 0 (order=-1)");
+  CHECK_GEOM_ERROR(basis_function_derivatives(2, U, 0.5, -1), InvalidArgument, "order must be in [0, 1024] (order=-1)");
 }

@@ -228,7 +228,9 @@ TEST_CASE("BezierCurve: invalid input", "[curve]") {
   std::vector<vec3> out(2), bad(1);
   CHECK_GEOM_ERROR(c.evaluate(ts, out), DomainError, "t=2 outside the domain [0, 1]");
   CHECK_GEOM_ERROR(c.evaluate(ts, bad), InvalidArgument, "out.size() must equal ts.size() (ts=2, out=1)");
-  CHECK_GEOM_ERROR(c.derivatives(0.5, -1), InvalidArgument, "order must be >= 0 (order=-1)");
+  CHECK_GEOM_ERROR(c.derivatives(0.5, -1), InvalidArgument, "order must be in [0, 1024] (order=-1)");
+  CHECK_GEOM_ERROR(c.derivatives(0.5, 1000000000), InvalidArgument, "order must be in [0, 1024] (order=1000000000)");
+  CHECK(c.derivatives(0.5, 1024).size() == 1025);
   CHECK_GEOM_ERROR(c.derivatives(ts, 1, out), InvalidArgument, "out.size() must equal ts.size()*(order+1)");
   CHECK_GEOM_ERROR(c.subdivide(1.0), DomainError, "subdivide: t must satisfy 0 < t < 1 (t=1)");
   CHECK_GEOM_ERROR(c.segment(0.5, 0.2), DomainError, "need 0 <= a < b <= 1 (a=0.5, b=0.2)");

@@ -318,8 +318,8 @@ TEST_CASE("BSplineCurve: invalid input", "[curve]") {
   CHECK_GEOM_ERROR(c.evaluate(ts, out), DomainError, "t=1.5 outside the domain [0, 1]");
   CHECK_GEOM_ERROR(c.evaluate(ts, small), InvalidArgument, "out.size() must equal ts.size() (ts=2, out=1)");
   CHECK_GEOM_ERROR(c.derivatives(ts, 1, out), InvalidArgument, "out.size() must equal ts.size()*(order+1) (ts=2, order=1, out=2)");
-  CHECK_GEOM_ERROR(c.derivatives(0.5, -2), InvalidArgument, "order must be >= 0 (order=-2)");
-  CHECK_GEOM_ERROR(c.evaluate_derivative(ts, -1, out), InvalidArgument, "evaluate_derivative: order must be >= 0");
+  CHECK_GEOM_ERROR(c.derivatives(0.5, -2), InvalidArgument, "order must be in [0, 1024] (order=-2)");
+  CHECK_GEOM_ERROR(c.evaluate_derivative(ts, -1, out), InvalidArgument, "evaluate_derivative: order must be in [0, 1024]");
   CHECK_GEOM_ERROR(c.evaluate_derivative(ts, 1, small), InvalidArgument, "evaluate_derivative: out.size() must equal ts.size()");
   CHECK_GEOM_ERROR(c.insert_knot(2.0), DomainError, "insert_knot: t=2 outside the domain [0, 1]");
   CHECK_GEOM_ERROR(c.insert_knot(0.5, 4), InvalidArgument,

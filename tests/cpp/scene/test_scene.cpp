@@ -204,6 +204,10 @@ TEST_CASE("Scene: located errors for every bad input of the issue", "[scene]") {
   // malformed JSON
   CHECK_GEOM_ERROR(Scene::parse("{\"libgeom\": 1,\n \"objects\": [}", "bad.json"), Io, "bad.json:2:14: malformed JSON");
   CHECK_GEOM_ERROR(Scene::parse("", "empty.json"), Io, "empty.json:1:1: malformed JSON");
+  // A number beyond a double's range: nlohmann gives no position; the loader finds the token (not the
+  // "-1e400" inside a name).
+  CHECK_GEOM_ERROR(Scene::parse("{\"libgeom\": 1, \"a-1e400\": 2,\n \"objects\": [{\"r\": -1e400}]}", "big.json"),
+                   Io, "big.json:2:20: malformed JSON: number -1e400 is out of range");
   // wrong types
   CHECK_GEOM_ERROR(Scene::parse(doc(R"({"sphere": {"radius": "big"}})")), InvalidArgument,
                    "/objects/0/solid/sphere/radius: expected a positive number, got a string \"big\"");

@@ -133,5 +133,5 @@ TEST_CASE("BezierPatch: invalid input", "[surface]") {
   CHECK_GEOM_ERROR(p.split_v(1.5), DomainError, "split_v: v must satisfy 0 < v < 1 (v=1.5)");
   CHECK_GEOM_ERROR(p.elevate_degree(-1, 0), InvalidArgument, "times must be >= 0 (times_u=-1, times_v=0)");
   CHECK_GEOM_ERROR(p.boundary(4), InvalidArgument, "boundary: side must be 0, 1, 2 or 3 (side=4)");
-  CHECK_GEOM_ERROR(p.derivatives(0.5, 0.5, -1), InvalidArgument, "order must be >= 0 (order=-1)");
+  CHECK_GEOM_ERROR(p.derivatives(0.5, 0.5, -1), InvalidArgument, "order must be in [0, 1024] (order=-1)");
 }

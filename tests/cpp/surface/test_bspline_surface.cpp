@@ -381,7 +381,7 @@ TEST_CASE("BSplineSurface: invalid input", "[surface]") {
   const BSplineSurface ok(g, 4, 4, 3, 3);
   CHECK_GEOM_ERROR(ok.evaluate(0.5, 1.5), DomainError, "BSplineSurface::evaluate: v=1.5 outside the domain [0, 1]");
   CHECK_GEOM_ERROR(ok.derivatives(-1, 0.5, 1), DomainError, "BSplineSurface::derivatives: u=-1 outside the domain [0, 1]");
-  CHECK_GEOM_ERROR(ok.derivatives(0.5, 0.5, -1), InvalidArgument, "order must be >= 0 (order=-1)");
+  CHECK_GEOM_ERROR(ok.derivatives(0.5, 0.5, -1), InvalidArgument, "order must be in [0, 1024] (order=-1)");
   std::vector<double> a = {0.1, 0.2}, b = {0.1};
   std::vector<vec3> out(2);
   CHECK_GEOM_ERROR(ok.evaluate(a, b, out), InvalidArgument, "us, vs and out must have the same size (us=2, vs=1, out=2)");

@@ -27,7 +27,7 @@ struct CheckOptions {
   std::size_t max_reported = 1000;
   /// cancel() from another thread stops the self-intersection test (the long
   /// part) within a fraction of a second: Error(Cancelled).
-  CancelToken cancel;
+  CancelToken cancel{};
 };
 
 /// The result of check_mesh. A mesh with defects is a result, not an error.
