@@ -8,6 +8,7 @@
 #include <iostream>
 #include <algorithm>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -164,9 +165,13 @@ int run(const LSystemArgs& a, const cli::Context& ctx) {
   geom::CheckOptions co;
   co.self_intersections = false;
   const geom::MeshReport report = geom::check_mesh(mesh, co);
+#ifdef LIBGEOM_HAS_render
+  std::optional<geom::Image> picture;
+  if (!a.preview.empty()) picture = cli::render_preview(mesh, a.threads);
+#endif
   geom::save_mesh(mesh, a.output);
 #ifdef LIBGEOM_HAS_render
-  if (!a.preview.empty()) cli::write_preview(mesh, a.preview, a.threads);
+  if (picture) geom::write_png(*picture, a.preview);
 #endif
   const double seconds = cli::seconds_since(start);
   if (ctx.json) {

@@ -187,6 +187,21 @@ int run(const MeshArgs& a, const cli::Context& ctx) {
   }
   interrupt.token().throw_if_cancelled("geom mesh");
 
+#ifdef LIBGEOM_HAS_render
+  // The preview is rendered before anything is written, and written last.
+  std::optional<geom::Image> picture;
+  if (!a.preview.empty()) {
+    if (bar.enabled()) bar.draw("preview", 1.0);
+    geom::Mesh all;
+    for (const auto& r : results) {
+      const auto base = static_cast<geom::index_t>(all.positions.size());
+      all.positions.insert(all.positions.end(), r.mesh.positions.begin(), r.mesh.positions.end());
+      for (auto t : r.mesh.triangles) all.triangles.push_back({t[0] + base, t[1] + base, t[2] + base});
+    }
+    picture = cli::render_preview(all, a.threads, interrupt.token());
+  }
+#endif
+
   // Every mesh is ready: write them (each atomically).
   if (bar.enabled()) bar.draw("write", 1.0);
   if (one_file) {
@@ -206,15 +221,7 @@ int run(const MeshArgs& a, const cli::Context& ctx) {
     }
   }
 #ifdef LIBGEOM_HAS_render
-  if (!a.preview.empty()) {
-    geom::Mesh all;
-    for (const auto& r : results) {
-      const auto base = static_cast<geom::index_t>(all.positions.size());
-      all.positions.insert(all.positions.end(), r.mesh.positions.begin(), r.mesh.positions.end());
-      for (auto t : r.mesh.triangles) all.triangles.push_back({t[0] + base, t[1] + base, t[2] + base});
-    }
-    cli::write_preview(all, a.preview, a.threads);
-  }
+  if (picture) geom::write_png(*picture, a.preview);
 #endif
   bar.clear();
 

@@ -107,9 +107,13 @@ int run(const TerrainArgs& a, const cli::Context& ctx) {
   geom::SaveOptions so;
   so.format = format;
   so.name = "terrain";
+#ifdef LIBGEOM_HAS_render
+  std::optional<geom::Image> picture;
+  if (!a.preview.empty()) picture = cli::render_preview(mesh, 0);
+#endif
   geom::save_mesh(mesh, a.output, so);
 #ifdef LIBGEOM_HAS_render
-  if (!a.preview.empty()) cli::write_preview(mesh, a.preview, 0);
+  if (picture) geom::write_png(*picture, a.preview);
 #endif
   const bool defects = a.slab && !(report.closed && report.edge_manifold && report.vertex_manifold &&
                                    report.oriented && report.outward);

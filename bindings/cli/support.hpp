@@ -15,6 +15,10 @@
 
 #include "cli.hpp"
 
+#ifdef LIBGEOM_HAS_render
+#include <geom/render/image.hpp>
+#endif
+
 namespace cli {
 
 /// A progress bar on stderr, drawn only when stderr is a terminal and the
@@ -86,8 +90,11 @@ inline constexpr double kBytesPerSubdivFace = 400.0;
 void add_common_flags(CLI::App* sub, Context& ctx);
 
 #ifdef LIBGEOM_HAS_render
-/// Render `mesh` (640×480, three-quarter view) to a PNG file (support_preview.cpp).
-void write_preview(const geom::Mesh& mesh, const std::string& path, int threads);
+/// The --preview picture of `mesh` (640×480, three-quarter view;
+/// support_preview.cpp). Rendered before the outputs are written, so that a
+/// failure leaves them untouched, and written (geom::write_png) after them.
+/// @throws geom::Error(Cancelled) when `cancel` is.
+[[nodiscard]] geom::Image render_preview(const geom::Mesh& mesh, int threads, const geom::CancelToken& cancel = {});
 #endif
 
 /// Seconds since `start`.

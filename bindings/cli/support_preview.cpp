@@ -1,4 +1,4 @@
-// geom mesh --preview: a picture of the result (built with the render module).
+// --preview of geom mesh / lsystem / terrain: a picture of the result (built with the render module).
 #include <geom/render/image.hpp>
 #include <geom/render/render.hpp>
 
@@ -6,12 +6,13 @@
 
 namespace cli {
 
-void write_preview(const geom::Mesh& mesh, const std::string& path, int threads) {
+geom::Image render_preview(const geom::Mesh& mesh, int threads, const geom::CancelToken& cancel) {
   geom::RenderSettings rs;
   rs.width = 640;
   rs.height = 480;
   rs.threads = threads;
-  geom::write_png(geom::render(mesh, rs), path);
+  rs.cancel = cancel;
+  return geom::render(mesh, rs);
 }
 
 }  // namespace cli
