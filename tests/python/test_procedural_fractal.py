@@ -329,6 +329,11 @@ def test_cli_terrain_slab_json(tmp_path):
     assert r.returncode == 0, r.stderr
     assert r.stdout.startswith("wrote ") and "fbm terrain" in r.stdout
     assert len(lg.load(str(tmp_path / "f.obj")).faces) == 2 * 16 * 16
+    if hasattr(lg, "render"):  # geom has --preview when the renderer is built
+        png = tmp_path / "t.png"
+        r = geom_run("terrain", "-o", str(tmp_path / "p.stl"), "--levels", "4", "--preview", str(png))
+        assert r.returncode == 0, r.stderr
+        assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and (tmp_path / "p.stl").exists()
 
 
 @needs_geom
