@@ -61,11 +61,13 @@ int run(const LSystemArgs& a, const cli::Context& ctx) {
     std::cerr << "geom lsystem: nothing to do: give -o OUT.{stl,obj,ply,3mf,glb} and/or --word\n";
     return cli::kUsage;
   }
-  if (!a.output.empty()) {
-    (void)geom::mesh_format_from_path(a.output);  // unknown extension: fail before any work
-    cli::check_output_path(a.output);
+  if (!a.output.empty()) (void)geom::mesh_format_from_path(a.output);  // unknown extension: fail before any work
+  {
+    std::vector<cli::NamedPath> outputs;
+    if (!a.output.empty()) outputs.push_back({"the output", a.output});
+    if (!a.preview.empty()) outputs.push_back({"the --preview picture", a.preview});
+    cli::check_output_paths(outputs, {{"the rules file", a.rules_file}});
   }
-  if (!a.preview.empty()) cli::check_output_path(a.preview);
 
   geom::LSystemOptions options;
   options.seed = a.seed;

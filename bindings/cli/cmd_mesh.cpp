@@ -101,8 +101,12 @@ int run(const MeshArgs& a, const cli::Context& ctx) {
   std::vector<std::string> paths;
   for (const auto* o : objects)
     paths.push_back(objects.size() == 1 || one_file ? a.output : cli::output_with_name(a.output, o->name));
-  for (const auto& p : paths) cli::check_output_path(p);
-  if (!a.preview.empty()) cli::check_output_path(a.preview);
+  {
+    std::vector<cli::NamedPath> outputs;
+    for (const auto& p : one_file ? std::vector<std::string>{a.output} : paths) outputs.push_back({"the output", p});
+    if (!a.preview.empty()) outputs.push_back({"the --preview picture", a.preview});
+    cli::check_output_paths(outputs, {{"the scene file", a.scene}});
+  }
 
   cli::InterruptScope interrupt;
   cli::ProgressBar bar(ctx);

@@ -47,7 +47,7 @@ std::string parse_size(const std::string& text, int& w, int& h) {
 int run(const RenderArgs& a, const cli::Context& ctx) {
   const auto start = std::chrono::steady_clock::now();
   const std::string ext = cli::lower_extension(a.output);  // png or ppm: checked by the option
-  cli::check_output_path(a.output);
+  cli::check_output_paths({{"the picture", a.output}}, {{"the input", a.input}});
   geom::RenderSettings s;
   (void)parse_size(a.size, s.width, s.height);  // validated by the option check
   s.samples = {a.samples, a.jitter ? geom::SampleLayout::Jittered : geom::SampleLayout::Regular, 0};

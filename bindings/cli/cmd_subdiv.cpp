@@ -50,6 +50,7 @@ int run(const SubdivArgs& a, const cli::Context& ctx) {
   options.scheme = kSchemes.at(a.scheme);
   options.boundary = kBoundary.at(a.boundary);
   options.crease_method = a.crease_method == "chaikin" ? geom::CreaseMethod::Chaikin : geom::CreaseMethod::Uniform;
+  cli::check_output_paths({{"the output", a.output}}, {{"the cage", a.input}});
   const geom::SubdivisionSurface surface(geom::load_cage(a.input), options);
 
   geom::Mesh triangles;

@@ -53,8 +53,10 @@ int run(const TerrainArgs& a, const cli::Context& ctx) {
   if (!midpoint && a.midpoint_option_given)
     return usage("--roughness, --shape and --displacement apply to --method midpoint");
   if (a.base && !a.slab) return usage("--base needs --slab");
-  cli::check_output_path(a.output);
-  if (!a.preview.empty()) cli::check_output_path(a.preview);
+  if (a.preview.empty())
+    cli::check_output_path(a.output);
+  else
+    cli::check_output_paths({{"the output", a.output}, {"the --preview picture", a.preview}}, {});
   geom::MeshFormat format = a.format.empty() ? geom::mesh_format_from_path(a.output)
                                              : geom::mesh_format_from_string(a.format);
 

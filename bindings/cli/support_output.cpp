@@ -120,6 +120,36 @@ void check_output_path(const std::string& path) {
                       fmt::format("cannot write '{}': the file is not writable ({})", path, std::strerror(errno)));
 }
 
+namespace {
+// The same file under two names (both existing: by device and inode; else by
+// their normalized absolute paths).
+bool same_file(const std::string& a, const std::string& b) {
+  std::error_code ec;
+  if (fs::equivalent(a, b, ec) && !ec) return true;
+  const fs::path ca = fs::weakly_canonical(fs::absolute(a, ec), ec);
+  if (ec) return false;
+  const fs::path cb = fs::weakly_canonical(fs::absolute(b, ec), ec);
+  return !ec && ca == cb;
+}
+}  // namespace
+
+void check_output_paths(const std::vector<NamedPath>& outputs, const std::vector<NamedPath>& inputs) {
+  for (const auto& o : outputs) check_output_path(o.path);
+  for (std::size_t i = 0; i < outputs.size(); ++i) {
+    for (const auto& in : inputs)
+      if (!in.path.empty() && same_file(outputs[i].path, in.path))
+        throw geom::Error(geom::ErrorCode::InvalidArgument,
+                          fmt::format("{} '{}' is {} ('{}'): writing it would replace the input; nothing was written",
+                                      outputs[i].role, outputs[i].path, in.role, in.path));
+    for (std::size_t k = 0; k < i; ++k)
+      if (same_file(outputs[i].path, outputs[k].path))
+        throw geom::Error(geom::ErrorCode::InvalidArgument,
+                          fmt::format("{} '{}' is the same file as {} '{}': one would replace the other; nothing "
+                                      "was written",
+                                      outputs[i].role, outputs[i].path, outputs[k].role, outputs[k].path));
+  }
+}
+
 std::uint64_t physical_memory() {
   const long pages = ::sysconf(_SC_PHYS_PAGES);
   const long size = ::sysconf(_SC_PAGE_SIZE);

@@ -47,13 +47,24 @@ Expr to_expr(const py::handle& o, const char* name) {
 }
 
 /// A contiguous (n, 3) float64 view of `obj` (no copy when it already is
-/// one); the returned array keeps the data alive.
+/// one); the returned array keeps the data alive. NaN or infinite
+/// coordinates are refused (a field at NaN would read as inside or outside
+/// at random, min/max dropping the NaN).
 f64array points_array(const py::handle& obj, const char* name) {
   auto a = f64array::ensure(obj);
   if (!a) throw py::value_error(std::string(name) + ": expected an (n, 3) array of numbers");
   if (a.ndim() != 2 || a.shape(1) != 3)
     throw py::value_error(std::string(name) + ": expected shape (n, 3), got " +
                           pygeom::shape_str(a));
+  const double* d = a.data();
+  const auto n = static_cast<std::size_t>(a.size());
+  for (std::size_t i = 0; i < n; ++i)
+    if (!std::isfinite(d[i])) {
+      const std::size_t row = i / 3;
+      throw py::value_error(std::string(name) + ": coordinates must be finite (row " + std::to_string(row) + ": " +
+                            pygeom::num(d[3 * row]) + ", " + pygeom::num(d[3 * row + 1]) + ", " +
+                            pygeom::num(d[3 * row + 2]) + ")");
+    }
   return a;
 }
 

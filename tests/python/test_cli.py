@@ -440,6 +440,41 @@ def test_bad_outputs_are_reported_before_any_work(tmp_path):
     assert r.returncode == 1 and "does not exist" in r.stderr
 
 
+def test_outputs_never_replace_the_input_or_each_other(tmp_path):
+    scene = write(tmp_path / "part.json", BRACKET)
+    text = scene.read_text()
+    # The scene itself, by its name or another one (./, a link).
+    (tmp_path / "link.json").symlink_to(scene)
+    for target in (scene, tmp_path / "." / "part.json", tmp_path / "link.json"):
+        r = geom("mesh", scene, "-o", target, "--format", "stl")
+        assert r.returncode == 1, r.stderr
+        assert "is the scene file" in r.stderr and "nothing was written" in r.stderr
+    r = geom("mesh", scene, "-o", tmp_path / "p.stl", "--preview", scene)
+    assert r.returncode == 1 and "the --preview picture" in r.stderr and "is the scene file" in r.stderr
+    assert scene.read_text() == text
+    # The preview over the mesh.
+    r = geom("mesh", scene, "-o", tmp_path / "p.stl", "--preview", tmp_path / "p.stl")
+    assert r.returncode == 1 and "is the same file as the output" in r.stderr
+    assert not (tmp_path / "p.stl").exists()
+    # A subdivision cage.
+    cage = tmp_path / "cube.obj"
+    shutil.copy(ROOT / "samples" / "subdiv" / "cube.obj", cage)
+    before = cage.read_bytes()
+    r = geom("subdiv", cage, "-o", cage)
+    assert r.returncode == 1 and "is the cage" in r.stderr and cage.read_bytes() == before
+
+
+def test_special_files_are_written_into_not_replaced(tmp_path):
+    scene = scene_with(tmp_path, '{"sphere": {"radius": 1}}')
+    r = geom("mesh", scene, "-o", "/dev/null", "--format", "stl", "--resolution", 16)
+    assert r.returncode == 0, r.stderr
+    assert Path("/dev/null").is_char_device()
+    if Path("/dev/full").is_char_device():  # writes fail with ENOSPC
+        r = geom("mesh", scene, "-o", "/dev/full", "--format", "stl", "--resolution", 16)
+        assert r.returncode == 1 and "No space left on device" in r.stderr, r.stderr
+        assert Path("/dev/full").is_char_device()
+
+
 def test_too_large_resolution_is_refused_with_the_estimate(tmp_path):
     scene = write(tmp_path / "part.json", BRACKET)
     t0 = time.monotonic()

@@ -172,6 +172,13 @@ def test_evaluate_gradient_interval_and_shapes():
     for bad in (np.zeros(3), np.zeros((4, 2)), np.zeros((2, 3, 1))):
         with pytest.raises(ValueError, match=r"points: expected shape \(n, 3\), got"):
             f.evaluate(bad)
+    # NaN or infinite points are refused (a sphere's field read -1 at (nan, 0, 0): inside).
+    ball = lg.sphere(1)
+    for call in (ball.evaluate, ball.gradient, ball.contains, f.evaluate, f.gradient):
+        with pytest.raises(ValueError, match=r"points: coordinates must be finite \(row 2: 0, inf, 0\)"):
+            call([[0, 0, 0], [1, 1, 1], [0, np.inf, 0]])
+    with pytest.raises(ValueError, match=r"points: coordinates must be finite \(row 0: nan, 0, 0\)"):
+        ball.contains([[np.nan, 0, 0]])
     with pytest.raises(ValueError, match=r"points: expected shape \(n, 3\), got \(4, 2\)"):
         f.gradient(np.zeros((4, 2)))
     with pytest.raises(
@@ -501,7 +508,9 @@ def test_builder_errors_are_value_errors_naming_the_condition():
         lg.tpms("lidinoid", 1.0)
     with pytest.raises(ValueError, match=r"m: expected shape \(3, 3\), got \(2, 2\)"):
         lg.quadric(np.eye(2))
-    with pytest.raises(ValueError, match="linear_array: count must be at least 1, got 0"):
+    with pytest.raises(ValueError, match=r"polar_array: count must be in \[1, 100000\], got 10000000"):
+        lg.polar_array(lg.sphere(1), 10**7, [0, 0, 1])
+    with pytest.raises(ValueError, match=r"linear_array: count must be in \[1, 100000\], got 0"):
         lg.linear_array(lg.sphere(1), 0, [1, 0, 0])
 
 
@@ -539,6 +548,14 @@ def test_ray_hit_against_analytic_sphere():
         s.ray_hit(np.zeros((3, 3)), np.ones((2, 3)))
     with pytest.raises(ValueError, match=r"origins: expected shape \(n, 3\), got \(3,\)"):
         s.ray_hit(np.zeros(3), np.ones((1, 3)))
+    with pytest.raises(ValueError, match=r"origins: coordinates must be finite \(row 1: 0, nan, 0\)"):
+        s.ray_hit([[-5, 0, 0], [0, np.nan, 0]], [[1, 0, 0], [1, 0, 0]])
+    with pytest.raises(ValueError, match="tolerance must be positive and finite"):
+        s.ray_hit([[-5, 0, 0]], [[1, 0, 0]], tolerance=0.0)
+    with pytest.raises(ValueError, match="needs finite t_min <= t_max"):
+        s.ray_hit([[-5, 0, 0]], [[1, 0, 0]], t_max=-1.0)
+    t4, _, _ = s.ray_hit([[-5, 0, 0]], [[1, 0, 0]], tolerance=1e-17)  # below the spacing of doubles at t
+    assert t4[0] == pytest.approx(4.5, abs=1e-12)  # the sphere's near side, x = -0.5
 
 
 def test_volume_mass_properties_and_bounds_against_closed_forms():

@@ -26,4 +26,9 @@ bool keep_mode(int fd, const std::string& target) {
   return ::fchmod(fd, st.st_mode & 07777) == 0;
 }
 
+bool is_special_file(const std::string& target) {
+  struct stat st {};
+  return ::stat(target.c_str(), &st) == 0 && !S_ISREG(st.st_mode) && !S_ISDIR(st.st_mode);
+}
+
 }  // namespace geom::detail

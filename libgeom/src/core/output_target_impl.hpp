@@ -16,4 +16,9 @@ namespace geom::detail {
 /// make it world-readable. Returns false only when fchmod fails.
 bool keep_mode(int fd, const std::string& target);
 
+/// True when `target` exists and is neither a regular file nor a folder (a
+/// character or block device, a FIFO, a socket): such a target is written
+/// into, not replaced by a renamed temporary file.
+[[nodiscard]] bool is_special_file(const std::string& target);
+
 }  // namespace geom::detail

@@ -148,6 +148,14 @@ RayHit RayCaster::cast(const vec3& o, const vec3& d, const RayHitSettings& s) {
   const double dl = glm::length(d);
   if (!(dl > 0.0) || !std::isfinite(dl))
     throw Error(ErrorCode::InvalidArgument, "ray_hit: the direction must be finite and non-zero");
+  if (!std::isfinite(o.x) || !std::isfinite(o.y) || !std::isfinite(o.z))
+    throw Error(ErrorCode::InvalidArgument, "ray_hit: the origin must be finite");
+  if (!(s.tolerance > 0.0) || !std::isfinite(s.tolerance))
+    throw Error(ErrorCode::InvalidArgument,
+                "ray_hit: tolerance must be positive and finite (tolerance=" + std::to_string(s.tolerance) + ")");
+  if (!(s.t_min <= s.t_max) || !std::isfinite(s.t_min) || std::isnan(s.t_max))
+    throw Error(ErrorCode::InvalidArgument, "ray_hit: needs finite t_min <= t_max (t_min=" + std::to_string(s.t_min) +
+                                                ", t_max=" + std::to_string(s.t_max) + ")");
   double t0 = s.t_min, t1 = s.t_max;
   if (!bounds_.is_empty() && bounds_.is_finite()) {
     // Slab clipping against the (slightly padded) bounds.
@@ -183,8 +191,8 @@ RayHit RayCaster::cast(const vec3& o, const vec3& d, const RayHitSettings& s) {
                                       Interval(std::min(pa.y, pb.y), std::max(pa.y, pb.y)),
                                       Interval(std::min(pa.z, pb.z), std::max(pa.z, pb.z)));
     if (v.lo > 0.0 || v.hi < 0.0) continue;
-    if (g.b - g.a > tol_t) {
-      const double m = 0.5 * (g.a + g.b);
+    // (A tolerance below the spacing of doubles at t ends the splits there.)
+    if (const double m = 0.5 * (g.a + g.b); g.b - g.a > tol_t && g.a < m && m < g.b) {
       stack.push_back({m, g.b});
       stack.push_back({g.a, m});
       continue;

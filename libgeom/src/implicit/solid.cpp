@@ -245,10 +245,16 @@ Solid smooth_difference(const Solid& a, const Solid& b, double r) {
   return Solid(smooth_max(a.field(), -b.field(), r), a.bounds_hint());
 }
 
+namespace {
+void check_array_count(const char* fn, int count) {
+  if (count < 1 || count > kMaxArrayCount)
+    throw Error(ErrorCode::InvalidArgument, std::string(fn) + ": count must be in [1, " +
+                                                std::to_string(kMaxArrayCount) + "], got " + std::to_string(count));
+}
+}  // namespace
+
 Solid linear_array(const Solid& s, int count, const vec3& step) {
-  if (count < 1)
-    throw Error(ErrorCode::InvalidArgument,
-                "linear_array: count must be at least 1, got " + std::to_string(count));
+  check_array_count("linear_array", count);
   require_finite("linear_array", "step", step);
   std::vector<Solid> copies;
   for (int i = 0; i < count; ++i) copies.push_back(s.translate(step * static_cast<double>(i)));
@@ -256,9 +262,7 @@ Solid linear_array(const Solid& s, int count, const vec3& step) {
 }
 
 Solid polar_array(const Solid& s, int count, const vec3& axis, double angle) {
-  if (count < 1)
-    throw Error(ErrorCode::InvalidArgument,
-                "polar_array: count must be at least 1, got " + std::to_string(count));
+  check_array_count("polar_array", count);
   require_finite("polar_array", "angle", angle);
   std::vector<Solid> copies;
   for (int i = 0; i < count; ++i) copies.push_back(s.rotate(axis, angle * i / count));

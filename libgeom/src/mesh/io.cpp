@@ -83,6 +83,12 @@ AtomicWriter::AtomicWriter(const std::string& path, std::string_view writer)
   const std::filesystem::path p(path_);
   if (p.filename().empty())
     throw Error(ErrorCode::Io, writer_ + ": " + path + ": not a file name");
+  if (is_special_file(path_)) {
+    direct_ = true;
+    file_ = std::fopen(path_.c_str(), "wb");
+    if (!file_) throw Error(ErrorCode::Io, writer_ + ": " + path + ": cannot open: " + std::strerror(errno));
+    return;
+  }
   const std::filesystem::path dir = p.parent_path();
   // Hidden, unique per process and writer, in the target's folder so that
   // the final rename stays on one file system. (Appended piecewise: GCC 12
@@ -102,14 +108,14 @@ AtomicWriter::AtomicWriter(const std::string& path, std::string_view writer)
 
 AtomicWriter::~AtomicWriter() {
   if (file_) std::fclose(file_);
-  if (!committed_) std::remove(temp_.c_str());
+  if (!committed_ && !direct_) std::remove(temp_.c_str());
 }
 
 void AtomicWriter::fail(const std::string& what) {
   const int err = errno;
   if (file_) std::fclose(file_);
   file_ = nullptr;
-  std::remove(temp_.c_str());
+  if (!direct_) std::remove(temp_.c_str());
   throw Error(ErrorCode::Io, writer_ + ": " + path_ + ": " + what + ": " + std::strerror(err));
 }
 
@@ -138,12 +144,14 @@ void AtomicWriter::put_double(double d, int precision) {
 void AtomicWriter::commit() {
   flush();
   if (std::fflush(file_) != 0) fail("write failed");
-  if (::fsync(::fileno(file_)) != 0 && errno != EINVAL) fail("sync failed");
-  if (!keep_mode(::fileno(file_), path_)) fail("cannot keep the replaced file's permissions");
+  if (!direct_) {
+    if (::fsync(::fileno(file_)) != 0 && errno != EINVAL) fail("sync failed");
+    if (!keep_mode(::fileno(file_), path_)) fail("cannot keep the replaced file's permissions");
+  }
   const int rc = std::fclose(file_);
   file_ = nullptr;
   if (rc != 0) fail("close failed");
-  if (std::rename(temp_.c_str(), path_.c_str()) != 0) fail("rename failed");
+  if (!direct_ && std::rename(temp_.c_str(), path_.c_str()) != 0) fail("rename failed");
   committed_ = true;
 }
 

@@ -34,7 +34,9 @@ std::string read_file(const std::string& path, std::string_view reader);
 std::string quote(std::string_view token);
 
 /// Buffered writer to a temporary file beside `path`, renamed over `path` by
-/// commit(); destroyed without commit, it removes the temporary file.
+/// commit(); destroyed without commit, it removes the temporary file. A
+/// `path` that is a device, a FIFO or a socket (/dev/null, /dev/stdout) is
+/// written directly: renaming over it would replace the device node.
 class AtomicWriter {
  public:
   AtomicWriter(const std::string& path, std::string_view writer);
@@ -75,7 +77,6 @@ class AtomicWriter {
     write(b, sizeof b);
   }
   void commit();
-  [[nodiscard]] const std::string& temp_path() const noexcept { return temp_; }
 
  private:
   void flush();
@@ -87,6 +88,7 @@ class AtomicWriter {
   std::vector<char> buf_;
   std::size_t used_ = 0;
   bool committed_ = false;
+  bool direct_ = false;  ///< writing into a special file itself (no temporary)
 };
 
 /// Line-by-line cursor over text with 1-based line numbers; handles \n,

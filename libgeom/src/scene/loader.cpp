@@ -30,7 +30,7 @@ namespace fs = std::filesystem;
 using json = nlohmann::json;
 
 constexpr double kDegree = 3.141592653589793 / 180.0;
-constexpr int kMaxArrayCount = 10000;
+constexpr int kMaxSceneArrayCount = 10000;
 // Distinct expression nodes a scene may build (about 100 bytes each): a
 // guard against documents that multiply copies (arrays of transformed
 // definitions of arrays ...) until memory runs out.
@@ -421,7 +421,7 @@ class Loader {
     }
     if (kind == "linear_array") {
       keys(v, pk, "linear_array", {"count", "step"});
-      const int count = integer(member(v, pk, "count"), pk + "/count", 1, kMaxArrayCount);
+      const int count = integer(member(v, pk, "count"), pk + "/count", 1, kMaxSceneArrayCount);
       check_copies(s, count, pk + "/count");
       return linear_array(s, count, vector3(member(v, pk, "step"), pk + "/step"));
     }
@@ -429,7 +429,7 @@ class Loader {
     keys(v, pk, "polar_array", {"count", "axis", "angle"});
     const json* axis = optional(v, "axis");
     const json* angle = optional(v, "angle");
-    const int count = integer(member(v, pk, "count"), pk + "/count", 1, kMaxArrayCount);
+    const int count = integer(member(v, pk, "count"), pk + "/count", 1, kMaxSceneArrayCount);
     check_copies(s, count, pk + "/count");
     return polar_array(s, count,
                        axis ? direction(*axis, pk + "/axis") : vec3(0, 0, 1),
@@ -1100,9 +1100,15 @@ class Loader {
       if (path.is_relative()) path = base_ / path;
       path = path.lexically_normal();
       std::error_code ec;
-      if (!fs::is_regular_file(path, ec))
-        throw SceneError(ErrorCode::Io, fmt::format("{}: cage file not found: {}", where(index_.value_offset(pc), pc),
-                                               path.string()));
+      if (!fs::is_regular_file(path, ec)) {
+        const bool exists = fs::exists(path, ec);
+        throw SceneError(ErrorCode::Io,
+                         fmt::format("{}: {}: {}", where(index_.value_offset(pc), pc),
+                                     !exists ? "cage file not found"
+                                     : fs::is_directory(path, ec) ? "the cage path is a folder, not a file"
+                                                                  : "the cage path is not a regular file",
+                                     path.string()));
+      }
       cage = located(pc, [&] { return load_cage(path.string()); });
       cage_pointers_.push_back(pc);
       cage_paths_.push_back(path.string());

@@ -133,6 +133,22 @@ TEST_CASE("ray hits: analytic intersections, tangents, inside starts, misses", "
   CHECK_FALSE(rc.cast(vec3(-5, 0, 0), vec3(1, 0, 0), st).hit);
   CHECK_GEOM_ERROR(rc.cast(vec3(0), vec3(0)), InvalidArgument,
                    "ray_hit: the direction must be finite and non-zero");
+  CHECK_GEOM_ERROR(rc.cast(vec3(NAN, 0, 0), vec3(1, 0, 0)), InvalidArgument, "ray_hit: the origin must be finite");
+  RayHitSettings bad;
+  bad.tolerance = 0.0;
+  CHECK_GEOM_ERROR(rc.cast(vec3(-5, 0, 0), vec3(1, 0, 0), bad), InvalidArgument,
+                   "ray_hit: tolerance must be positive and finite");
+  bad = {};
+  bad.t_max = -1.0;
+  CHECK_GEOM_ERROR(rc.cast(vec3(-5, 0, 0), vec3(1, 0, 0), bad), InvalidArgument, "needs finite t_min <= t_max");
+  bad.t_max = NAN;
+  CHECK_GEOM_ERROR(rc.cast(vec3(-5, 0, 0), vec3(1, 0, 0), bad), InvalidArgument, "needs finite t_min <= t_max");
+  // A tolerance below the spacing of doubles still finds the hit (to the last bits).
+  RayHitSettings fine;
+  fine.tolerance = 1e-300;
+  const RayHit tiny = rc.cast(vec3(-5, 0, 0), vec3(1, 0, 0), fine);
+  REQUIRE(tiny.hit);
+  CHECK(tiny.t == Approx(4.5).margin(1e-12));  // x = -0.5
 }
 
 TEST_CASE("ray hits: thin features, tori, boxes and unbounded solids", "[implicit]") {

@@ -530,9 +530,10 @@ TEST_CASE("solid builders: errors name the builder, condition and values", "[imp
   CHECK_GEOM_ERROR(smooth_intersection(s, s, -1.0), InvalidArgument, "smooth_intersection: the blend radius must be a positive number, got -1");
   CHECK_GEOM_ERROR(smooth_difference(s, s, NAN), InvalidArgument, "smooth_difference: the blend radius must be a positive number, got nan");
   CHECK_GEOM_ERROR(smooth_min(x(), y(), 0.0), InvalidArgument, "smooth_min: the blend radius must be a positive number, got 0");
-  CHECK_GEOM_ERROR(linear_array(s, 0, vec3(1)), InvalidArgument, "linear_array: count must be at least 1, got 0");
+  CHECK_GEOM_ERROR(linear_array(s, 0, vec3(1)), InvalidArgument, "linear_array: count must be in [1, 100000], got 0");
+  CHECK_GEOM_ERROR(linear_array(s, 100001, vec3(1)), InvalidArgument, "count must be in [1, 100000], got 100001");
   CHECK_GEOM_ERROR(linear_array(s, 2, vec3(NAN)), InvalidArgument, "linear_array: step must be finite");
-  CHECK_GEOM_ERROR(polar_array(s, -1, vec3(0, 0, 1)), InvalidArgument, "polar_array: count must be at least 1, got -1");
+  CHECK_GEOM_ERROR(polar_array(s, -1, vec3(0, 0, 1)), InvalidArgument, "polar_array: count must be in [1, 100000], got -1");
   CHECK_GEOM_ERROR(polar_array(s, 3, vec3(0, 0, 1), NAN), InvalidArgument, "polar_array: angle must be finite, got nan");
   CHECK_GEOM_ERROR(polar_array(s, 3, vec3(0)), InvalidArgument, "Solid::rotate: the axis must not be zero");
   const Skeleton ok = Skeleton::point(vec3(0), 1.0);

@@ -87,10 +87,14 @@ inline Solid operator~(const Solid& a) { return complement(a); }
 [[nodiscard]] Expr smooth_min(const Expr& a, const Expr& b, double r);
 [[nodiscard]] Expr smooth_max(const Expr& a, const Expr& b, double r);
 
+/// The most copies of linear_array / polar_array: more would build a tape of
+/// millions of instructions (minutes, gigabytes) rather than a solid.
+inline constexpr int kMaxArrayCount = 100000;
 /// `count` copies of s translated by i·step (i = 0..count−1), united.
+/// @throws Error(InvalidArgument) unless 1 <= count <= kMaxArrayCount.
 [[nodiscard]] Solid linear_array(const Solid& s, int count, const vec3& step);
 /// `count` copies of s rotated about the axis through the origin by
-/// i·angle/count (angle = 2π: full circle), united.
+/// i·angle/count (angle = 2π: full circle), united. Count as linear_array.
 [[nodiscard]] Solid polar_array(const Solid& s, int count, const vec3& axis,
                                 double angle = 6.283185307179586);
 
