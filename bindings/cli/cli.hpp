@@ -35,4 +35,26 @@ inline const CLI::Validator kFinite(
     },
     "FINITE");
 
+/// A finite number > 0 (CLI11's PositiveNumber prints its range, 0 to
+/// 1.8e308, in full).
+inline const CLI::Validator kPositive(
+    [](std::string& text) -> std::string {
+      char* end = nullptr;
+      const double d = std::strtod(text.c_str(), &end);
+      if (end == text.c_str() || *end != '\0' || !std::isfinite(d) || !(d > 0.0))
+        return "must be a positive number, got '" + text + "'";
+      return {};
+    },
+    "POSITIVE");
+/// A finite number >= 0.
+inline const CLI::Validator kNonNegative(
+    [](std::string& text) -> std::string {
+      char* end = nullptr;
+      const double d = std::strtod(text.c_str(), &end);
+      if (end == text.c_str() || *end != '\0' || !std::isfinite(d) || !(d >= 0.0))
+        return "must be a number >= 0, got '" + text + "'";
+      return {};
+    },
+    "NONNEGATIVE");
+
 }  // namespace cli

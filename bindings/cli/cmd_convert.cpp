@@ -7,10 +7,12 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include <geom/core/error.hpp>
 #include <geom/mesh/io.hpp>
 
 #include "cli.hpp"
 #include "support.hpp"
+#include "support_inputs.hpp"
 
 namespace {
 
@@ -23,6 +25,10 @@ int run(const ConvertArgs& a, const cli::Context& ctx) {
   const geom::MeshFormat format =
       a.format.empty() ? geom::mesh_format_from_path(a.output) : geom::mesh_format_from_string(a.format);
   cli::check_output_path(a.output);
+  if (cli::is_scene_path(a.input))
+    throw geom::Error(geom::ErrorCode::InvalidArgument,
+                      fmt::format("'{}' is a scene file, not a mesh: mesh it with geom mesh {} -o {}", a.input, a.input,
+                                  a.output));
   const geom::Mesh mesh = geom::load_mesh(a.input);
   geom::SaveOptions so;
   so.format = format;

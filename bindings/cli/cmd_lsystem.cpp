@@ -224,10 +224,10 @@ void register_lsystem(CLI::App& app, cli::Context& ctx) {
   sub->add_option("--step", args->step, "Turtle step length")->capture_default_str();
   sub->add_option("--width", args->width, "Initial branch width (diameter)")
       ->capture_default_str()
-      ->check(cli::kFinite)->check(CLI::NonNegativeNumber);
+      ->check(cli::kNonNegative);
   sub->add_option("--width-factor", args->width_factor, "Width multiplier of '!'")
       ->capture_default_str()
-      ->check(cli::kFinite)->check(CLI::PositiveNumber);
+      ->check(cli::kPositive);
   sub->add_option("--tropism", args->tropism, "Direction the branches bend towards, e.g. 0 0 -1 (gravity)")
       ->expected(3);
   sub->add_option("--elasticity", args->elasticity, "Bending per segment towards --tropism (radians per |H x T|)")
@@ -238,12 +238,12 @@ void register_lsystem(CLI::App& app, cli::Context& ctx) {
   sub->add_flag("--solid", args->solid,
                 "Write the tessellated blobby solid (one closed manifold) instead of the swept tubes");
   sub->add_option("--cell", args->cell, "Lattice cell of --solid (default: 1/200 of the plant's diagonal)")
-      ->check(cli::kFinite)->check(CLI::PositiveNumber);
+      ->check(cli::kPositive);
   sub->add_option("--min-radius", args->min_radius, "Thinnest branch radius of --solid (default: one cell)")
-      ->check(cli::kFinite)->check(CLI::NonNegativeNumber);
+      ->check(cli::kNonNegative);
   sub->add_option("--leaves", args->leaves,
                   "Add the polygons drawn with { . } as closed leaves of this thickness")
-      ->check(cli::kFinite)->check(CLI::PositiveNumber);
+      ->check(cli::kPositive);
   sub->add_option("--sides", args->sides, "Vertices per tube ring")->capture_default_str()->check(CLI::Range(3, 1024));
   sub->add_option("--max-joint-angle", args->max_joint_angle,
                   "Largest turn (degrees) swept through as one tube; sharper turns start a new tube")

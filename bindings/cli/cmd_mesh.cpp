@@ -291,7 +291,7 @@ void register_mesh(CLI::App& app, cli::Context& ctx) {
   auto* cell = sub->add_option("--cell,--min-cell", args->cell,
                                "Lattice cell edge for solids, in scene units (overrides the scene); with --max-error "
                                "the finest cell (hence --min-cell, the same option)")
-                   ->check(cli::kFinite)->check(CLI::PositiveNumber);
+                   ->check(cli::kPositive);
   auto* res = sub->add_option("--resolution", args->resolution,
                               "Cells along the longest axis of the bounds for solids (overrides the scene)")
                   ->check(CLI::Range(1, 1000000));
@@ -306,7 +306,7 @@ void register_mesh(CLI::App& app, cli::Context& ctx) {
   sub->add_flag("--check", args->check,
                 "Run the full mesh check (with self-intersections); exit status 3 when it finds defects");
   sub->add_option("--decimate", args->decimate, "Simplify the result with this maximum geometric error (scene units)")
-      ->check(cli::kFinite)->check(CLI::NonNegativeNumber);
+      ->check(cli::kNonNegative);
   sub->add_flag("--features", args->features,
                 "Feature-preserving tessellation of solids: exact box corners and edges (see docs/tessellation.md)");
   sub->add_option("--feature-angle", args->feature_angle_deg,
@@ -316,9 +316,9 @@ void register_mesh(CLI::App& app, cli::Context& ctx) {
   sub->add_option("--max-error", args->max_error,
                   "Adaptive resolution of solids: coarsen flat regions, every triangle within this distance of the "
                   "true surface (scene units); sharp edges kept with --features")
-      ->check(cli::kFinite)->check(CLI::PositiveNumber);
+      ->check(cli::kPositive);
   sub->add_option("--max-cell", args->max_cell, "With --max-error: the longest triangle edge allowed (scene units)")
-      ->check(cli::kFinite)->check(CLI::PositiveNumber);
+      ->check(cli::kPositive);
   sub->add_flag("--keep-fragments", args->keep_fragments,
                 "Keep the small pieces into which marching cubes cuts parts of a solid thinner than a cell "
                 "(by default they are removed when the solid joins them to another piece)");
@@ -328,7 +328,7 @@ void register_mesh(CLI::App& app, cli::Context& ctx) {
       ->check(CLI::Range(0, 1024));
   sub->add_option("--max-memory", args->max_memory_gib,
                   "Memory limit in GiB for the estimate check (default: the machine's physical memory)")
-      ->check(cli::kFinite)->check(CLI::PositiveNumber);
+      ->check(cli::kPositive);
 #ifdef LIBGEOM_HAS_render
   sub->add_option("--preview", args->preview, "Also render the result to this PNG file");
 #endif

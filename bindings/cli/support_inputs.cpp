@@ -26,7 +26,7 @@ InputOptions InputArgs::options(const geom::CancelToken& cancel, ProgressBar* ba
 void add_input_options(CLI::App* sub, InputArgs& a) {
   sub->add_option("file", a.input, "Mesh or scene file")->required();
   sub->add_option("--object", a.object, "Scene files: only this object");
-  auto* cell = sub->add_option("--cell", a.cell, "Scene files: lattice cell for solids")->check(cli::kFinite)->check(CLI::PositiveNumber);
+  auto* cell = sub->add_option("--cell", a.cell, "Scene files: lattice cell for solids")->check(cli::kPositive);
   auto* res = sub->add_option("--resolution", a.resolution, "Scene files: cells along the longest axis for solids")
                   ->check(CLI::Range(1, 100000));
   cell->excludes(res);

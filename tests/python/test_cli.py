@@ -338,6 +338,9 @@ def test_convert_between_formats(tmp_path):
     assert json.loads(r.stdout)["format"] == "obj"
     r = geom("convert", tmp_path / "missing.stl", tmp_path / "y.obj")
     assert r.returncode == 1 and "missing.stl" in r.stderr
+    r = geom("convert", scene, tmp_path / "y.obj")
+    assert r.returncode == 1 and "is a scene file, not a mesh: mesh it with geom mesh" in r.stderr
+    assert not (tmp_path / "y.obj").exists()
 
 
 def test_subdiv_subcommand(tmp_path):
@@ -486,6 +489,10 @@ def test_too_large_resolution_is_refused_with_the_estimate(tmp_path):
     # a smaller limit refuses a moderate job too
     r = geom("mesh", scene, "-o", tmp_path / "p.stl", "--resolution", 2000, "--max-memory", 0.01)
     assert r.returncode == 1 and "given by --max-memory" in r.stderr
+    for bad in ("0", "-1", "nan", "1x"):
+        r = geom("mesh", scene, "-o", tmp_path / "p.stl", "--max-memory", bad)
+        assert r.returncode == 2 and f"--max-memory: must be a positive number, got '{bad}'" in r.stderr, r.stderr
+        assert len(r.stderr) < 200
 
 
 # ------------------------------------------------------------ no lost data --
@@ -566,7 +573,7 @@ def test_mesh_refuses_nan_options_and_empty_results(tmp_path):
     for opt in ("--cell", "--max-memory", "--decimate", "--max-error"):
         r = geom("mesh", scene, "-o", tmp_path / "a.stl", opt, "nan")
         assert r.returncode == 2, (opt, r.stderr)
-        assert "'nan' is not a finite number" in r.stderr
+        assert f"{opt}: must be" in r.stderr and "got 'nan'" in r.stderr, r.stderr
     # Nothing inside the bounds: an error, and no file.
     r = geom("mesh", scene, "-o", tmp_path / "e.stl", "--bounds", "5,5,5,6,6,6", "--resolution", "10")
     assert r.returncode == 1

@@ -104,6 +104,8 @@ def test_tessellation_closed_sphere_against_trimesh():
     assert m.normals.shape == m.vertices.shape and m.uvs.shape == (len(m.vertices), 2)
     u = s.tessellate_uniform(40, 20)
     assert u.check().is_valid_solid
+    with pytest.raises(ValueError, match=r"samples_u \* samples_v must be at most 2\^26"):
+        s.tessellate_uniform(100000, 100000)  # refused at once, not 5 GB later
 
 
 def test_torus_and_constructors():

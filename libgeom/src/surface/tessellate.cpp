@@ -281,6 +281,11 @@ Mesh tessellate_uniform(const BSplineSurface& s, int nu, int nv) {
   if (nu < 2 || nv < 2)
     fail(ErrorCode::InvalidArgument, "tessellate_uniform: need at least 2 samples per direction (samples_u={}, samples_v={})", nu,
          nv);
+  // 2^26 vertices make 2^27 triangles (~3 GB with the vertices): more is an error, not an exhausted memory.
+  if (static_cast<std::int64_t>(nu) * nv > (std::int64_t{1} << 26))
+    fail(ErrorCode::InvalidArgument,
+         "tessellate_uniform: samples_u * samples_v must be at most 2^26 = 67108864 (samples_u={}, samples_v={})", nu,
+         nv);
   const Interval du = s.domain_u(), dv = s.domain_v();
   Builder B{s, Welder{detect(s), nu - 1, nv - 1},
             [&](std::int64_t i, std::int64_t j) {

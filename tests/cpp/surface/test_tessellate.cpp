@@ -134,4 +134,6 @@ TEST_CASE("tessellate: invalid options", "[surface]") {
   CHECK_GEOM_ERROR(tessellate(s, o), InvalidArgument, "tessellate: max_depth must be in [0, 20] (max_depth=25)");
   CHECK_GEOM_ERROR(tessellate_uniform(s, 1, 5), InvalidArgument,
                    "tessellate_uniform: need at least 2 samples per direction (samples_u=1, samples_v=5)");
+  CHECK_GEOM_ERROR(tessellate_uniform(s, 100000, 100000), InvalidArgument,
+                   "samples_u * samples_v must be at most 2^26 = 67108864 (samples_u=100000, samples_v=100000)");
 }

@@ -34,7 +34,8 @@ struct TessellationOptions {
 
 /// Uniform tessellation with samples_u × samples_v samples over the domain
 /// (seams and poles welded as for tessellate()).
-/// @throws Error(InvalidArgument) for fewer than 2 samples in a direction.
+/// @throws Error(InvalidArgument) for fewer than 2 samples in a direction,
+/// or more than 2^26 samples in all.
 [[nodiscard]] Mesh tessellate_uniform(const BSplineSurface& s, int samples_u, int samples_v);
 
 }  // namespace geom
