@@ -212,6 +212,24 @@ def test_sweep_rotation_minimizing_pipe_and_twist():
         lg.sweep(ring, path, frame="rmf", sections=1)
 
 
+def test_sweep_automatic_sections_follow_the_twist():
+    # An off-axis circle twisted about a straight path: every point stays at its distance from the axis
+    # and turns by twist * v; automatic sections grow with the twist (pi/16 apart at most).
+    path = lg.BSplineCurve([[0, 0, 0], [1, 0, 0], [2, 0, 0], [3, 0, 0]], 3)
+    profile = lg.circle([0, 0.5, 0], 0.3, normal=[1, 0, 0])
+    uu, vv = np.meshgrid(np.linspace(0, 1, 17), np.linspace(0, 1, 401))
+    start = profile.evaluate(uu.ravel())
+    r0, a0 = np.hypot(start[:, 1], start[:, 2]), np.arctan2(start[:, 2], start[:, 1])
+    for twist in (4 * math.pi, 20 * math.pi):
+        s = lg.sweep(profile, path, frame="rmf", twist=twist)
+        p = s.evaluate(uu.ravel(), vv.ravel())
+        assert np.abs(np.hypot(p[:, 1], p[:, 2]) - r0).max() < 1e-3 * 0.8, twist
+        turn = np.angle(np.exp(1j * (np.arctan2(p[:, 2], p[:, 1]) - a0 - twist * vv.ravel())))
+        assert np.abs(turn).max() < 2e-3, twist
+    with pytest.raises(ValueError, match=r"needs 16001 sections \(pi/16 apart\), more than 10000"):
+        lg.sweep(profile, path, frame="rmf", twist=1000 * math.pi)
+
+
 def test_bezier_patch_grid_closest_point_and_knots():
     g = np.array([[[i, j, 0.3 * ((i - 1.5) ** 2 - (j - 1) ** 2)] for j in range(3)] for i in range(4)], float)
     p = lg.BezierPatch(g)

@@ -263,7 +263,17 @@ BSplineSurface sweep(const BSplineCurve& profile, const BSplineCurve& path, cons
   }
   if (o.sections != 0 && (o.sections < 2 || o.sections > 10000))
     fail(ErrorCode::InvalidArgument, "{}: sections must be 0 (automatic) or in [2, 10000], got {}", who, o.sections);
-  const int K = o.sections ? o.sections : std::max(16, 4 * static_cast<int>(path.control_points().size()));
+  // Automatic: also at most π/16 of twist between sections (the cubic through
+  // the rotated copies then strays by ~4e-5 of a point's distance from the
+  // path, measured on a twisted tube; 16 sections for 20π strayed by 23 %).
+  const double twist_sections = std::ceil(std::fabs(o.twist) / (std::numbers::pi / 16.0)) + 1.0;
+  if (o.sections == 0 && twist_sections > 10000.0)
+    fail(ErrorCode::InvalidArgument,
+         "{}: a twist of {} rad needs {} sections (pi/16 apart), more than 10000; give sections explicitly", who,
+         o.twist, twist_sections);
+  const int K = o.sections ? o.sections
+                           : std::max({16, 4 * static_cast<int>(path.control_points().size()),
+                                       static_cast<int>(twist_sections)});
   const Interval dom = path.domain();
   const auto tangent_at = [&](double t) {
     const vec3 d = path.derivatives(t, 1)[1];

@@ -50,7 +50,8 @@ struct SweepOptions {
   };
   Frame frame = Frame::RotationMinimizing;
   /// Profile copies skinned along the path (RotationMinimizing); 0 picks
-  /// max(16, 4 × the path's control points). At least 2, at most 10000.
+  /// max(16, 4 × the path's control points, |twist| / (π/16) + 1) (a twist
+  /// needing more than 10000 is an error). At least 2, at most 10000.
   int sections = 0;
   /// Extra rotation about the path tangent from start to end, in radians,
   /// growing linearly with the path parameter (RotationMinimizing).
