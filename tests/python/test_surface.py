@@ -89,6 +89,21 @@ def test_sphere_exact_and_curvature():
     np.testing.assert_allclose(np.sum(n * (p - [1, 0, -1]), axis=-1) / 2.0, 1.0, atol=1e-6)
 
 
+def test_tessellation_does_not_bridge_a_jump():
+    # Degree 1 in u with the interior knot 0.5 of multiplicity 2: the first half lies at z = 0, the
+    # second at z = 1 (the jump between them is no part of the surface).
+    g = np.array([[[0, 0, 0], [0, 1, 0]], [[1, 0, 0], [1, 1, 0]], [[1, 0, 1], [1, 1, 1]], [[2, 0, 1], [2, 1, 1]]], float)
+    s = lg.BSplineSurface(g, 1, 1, knots_u=[0, 0, 0.5, 0.5, 1, 1])
+    m = s.tessellate(1e-3)
+    t = trimesh.Trimesh(m.vertices, m.faces, process=False)
+    assert t.area == pytest.approx(2.0, abs=1e-12)  # two unit squares, nothing between them
+    assert m.check().components == 2
+    assert set(np.round(m.vertices[:, 2], 12)) == {0.0, 1.0}
+    # In v too (the transposed grid).
+    mv = lg.BSplineSurface(np.transpose(g, (1, 0, 2)), 1, 1, knots_v=[0, 0, 0.5, 0.5, 1, 1]).tessellate(1e-3)
+    assert trimesh.Trimesh(mv.vertices, mv.faces, process=False).area == pytest.approx(2.0, abs=1e-12)
+
+
 def test_tessellation_closed_sphere_against_trimesh():
     s = sphere(1.0)
     m = s.tessellate(tolerance=1e-3)

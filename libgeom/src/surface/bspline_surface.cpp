@@ -453,9 +453,16 @@ vec3 BSplineSurface::normal(double u, double v) const {
   for (double f : {0.0, 1e-7, 1e-5, 1e-3}) {
     const auto [uu, vv] = inward(u, v, domain_u(), domain_v(), f);
     const auto d = derivatives(uu, vv, 1);
-    const vec3 c = glm::cross(d[2], d[1]);  // Su × Sv
+    // Su × Sv of the derivatives scaled together to a largest component of
+    // 1, so that neither the products nor the length overflow or underflow at
+    // any scale (and a derivative negligible beside the other stays so).
+    const double m = std::max({std::fabs(d[2].x), std::fabs(d[2].y), std::fabs(d[2].z), std::fabs(d[1].x),
+                               std::fabs(d[1].y), std::fabs(d[1].z)});
+    const double k = m > 0.0 && std::isfinite(m) ? std::ldexp(1.0, -std::clamp(std::ilogb(m), -1000, 1000)) : 1.0;
+    const vec3 su = d[2] * k, sv = d[1] * k;
+    const vec3 c = glm::cross(su, sv);
     const double l = glm::length(c);
-    const double scale = glm::dot(d[2], d[2]) + glm::dot(d[1], d[1]);
+    const double scale = glm::dot(su, su) + glm::dot(sv, sv);
     if (l > 1e-12 * scale && l > 0.0) return c / l;
   }
   return vec3(0.0);

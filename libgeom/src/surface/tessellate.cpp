@@ -6,6 +6,8 @@
 #include <map>
 #include <unordered_map>
 
+#include <geom/mesh/mesh_ops.hpp>
+
 #include "../curve/curve_impl.hpp"
 
 namespace geom {
@@ -120,8 +122,31 @@ std::vector<double> breakpoints(const std::vector<double>& U, Interval d) {
 
 }  // namespace
 
+namespace {
+// An interior knot of multiplicity degree + 1 (the surface may jump there), or NaN.
+double discontinuity(const std::vector<double>& knots, int degree, Interval domain) {
+  for (std::size_t i = 0; i < knots.size();) {
+    std::size_t j = i;
+    while (j < knots.size() && knots[j] == knots[i]) ++j;
+    if (knots[i] > domain.lo && knots[i] < domain.hi && static_cast<int>(j - i) > degree) return knots[i];
+    i = j;
+  }
+  return std::nan("");
+}
+}  // namespace
+
 Mesh tessellate(const BSplineSurface& s, const TessellationOptions& o) {
   check_options(o);
+  // A knot of full multiplicity splits the surface into pieces that need not
+  // meet: each is tessellated on its own (no triangle bridges a jump).
+  if (const double u = discontinuity(s.knots_u(), s.degree_u(), s.domain_u()); !std::isnan(u)) {
+    const auto [a, b] = s.split_u(u);
+    return concatenate({tessellate(a, o), tessellate(b, o)});
+  }
+  if (const double v = discontinuity(s.knots_v(), s.degree_v(), s.domain_v()); !std::isnan(v)) {
+    const auto [a, b] = s.split_v(v);
+    return concatenate({tessellate(a, o), tessellate(b, o)});
+  }
   const auto bu = breakpoints(s.knots_u(), s.domain_u()), bv = breakpoints(s.knots_v(), s.domain_v());
   const auto nsu = static_cast<std::int64_t>(bu.size() - 1), nsv = static_cast<std::int64_t>(bv.size() - 1);
   const std::int64_t R = std::int64_t{1} << (o.max_depth + 1);  // smallest cell has size 2 (a lattice center)

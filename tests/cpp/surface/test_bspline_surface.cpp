@@ -100,6 +100,19 @@ TEST_CASE("BSplineSurface: derivatives equal finite differences, normals", "[sur
       CHECK(std::fabs(glm::dot(n, d[3])) < 1e-12 * glm::length(d[3]));
       CHECK(std::fabs(glm::dot(n, d[1])) < 1e-12 * glm::length(d[1]));
     }
+  // Normals do not depend on the scale: the same grid scaled by 2^±500 (the
+  // cross product of the derivatives would overflow or underflow).
+  const int nu = 3 + 5, nv = 2 + 3;
+  for (double k : {std::ldexp(1.0, 500), std::ldexp(1.0, -500)}) {
+    std::vector<vec3> g = surftest::wavy_grid(nu, nv);
+    for (auto& p : g) p *= k;
+    BSplineSurface::Spec spec;
+    spec.degree_u = 3;
+    spec.degree_v = 2;
+    const BSplineSurface big(g, nu, nv, spec), unit(surftest::wavy_grid(nu, nv), nu, nv, spec);
+    for (double u : {0.1, 0.5, 0.9})
+      for (double v : {0.2, 0.7}) test::require_near(big.normal(u, v), unit.normal(u, v), 1e-14);
+  }
 }
 
 TEST_CASE("BSplineSurface: knot insertion, refinement, split, elevation, Bezier patches", "[surface]") {

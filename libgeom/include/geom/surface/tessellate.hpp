@@ -27,6 +27,10 @@ struct TessellationOptions {
 /// full revolution) are welded at the seam, and collapsed boundaries (poles)
 /// become one vertex without degenerate triangles. Triangles are
 /// counter-clockwise about Su × Sv. Normals and uv = (u, v) per vertex.
+/// At an interior knot of multiplicity degree + 1 (where the surface may be
+/// discontinuous) the pieces on either side are tessellated separately, so
+/// that no triangle bridges a jump (where they do meet, their boundary
+/// vertices coincide but are not shared).
 /// @throws Error(InvalidArgument) for tolerance <= 0, a non-positive angle
 /// or max_depth outside [0, 20].
 [[nodiscard]] Mesh tessellate(const BSplineSurface& s, const TessellationOptions& options = {});
