@@ -115,6 +115,22 @@ def test_add_solid_saves_its_dag(tmp_path):
     np.testing.assert_array_equal(m1.vertices, m2.vertices)
 
 
+def test_add_refuses_what_a_scene_file_cannot_hold(tmp_path):
+    def chain(n):
+        e = lg.x
+        for _ in range(n):
+            e = lg.sin(e)
+        return lg.solid(e - 0.5) & lg.box(1)
+
+    # 3000 levels: saved and loaded again.
+    lg.Scene().add("a", chain(3000), resolution=8).save(str(tmp_path / "ok.json"))
+    assert lg.Scene.load(str(tmp_path / "ok.json")).names == ["a"]
+    # 4100 levels: the loader's limit is 4000, so add refuses (before, the file saved and failed to load).
+    with pytest.raises(ValueError, match=r'Scene::add: the solid of "a" has \d+ distinct nodes, 41\d\d deep; a scene file '
+                       r"holds at most 500000 nodes, 4000 deep"):
+        lg.Scene().add("a", chain(4100), resolution=8)
+
+
 def test_parse_expression_matches_numpy():
     p = np.random.default_rng(2).uniform(-2, 2, size=(300, 3))
     x, y, z = p.T

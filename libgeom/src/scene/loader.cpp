@@ -34,11 +34,9 @@ constexpr int kMaxSceneArrayCount = 10000;
 // Distinct expression nodes a scene may build (about 100 bytes each): a
 // guard against documents that multiply copies (arrays of transformed
 // definitions of arrays ...) until memory runs out.
-constexpr std::size_t kMaxExprNodes = 500000;
 constexpr std::size_t kMaxSmoothOperands = 1000;
 constexpr std::size_t kMaxSkeletons = 10000;
 constexpr std::size_t kMaxExpressionText = 100000;
-constexpr std::size_t kMaxDagDepth = 4000;
 constexpr std::size_t kMaxLSystemModules = 2'000'000;  // longest L-system word a scene may derive
 constexpr double kMaxParticleBirths = 1e7;             // births over a scene's particle simulation
 

@@ -35,9 +35,10 @@ std::string_view to_string(SceneObjectKind kind) noexcept {
 
 namespace detail {
 
-json expr_to_dag(const Expr& root) {
+json expr_to_dag(const Expr& root, std::size_t* depth_out) {
   // Post-order numbering of the distinct nodes (explicit stack: deep DAGs).
   std::unordered_map<const void*, std::size_t> index;
+  std::vector<std::size_t> depth;  // per node
   json nodes = json::array();
   struct Frame {
     Expr e;
@@ -56,13 +57,20 @@ json expr_to_dag(const Expr& root) {
       continue;
     }
     json entry = json::array({op_name(f.e.op())});
-    for (int k = 0; k < n; ++k) entry.push_back(index.at(f.e.operand(k).id()));
+    std::size_t d = 1;
+    for (int k = 0; k < n; ++k) {
+      const std::size_t i = index.at(f.e.operand(k).id());
+      entry.push_back(i);
+      d = std::max(d, depth[i] + 1);
+    }
+    depth.push_back(d);
     if (f.e.op() == Op::Const) entry.push_back(f.e.value());
     if (f.e.op() == Op::Pow) entry.push_back(f.e.exponent());
     if (f.e.op() == Op::Noise) entry.push_back(f.e.node().constant);  // kind · 2³² + seed
     index.emplace(f.e.id(), nodes.size());
     nodes.push_back(std::move(entry));
   }
+  if (depth_out) *depth_out = depth.empty() ? 0 : depth.back();
   return json{{"nodes", std::move(nodes)}};
 }
 
@@ -181,7 +189,14 @@ Scene Scene::add(const std::string& name, const Solid& solid, const SceneMeshSet
                 fmt::format("Scene::add: give cell > 0 or resolution > 0 (not both), got cell={} resolution={}",
                             mesh.cell, mesh.resolution));
   auto impl = std::make_shared<Impl>(*impl_);
-  json node = detail::expr_to_dag(solid.field());
+  std::size_t depth = 0;
+  json node = detail::expr_to_dag(solid.field(), &depth);
+  // A scene that could not be loaded again is refused here, not at load.
+  if (node["nodes"].size() > detail::kMaxExprNodes || depth > detail::kMaxDagDepth)
+    throw Error(ErrorCode::InvalidArgument,
+                fmt::format("Scene::add: the solid of \"{}\" has {} distinct nodes, {} deep; a scene file holds at "
+                            "most {} nodes, {} deep (mesh it directly instead)",
+                            name, node["nodes"].size(), depth, detail::kMaxExprNodes, detail::kMaxDagDepth));
   if (solid.bounds_hint().is_finite()) node["bounds"] = box_json(solid.bounds_hint());
   json obj{{"name", name}, {"solid", {{"dag", std::move(node)}}}};
   json m = json::object();

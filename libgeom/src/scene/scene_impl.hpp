@@ -57,8 +57,14 @@ class JsonIndex {
 /// JSON pointer escaping of one reference token (~ -> ~0, / -> ~1).
 [[nodiscard]] std::string pointer_token(std::string_view key);
 
+/// Limits of a "dag" node that the loader enforces (and Scene::add, so that
+/// a saved scene loads again): distinct nodes, and the longest operand chain.
+inline constexpr std::size_t kMaxExprNodes = 500000;
+inline constexpr std::size_t kMaxDagDepth = 4000;
+
 /// Expr DAG <-> the scene's "dag" node ({"nodes": [[op, operands..., constant?]...]}).
-[[nodiscard]] nlohmann::json expr_to_dag(const Expr& e);
+/// `depth`, when given, receives the longest chain of operands (x: 1).
+[[nodiscard]] nlohmann::json expr_to_dag(const Expr& e, std::size_t* depth = nullptr);
 
 }  // namespace detail
 
