@@ -35,6 +35,17 @@ inline const CLI::Validator kFinite(
     },
     "FINITE");
 
+/// An unsigned 64-bit integer written in decimal digits: CLI11 would turn
+/// -1 or 2^64 into 2^64 - 1 without a word, so that three seeds gave one terrain.
+inline const CLI::Validator kSeed(
+    [](std::string& text) -> std::string {
+      const bool digits = !text.empty() && text.size() <= 20 && text.find_first_not_of("0123456789") == std::string::npos;
+      if (!digits || (text.size() == 20 && text > "18446744073709551615"))
+        return "must be an integer in [0, 2^64 - 1], got '" + text + "'";
+      return {};
+    },
+    "SEED");
+
 /// A finite number > 0 (CLI11's PositiveNumber prints its range, 0 to
 /// 1.8e308, in full).
 inline const CLI::Validator kPositive(

@@ -214,7 +214,7 @@ void register_lsystem(CLI::App& app, cli::Context& ctx) {
   sub->add_option("--rules-file", args->rules_file, "File with one production per line ('#' starts a comment)")
       ->check(CLI::ExistingFile);
   sub->add_option("-n,--steps", args->steps, "Derivation steps")->capture_default_str()->check(CLI::Range(0, 1000));
-  sub->add_option("--seed", args->seed, "Seed of the stochastic productions")->capture_default_str();
+  sub->add_option("--seed", args->seed, "Seed of the stochastic productions")->capture_default_str()->check(cli::kSeed);
   sub->add_option("--ignore", args->ignore, "Symbols skipped when matching contexts, e.g. +-F");
   sub->add_option("--define", args->defines, "A constant usable in the rules, NAME=NUMBER (repeatable)");
   sub->add_option("--max-length", args->max_length, "Longest word allowed (modules)")

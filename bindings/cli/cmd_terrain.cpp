@@ -165,7 +165,7 @@ void register_terrain(CLI::App& app, cli::Context& ctx) {
   sub->add_option("--amplitude", args->amplitude,
                   "Height scale: first-level displacement (midpoint) or fBm multiplier (model units)")
       ->capture_default_str();
-  sub->add_option("--seed", args->seed, "Random seed (fbm: < 2^32)")->capture_default_str();
+  sub->add_option("--seed", args->seed, "Random seed (fbm: < 2^32)")->capture_default_str()->check(cli::kSeed);
   auto mark_mid = [args](const auto&) { args->midpoint_option_given = true; };
   auto mark_fbm = [args](const auto&) { args->fbm_option_given = true; };
   sub->add_option_function<double>("--roughness", [args, mark_mid](double v) { args->roughness = v; mark_mid(v); },

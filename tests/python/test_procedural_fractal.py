@@ -343,6 +343,9 @@ def test_cli_terrain_errors(tmp_path):
     assert r.returncode == 1 and "levels = 14 would give 536870912 triangles" in r.stderr
     r = geom_run("terrain", "-o", out, "--method", "fbm", "--levels", "3")
     assert r.returncode == 2 and "--levels applies to --method midpoint" in r.stderr
+    for seed in ("-1", "18446744073709551616", "1e23", "x"):
+        r = geom_run("terrain", "-o", out, "--seed", seed)
+        assert r.returncode == 2 and f"--seed: must be an integer in [0, 2^64 - 1], got '{seed}'" in r.stderr, r.stderr
     r = geom_run("terrain", "-o", out, "--base", "-1")
     assert r.returncode == 2 and "--base needs --slab" in r.stderr
     r = geom_run("terrain", "-o", out, "--slab", "--base", "5")
