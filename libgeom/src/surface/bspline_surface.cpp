@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <functional>
 #include <limits>
 #include <queue>
@@ -580,14 +581,32 @@ BSplineSurface BSplineSurface::from_rows(const std::vector<BSplineCurve>& rows, 
     return r;                              \
   }()
 
+namespace {
+// Runs a curve operation on the first column / row, so that its argument
+// errors come before the loop, reworded for the surface (the curve
+// function's name replaced by the surface's, naming the direction).
+template <class F>
+void check_on_curve(const char* curve_fn, const char* surface_fn, F&& op) {
+  try {
+    (void)op();
+  } catch (const Error& e) {
+    std::string what = e.what();
+    if (const auto at = what.find(curve_fn); at != std::string::npos) what.replace(at, std::strlen(curve_fn), surface_fn);
+    throw Error(e.code(), what);
+  }
+}
+}  // namespace
+
 BSplineSurface BSplineSurface::insert_knot_u(double u, int times) const {
   const auto cols = columns();
-  (void)cols.front().insert_knot(u, times);  // argument errors before the loop
+  check_on_curve("BSplineCurve::insert_knot", "BSplineSurface::insert_knot_u",
+                 [&] { return cols.front().insert_knot(u, times); });
   return from_columns(LIBGEOM_MAP(cols, c.insert_knot(u, times)), *this);
 }
 BSplineSurface BSplineSurface::insert_knot_v(double v, int times) const {
   const auto rows = row_curves();
-  (void)rows.front().insert_knot(v, times);
+  check_on_curve("BSplineCurve::insert_knot", "BSplineSurface::insert_knot_v",
+                 [&] { return rows.front().insert_knot(v, times); });
   return from_rows(LIBGEOM_MAP(rows, c.insert_knot(v, times)), *this);
 }
 BSplineSurface BSplineSurface::refine_knots_u(std::span<const double> X) const {

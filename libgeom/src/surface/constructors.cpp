@@ -100,12 +100,13 @@ BSplineSurface extrude(const BSplineCurve& c, const vec3& vector) {
 }
 
 BSplineSurface revolve(const BSplineCurve& profile, const vec3& axis_point, const vec3& axis_dir, double angle) {
-  const double la = glm::length(axis_dir);
-  if (!(la > 0.0) || !std::isfinite(la))
+  // Only the direction matters: scaled first, so that (0, 0, 1e-300) is the z axis (its length underflows).
+  const double m = std::max({std::fabs(axis_dir.x), std::fabs(axis_dir.y), std::fabs(axis_dir.z)});
+  if (!(m > 0.0) || !std::isfinite(axis_dir.x) || !std::isfinite(axis_dir.y) || !std::isfinite(axis_dir.z))
     fail(ErrorCode::InvalidArgument, "revolve: axis_dir must be non-zero and finite (axis_dir={})", detail::vstr(axis_dir));
   if (!(angle > 0.0 && angle <= 2 * std::numbers::pi * (1 + 1e-12)))
     fail(ErrorCode::InvalidArgument, "revolve: angle must satisfy 0 < angle <= 2*pi (angle={})", angle);
-  const vec3 a = axis_dir / la;
+  const vec3 a = glm::normalize(axis_dir / m);
   const double q = std::numbers::pi / 2;
   const int narcs = angle <= q * (1 + 1e-12) ? 1 : angle <= 2 * q * (1 + 1e-12) ? 2 : angle <= 3 * q * (1 + 1e-12) ? 3 : 4;
   const double dth = angle / narcs, wm = std::cos(dth / 2);

@@ -402,7 +402,8 @@ TEST_CASE("BSplineSurface: invalid input", "[surface]") {
   CHECK_GEOM_ERROR(ok.evaluate_grid(a, a, out3), InvalidArgument,
                    "evaluate_grid: out.size() must equal us.size()*vs.size() (us=2, vs=2, out=3)");
   CHECK_GEOM_ERROR(ok.normals(a, b, out), InvalidArgument, "normals: us, vs and out must have the same size");
-  CHECK_GEOM_ERROR(ok.insert_knot_u(0.5, 4), InvalidArgument, "multiplicity of t=0.5 would exceed the degree (0 + 4 > 3)");
+  CHECK_GEOM_ERROR(ok.insert_knot_u(0.5, 4), InvalidArgument,
+                   "BSplineSurface::insert_knot_u: multiplicity of t=0.5 would exceed the degree (0 + 4 > 3)");
   CHECK_GEOM_ERROR(ok.elevate_degree(0, -1), InvalidArgument, "times must be >= 0 (times_u=0, times_v=-1)");
   CHECK_GEOM_ERROR(ok.split_v(0.0), DomainError, "split: t must lie inside the domain (0, 1) (t=0)");
   CHECK_GEOM_ERROR(ok.iso_curve_u(2.0), DomainError, "iso_curve_u: v=2 outside the domain [0, 1]");

@@ -51,6 +51,10 @@ TEST_CASE("revolve: torus and partial revolution", "[surface]") {
   const auto cone = revolve(seg, {0, 0, 0}, {0, 0, 1}, kPi / 2);
   test::require_near(cone.evaluate(1.0, 1.0), {0, 2, 1}, 1e-14);
   CHECK(glm::length(vec2(cone.evaluate(0.5, 0.5))) == Approx(1.5).epsilon(1e-14));
+  // Only the axis direction matters, at any scale (the length of (0, 0, 1e-300) underflows).
+  const auto tiny = revolve(seg, {0, 0, 0}, {0, 0, 1e-300}, kPi / 2);
+  test::require_near(tiny.evaluate(0.5, 0.5), cone.evaluate(0.5, 0.5), 1e-15);
+  CHECK_GEOM_ERROR(revolve(seg, {0, 0, 0}, {NAN, 0, 1}), InvalidArgument, "revolve: axis_dir must be non-zero and finite");
 }
 
 TEST_CASE("ruled, extrude, sweep, coons", "[surface]") {
