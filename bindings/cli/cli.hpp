@@ -46,26 +46,24 @@ inline const CLI::Validator kSeed(
     },
     "SEED");
 
-/// A finite number > 0 (CLI11's PositiveNumber prints its range, 0 to
-/// 1.8e308, in full).
-inline const CLI::Validator kPositive(
-    [](std::string& text) -> std::string {
-      char* end = nullptr;
-      const double d = std::strtod(text.c_str(), &end);
-      if (end == text.c_str() || *end != '\0' || !std::isfinite(d) || !(d > 0.0))
-        return "must be a positive number, got '" + text + "'";
-      return {};
-    },
-    "POSITIVE");
+/// A validator of finite numbers for which `ok` holds, saying "must be
+/// <what>, got '<text>'" otherwise (CLI11's PositiveNumber prints its range,
+/// 0 to 1.8e308, in full).
+inline CLI::Validator number_where(bool (*ok)(double), const std::string& what, const std::string& name) {
+  return CLI::Validator(
+      [ok, what](std::string& text) -> std::string {
+        char* end = nullptr;
+        const double d = std::strtod(text.c_str(), &end);
+        if (end == text.c_str() || *end != '\0' || !std::isfinite(d) || !ok(d))
+          return "must be " + what + ", got '" + text + "'";
+        return {};
+      },
+      name);
+}
+/// A finite number > 0.
+inline const CLI::Validator kPositive = number_where([](double d) { return d > 0.0; }, "a positive number", "POSITIVE");
 /// A finite number >= 0.
-inline const CLI::Validator kNonNegative(
-    [](std::string& text) -> std::string {
-      char* end = nullptr;
-      const double d = std::strtod(text.c_str(), &end);
-      if (end == text.c_str() || *end != '\0' || !std::isfinite(d) || !(d >= 0.0))
-        return "must be a number >= 0, got '" + text + "'";
-      return {};
-    },
-    "NONNEGATIVE");
+inline const CLI::Validator kNonNegative =
+    number_where([](double d) { return d >= 0.0; }, "a number >= 0", "NONNEGATIVE");
 
 }  // namespace cli
