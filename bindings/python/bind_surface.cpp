@@ -231,8 +231,16 @@ void bind_surface(py::module_& m) {
              BSplineSurface::Spec s;
              s.degree_u = du;
              s.degree_v = dv;
-             if (!ku.is_none()) s.knots_u = to_doubles(ku, "knots_u");
-             if (!kv.is_none()) s.knots_v = to_doubles(kv, "knots_v");
+             // (An empty Spec knot vector means the default: an empty array given is a mistake, not that.)
+             const auto knots = [](const py::object& k, const char* name) {
+               std::vector<double> v = to_doubles(k, name);
+               if (v.empty())
+                 throw py::value_error(std::string(name) +
+                                       ": got an empty array; pass None (the default) for clamped uniform knots");
+               return v;
+             };
+             if (!ku.is_none()) s.knots_u = knots(ku, "knots_u");
+             if (!kv.is_none()) s.knots_v = knots(kv, "knots_v");
              s.weights = to_weights(weights, g);
              s.periodic_u = pu;
              s.periodic_v = pv;

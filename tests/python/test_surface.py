@@ -167,6 +167,8 @@ def test_errors():
         lg.BSplineSurface(wavy(4, 4), 2, 2, weights=np.ones(16))
     with pytest.raises(ValueError, match=r"degree_u must be >= 1 \(degree_u=0\)"):
         lg.BSplineSurface(wavy(4, 4), 0, 2)
+    with pytest.raises(ValueError, match=r"knots_u: got an empty array; pass None \(the default\) for clamped"):
+        lg.BSplineSurface(wavy(4, 4), 2, 2, knots_u=[])
     with pytest.raises(ValueError, match=r"knots_v count must equal points along v \+ degree_v \+ 1 \(expected 7, got 3\)"):
         lg.BSplineSurface(wavy(4, 4), 2, 2, knots_v=[0, 0.5, 1])
     s = lg.BSplineSurface(wavy(4, 4), 2, 2)

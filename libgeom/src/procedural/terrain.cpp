@@ -30,6 +30,9 @@ void check_midpoint_options(const char* fn, const MidpointTerrainOptions& o, std
     fail(fmt::format("{}: roughness must be in (0, 1] (roughness = {})", fn, o.roughness));
   if (!(o.amplitude >= 0.0) || !std::isfinite(o.amplitude))
     fail(fmt::format("{}: amplitude must be finite and >= 0 (amplitude = {})", fn, o.amplitude));
+  if (o.amplitude > kTerrainMaxExtent)
+    fail(fmt::format("{}: amplitude must be at most {} (amplitude = {}): areas and volumes would overflow", fn,
+                     kTerrainMaxExtent, o.amplitude));
   // base · 4^levels, computed without overflow.
   const double count = static_cast<double>(base_triangles) * std::ldexp(1.0, 2 * std::min(o.levels, 600));
   if (count > static_cast<double>(o.max_triangles)) {
@@ -103,6 +106,9 @@ Mesh refine(Mesh mesh, const MidpointTerrainOptions& o, MidpointTerrainStats* st
 Mesh midpoint_terrain(const MidpointTerrainOptions& o, MidpointTerrainStats* stats) {
   if (!(o.size > 0.0) || !std::isfinite(o.size))
     fail(fmt::format("midpoint_terrain: size must be finite and > 0 (size = {})", o.size));
+  if (o.size > kTerrainMaxExtent)
+    fail(fmt::format("midpoint_terrain: size must be at most {} (size = {}): areas and volumes would overflow",
+                     kTerrainMaxExtent, o.size));
   if (o.shape != TerrainShape::Square && o.shape != TerrainShape::Triangle)
     fail(fmt::format("midpoint_terrain: unknown shape {}", static_cast<int>(o.shape)));
   const bool square = o.shape == TerrainShape::Square;

@@ -18,6 +18,10 @@ namespace {
 Mesh fbm_terrain(const FbmTerrainOptions& o) {
   if (!(o.size > 0.0) || !std::isfinite(o.size))
     fail(fmt::format("fbm_terrain: size must be finite and > 0 (size = {})", o.size));
+  if (o.size > kTerrainMaxExtent || o.amplitude > kTerrainMaxExtent)
+    fail(fmt::format("fbm_terrain: size and amplitude must be at most {} (size = {}, amplitude = {}): areas and "
+                     "volumes would overflow",
+                     kTerrainMaxExtent, o.size, o.amplitude));
   if (o.resolution < 1) fail(fmt::format("fbm_terrain: resolution must be >= 1 (resolution = {})", o.resolution));
   if (!(o.amplitude >= 0.0) || !std::isfinite(o.amplitude))
     fail(fmt::format("fbm_terrain: amplitude must be finite and >= 0 (amplitude = {})", o.amplitude));

@@ -256,11 +256,15 @@ TEST_CASE("terrain: errors", "[procedural]") {
   CHECK_GEOM_ERROR(midpoint_terrain(o), InvalidArgument, "midpoint_terrain: size must be finite and > 0 (size = 0)");
   o.size = INFINITY;
   CHECK_GEOM_ERROR(midpoint_terrain(o), InvalidArgument, "size must be finite and > 0 (size = inf)");
+  o.size = 1e300;
+  CHECK_GEOM_ERROR(midpoint_terrain(o), InvalidArgument, "size must be at most 1e+100 (size = 1e+300)");
   o = {};
   o.amplitude = -1.0;
   CHECK_GEOM_ERROR(midpoint_terrain(o), InvalidArgument, "midpoint_terrain: amplitude must be finite and >= 0 (amplitude = -1)");
   o.amplitude = NAN;
   CHECK_GEOM_ERROR(midpoint_terrain(o), InvalidArgument, "amplitude must be finite and >= 0 (amplitude = nan)");
+  o.amplitude = 1e308;  // (the displacements overflowed to inf: "positions must be finite")
+  CHECK_GEOM_ERROR(midpoint_terrain(o), InvalidArgument, "amplitude must be at most 1e+100 (amplitude = 1e+308)");
   o = {};
   o.shape = static_cast<TerrainShape>(7);
   CHECK_GEOM_ERROR(midpoint_terrain(o), InvalidArgument, "midpoint_terrain: unknown shape 7");
@@ -342,6 +346,8 @@ TEST_CASE("fbm_terrain: errors", "[procedural]") {
   };
   CHECK_GEOM_ERROR(bad([](FbmTerrainOptions& o) { o.size = -1; }), InvalidArgument,
                    "fbm_terrain: size must be finite and > 0 (size = -1)");
+  CHECK_GEOM_ERROR(bad([](FbmTerrainOptions& o) { o.amplitude = 1e200; }), InvalidArgument,
+                   "fbm_terrain: size and amplitude must be at most 1e+100 (size = 1, amplitude = 1e+200)");
   CHECK_GEOM_ERROR(bad([](FbmTerrainOptions& o) { o.resolution = 0; }), InvalidArgument,
                    "fbm_terrain: resolution must be >= 1 (resolution = 0)");
   CHECK_GEOM_ERROR(bad([](FbmTerrainOptions& o) { o.resolution = 4000; }), InvalidArgument,

@@ -38,11 +38,14 @@ enum class Displacement : std::uint8_t {
 
 /// Default limit on the number of triangles a terrain may have (2²⁴).
 inline constexpr std::size_t kTerrainMaxTriangles = std::size_t(1) << 24;
+/// The largest size and amplitude of a terrain: beyond, areas and volumes
+/// (size² × height) overflow double precision. More is Error(InvalidArgument).
+inline constexpr double kTerrainMaxExtent = 1e100;
 
 /// Settings of midpoint_terrain() and midpoint_displace().
 struct MidpointTerrainOptions {
   TerrainShape shape = TerrainShape::Square;  ///< footprint (midpoint_terrain only)
-  double size = 1.0;       ///< side length of the footprint (> 0; midpoint_terrain only)
+  double size = 1.0;       ///< side length of the footprint (> 0, <= kTerrainMaxExtent; midpoint_terrain only)
   int levels = 6;          ///< subdivision levels (>= 0); each multiplies the triangles by 4
   /// Factor by which the displacement scale shrinks per level, in (0, 1].
   /// roughness = 2^−H for a surface of Hurst exponent H (fractal dimension 3 − H);
@@ -92,7 +95,7 @@ struct MidpointTerrainStats {
 
 /// Settings of fbm_terrain().
 struct FbmTerrainOptions {
-  double size = 1.0;       ///< side of the square footprint [−size/2, size/2]² (> 0)
+  double size = 1.0;       ///< side of the square footprint [−size/2, size/2]² (> 0, <= kTerrainMaxExtent)
   int resolution = 64;     ///< cells per side (>= 1): (r + 1)² vertices, 2r² triangles
   double amplitude = 0.1;  ///< height scale (>= 0)
   double frequency = 4.0;  ///< noise lattice units per unit of length (> 0)
