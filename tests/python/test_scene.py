@@ -131,6 +131,27 @@ def test_add_refuses_what_a_scene_file_cannot_hold(tmp_path):
         lg.Scene().add("a", chain(4100), resolution=8)
 
 
+def test_save_writes_like_the_mesh_writers(tmp_path):
+    import os
+    import stat
+
+    s = lg.Scene().add("ball", lg.sphere(1), resolution=8)
+    # Through a link: the file it names is replaced, the link stays; a private file stays private.
+    real = tmp_path / "real.json"
+    real.write_text("old")
+    real.chmod(0o600)
+    (tmp_path / "link.json").symlink_to(real)
+    s.save(str(tmp_path / "link.json"))
+    assert (tmp_path / "link.json").is_symlink() and lg.Scene.load(str(real)).names == ["ball"]
+    assert stat.S_IMODE(os.stat(real).st_mode) == 0o600
+    # A device is written into, not replaced.
+    s.save("/dev/null")
+    assert os.path.exists("/dev/null") and stat.S_ISCHR(os.stat("/dev/null").st_mode)
+    with pytest.raises(OSError, match="Scene::save: cannot write"):
+        s.save(str(tmp_path / "no" / "such" / "s.json"))
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["link.json", "real.json"]  # no temporary left
+
+
 def test_parse_expression_matches_numpy():
     p = np.random.default_rng(2).uniform(-2, 2, size=(300, 3))
     x, y, z = p.T

@@ -10,7 +10,7 @@
 
 #include <geom/core/error.hpp>
 
-#include "render/atomic_file_impl.hpp"
+#include "core/atomic_file_impl.hpp"
 
 #define STB_IMAGE_WRITE_IMPLEMENTATION
 #define STB_IMAGE_WRITE_STATIC

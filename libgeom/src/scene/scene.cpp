@@ -4,7 +4,6 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
-#include <random>
 #include <sstream>
 #include <unordered_map>
 
@@ -16,6 +15,7 @@
 #include <geom/surface/tessellate.hpp>
 #include <geom/tessellate/tessellate.hpp>
 
+#include "core/atomic_file_impl.hpp"
 #include "scene_impl.hpp"
 
 namespace geom {
@@ -82,34 +82,6 @@ json box_json(const Box3& b) {
   return json::array({b.min.x, b.min.y, b.min.z, b.max.x, b.max.y, b.max.z});
 }
 
-void write_atomically(const std::string& path, const std::string& content) {
-  const fs::path target(path);
-  fs::path dir = target.parent_path();
-  if (dir.empty()) dir = ".";
-  std::error_code ec;
-  if (!fs::is_directory(dir, ec))
-    throw Error(ErrorCode::Io, fmt::format("Scene::save: folder '{}' does not exist", dir.string()));
-  std::random_device rd;
-  const fs::path tmp = dir / fmt::format(".{}.tmp-{:08x}", target.filename().string(), rd());
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw Error(ErrorCode::Io, fmt::format("Scene::save: cannot write '{}' (folder not writable?)", path));
-    out << content;
-    out.flush();
-    if (!out) {
-      out.close();
-      fs::remove(tmp, ec);
-      throw Error(ErrorCode::Io, fmt::format("Scene::save: writing '{}' failed", path));
-    }
-  }
-  fs::rename(tmp, target, ec);
-  if (ec) {
-    std::error_code ignore;
-    fs::remove(tmp, ignore);
-    throw Error(ErrorCode::Io, fmt::format("Scene::save: cannot replace '{}': {}", path, ec.message()));
-  }
-}
-
 std::string read_file(const std::string& path) {
   std::error_code ec;
   if (fs::is_directory(path, ec))
@@ -158,7 +130,9 @@ std::string Scene::to_json(int indent, const std::string& base_dir) const {
 
 void Scene::save(const std::string& path) const {
   std::string dir = fs::path(path).parent_path().string();
-  write_atomically(path, to_json(2, dir.empty() ? "." : dir));
+  const std::string text = to_json(2, dir.empty() ? "." : dir);
+  // (Through links; a device is written into; the replaced file keeps its mode.)
+  detail::write_file_atomic(path, {reinterpret_cast<const std::uint8_t*>(text.data()), text.size()}, "Scene::save");
 }
 
 const std::vector<SceneObject>& Scene::objects() const noexcept { return impl_->objects; }

@@ -1,4 +1,4 @@
-#include "render/atomic_file_impl.hpp"
+#include "core/atomic_file_impl.hpp"
 #include "core/output_target_impl.hpp"
 
 #include <atomic>

@@ -1,5 +1,6 @@
 #pragma once
-// Atomic file output shared by the image writers.
+// Atomic file output shared by the image writers and Scene::save (the mesh
+// writers stream through AtomicWriter, mesh/io_impl.hpp).
 #include <cstdint>
 #include <span>
 #include <string>
