@@ -53,10 +53,9 @@ int run(const TerrainArgs& a, const cli::Context& ctx) {
   if (!midpoint && a.midpoint_option_given)
     return usage("--roughness, --shape and --displacement apply to --method midpoint");
   if (a.base && !a.slab) return usage("--base needs --slab");
-  if (a.preview.empty())
-    cli::check_output_path(a.output);
-  else
-    cli::check_output_paths({{"the output", a.output}, {"the --preview picture", a.preview}}, {});
+  std::vector<cli::NamedPath> outputs{{"the output", a.output}};
+  if (!a.preview.empty()) outputs.push_back({"the --preview picture", a.preview});
+  cli::check_output_paths(outputs, {});
   geom::MeshFormat format = a.format.empty() ? geom::mesh_format_from_path(a.output)
                                              : geom::mesh_format_from_string(a.format);
 

@@ -64,14 +64,15 @@ class InterruptScope {
 /// @throws geom::Error(Io) naming the path and the problem.
 void check_output_path(const std::string& path);
 
+/// A path with the role it plays in a command, for messages.
+struct NamedPath {
+  std::string role;  ///< e.g. "the scene file", "the --preview picture"
+  std::string path;
+};
 /// check_output_path for each output, and that no output is one of the
 /// inputs or another output (the same file by any name: links, "./", ...):
 /// `geom mesh part.json -o part.json` must not replace the scene.
 /// @throws geom::Error(InvalidArgument) naming both roles.
-struct NamedPath {
-  std::string role;  ///< e.g. "the scene", "--preview"
-  std::string path;
-};
 void check_output_paths(const std::vector<NamedPath>& outputs, const std::vector<NamedPath>& inputs);
 
 /// Peak bytes per refined face of a subdivision job (OpenSubdiv's levels,
